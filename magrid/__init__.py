@@ -1,0 +1,45 @@
+"""magrid: safe, LLM-guided, multi-agent reinforcement learning of power-grid topology control.
+
+The Python API mirrors the command line; names are imported lazily so that ``import magrid`` stays
+fast.  See the README for a tour.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+__version__ = "0.1.0"
+
+# grid2op warns at import about optional accelerators (numba) that lightsim2grid does not need, and
+# its imports replace the warning filters, so a filter set here beforehand is lost: import it once,
+# quietly, before anything else does.
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    import grid2op
+    import grid2op.Backend  # noqa: F401
+
+_API = {
+    "evaluate": ("magrid.evaluate", "evaluate"),
+    "EvalConfig": ("magrid.config", "EvalConfig"),
+    "GridConfig": ("magrid.config", "GridConfig"),
+    "resolve_grid": ("magrid.grid.make", "resolve_grid"),
+    "make_env": ("magrid.grid.make", "make_env"),
+    "load_action_sets": ("magrid.grid.actions", "load_action_sets"),
+    "ActionSets": ("magrid.grid.actions", "ActionSets"),
+    "SafetyModel": ("magrid.grid.safety", "SafetyModel"),
+    "PaperReward": ("magrid.grid.reward", "PaperReward"),
+    "make_reference_agent": ("magrid.agents.references", "make_reference_agent"),
+    "MagridInputError": ("magrid.errors", "MagridInputError"),
+}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API:
+        import importlib
+
+        module, attr = _API[name]
+        return getattr(importlib.import_module(module), attr)
+    raise AttributeError(f"module 'magrid' has no attribute {name!r}")

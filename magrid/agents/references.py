@@ -1,0 +1,163 @@
+"""Reference agents: do-nothing, reconnect, greedy expert, and the paper's PGRL heuristic.
+
+All are ``grid2op.Agent.BaseAgent`` subclasses, so ``grid2op.Runner`` and the L2RPN scoring utilities
+run them unchanged.  They share two habits of the top L2RPN agents:
+
+* *safe mode*: while the grid is not in danger (max line loading below ``danger_rho``), reconnect a
+  disconnected line when allowed, else bring a split substation back to its reference topology when a
+  simulation says that is safe, else do nothing;
+* *simulate before acting*: in danger, candidate actions are simulated one step ahead
+  (``obs.simulate``) and the one with the lowest resulting max loading is taken, provided it beats
+  doing nothing and does not end the episode.
+
+The greedy expert simulates the union of all substations' action sets; PGRL (paper, Sec. baselines)
+simulates only the substations at the ends of the most loaded lines, which is its physics guidance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+from grid2op.Agent import BaseAgent
+
+from magrid.grid.actions import KEEP, ActionSets
+
+REFERENCE_AGENTS = ("do-nothing", "reconnect", "greedy", "pgrl")
+
+
+def simulated_max_rho(obs: Any, action: Any) -> float:
+    """Max line loading one step after ``action`` (inf if it ends the episode or is refused)."""
+    sim_obs, _, done, info = obs.simulate(action)
+    if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
+        return float("inf")
+    return float(sim_obs.rho.max())
+
+
+class DoNothingAgent(BaseAgent):
+    """Never acts."""
+
+    def act(self, observation: Any, reward: float, done: bool = False) -> Any:
+        return self.action_space({})
+
+
+class ReconnectAgent(BaseAgent):
+    """Reconnects a disconnected line when its cooldown allows; the safest one when several can."""
+
+    def reconnect_action(self, obs: Any) -> tuple[Any, float] | None:
+        """The best reconnection and its simulated max loading, or None."""
+        candidates = np.flatnonzero(
+            ~np.asarray(obs.line_status) & (np.asarray(obs.time_before_cooldown_line) == 0)
+        )
+        best: tuple[Any, float] | None = None
+        for line_id in candidates:
+            action = self.action_space({"set_line_status": [(int(line_id), 1)]})
+            score = simulated_max_rho(obs, action)
+            if np.isfinite(score) and (best is None or score < best[1]):
+                best = (action, score)
+        return best
+
+    def act(self, observation: Any, reward: float, done: bool = False) -> Any:
+        found = self.reconnect_action(observation)
+        return found[0] if found else self.action_space({})
+
+
+class _TopologyExpert(ReconnectAgent):
+    """Safe mode plus simulated topology search in danger; subclasses choose the candidates."""
+
+    def __init__(self, action_space: Any, action_sets: ActionSets, danger_rho: float = 0.95) -> None:
+        super().__init__(action_space)
+        self.action_sets = action_sets
+        self.danger_rho = danger_rho
+
+    def candidate_substations(self, obs: Any) -> Iterable[int]:
+        raise NotImplementedError
+
+    def revert_action(self, obs: Any) -> Any | None:
+        """Bring one split substation back to its reference topology, if a simulation says it is safe."""
+        topo = np.asarray(obs.topo_vect)
+        for sub_id, sub in self.action_sets.subs.items():
+            part = topo[sub.start : sub.start + len(sub.elements)]
+            if (part == 2).any() and int(obs.time_before_cooldown_sub[sub_id]) == 0:
+                vector = np.where(part > 0, 1, 0).astype(np.int32)
+                action = self.action_space({"set_bus": {"substations_id": [(sub_id, vector)]}})
+                if simulated_max_rho(obs, action) < self.danger_rho:
+                    return action
+        return None
+
+    def best_topology(self, obs: Any) -> tuple[Any, float] | None:
+        """The candidate with the lowest simulated max loading, and that loading."""
+        best: tuple[Any, float] | None = None
+        for sub_id in self.candidate_substations(obs):
+            mask = self.action_sets.legal_mask(obs, sub_id)
+            for index in np.flatnonzero(mask):
+                if index == KEEP:
+                    continue
+                action = self.action_sets.to_action(self.action_space, sub_id, int(index), obs)
+                score = simulated_max_rho(obs, action)
+                if best is None or score < best[1]:
+                    best = (action, score)
+        return best
+
+    def act(self, observation: Any, reward: float, done: bool = False) -> Any:
+        obs = observation
+        do_nothing = self.action_space({})
+        if float(obs.rho.max()) < self.danger_rho:
+            reconnect = self.reconnect_action(obs)
+            if reconnect is not None:
+                return reconnect[0]
+            return self.revert_action(obs) or do_nothing
+        options = [(do_nothing, simulated_max_rho(obs, do_nothing))]
+        for found in (self.reconnect_action(obs), self.best_topology(obs)):
+            if found is not None:
+                options.append(found)
+        action, score = min(options, key=lambda o: o[1])
+        return action if np.isfinite(score) else do_nothing
+
+
+class GreedyExpertAgent(_TopologyExpert):
+    """In danger, simulates every action of every substation and takes the best."""
+
+    def candidate_substations(self, obs: Any) -> Iterable[int]:
+        return self.action_sets.sub_ids
+
+
+class PGRLAgent(_TopologyExpert):
+    """The paper's PGRL refinement heuristic as an agent.
+
+    Candidates come from line loading: the substations at both ends of the ``top_lines`` most loaded
+    lines; each of their configurations is simulated one step ahead and the one that best relieves the
+    overload without a game over is kept.
+    """
+
+    def __init__(
+        self, action_space: Any, action_sets: ActionSets, danger_rho: float = 0.95, top_lines: int = 3
+    ) -> None:
+        super().__init__(action_space, action_sets, danger_rho)
+        self.top_lines = top_lines
+
+    def candidate_substations(self, obs: Any) -> Iterable[int]:
+        loaded = np.argsort(-np.asarray(obs.rho))[: self.top_lines]
+        subs: list[int] = []
+        for line_id in loaded:
+            for sub_id in (
+                int(self.action_sets.line_or_sub[line_id]),
+                int(self.action_sets.line_ex_sub[line_id]),
+            ):
+                if sub_id in self.action_sets.subs and sub_id not in subs:
+                    subs.append(sub_id)
+        return subs
+
+
+def make_reference_agent(name: str, env: Any, action_sets: ActionSets, danger_rho: float = 0.95) -> BaseAgent:
+    """A reference agent by name (see :data:`REFERENCE_AGENTS`)."""
+    if name == "do-nothing":
+        return DoNothingAgent(env.action_space)
+    if name == "reconnect":
+        return ReconnectAgent(env.action_space)
+    if name == "greedy":
+        return GreedyExpertAgent(env.action_space, action_sets, danger_rho)
+    if name == "pgrl":
+        return PGRLAgent(env.action_space, action_sets, danger_rho)
+    raise ValueError(f"unknown reference agent {name!r}; valid: {', '.join(REFERENCE_AGENTS)}")

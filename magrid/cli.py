@@ -1,0 +1,238 @@
+"""The ``magrid`` command.  Each sub-command is a thin call into the modules.
+
+Bad input never shows a traceback: it prints one line naming the input and what would be valid, and
+exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+from magrid.errors import MagridInputError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (argparse prints the usage block first)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} {text!r}: not an integer") from None
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"{name} {value}: must be a positive integer")
+        return value
+
+    return parse
+
+
+def _integer(name: str):
+    def parse(text: str) -> int:
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} {text!r}: not an integer") from None
+
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="magrid", description="Safe, LLM-guided multi-agent topology control on Grid2Op.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    envs = sub.add_parser("envs", help="list the grids magrid knows, with their sizes and action sets")
+    envs.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    ev = sub.add_parser("evaluate", help="evaluate agents on a grid's evaluation episodes")
+    ev.add_argument("--env", required=True, help="grid name (see `magrid envs`) or a Grid2Op dataset path")
+    ev.add_argument(
+        "--agent", required=True, help="agent, or a comma-separated list: do-nothing, reconnect, greedy, pgrl"
+    )
+    ev.add_argument(
+        "--episodes",
+        type=_positive_int("--episodes"),
+        default=3,
+        help="number of episodes; episode i plays eval episode i mod n with seed S+i",
+    )
+    ev.add_argument("--seed", type=_integer("--seed"), default=0, help="base seed")
+    ev.add_argument("--workers", type=_positive_int("--workers"), default=1, help="parallel processes")
+    ev.add_argument("--backend", choices=["lightsim2grid", "pandapower"], default="lightsim2grid")
+    ev.add_argument(
+        "--max-steps",
+        type=_positive_int("--max-steps"),
+        default=None,
+        help="cut every episode to at most this many steps",
+    )
+    ev.add_argument("--out", default=None, help="folder for metrics.md, results.json and steps.csv")
+    ev.add_argument("--json", action="store_true", help="print the results as JSON to stdout")
+    return parser
+
+
+def cmd_envs(args: argparse.Namespace) -> int:
+    from magrid.grid.info import grid_table
+
+    rows = grid_table()
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title="grids magrid knows (any Grid2Op dataset path works too)")
+    for column in (
+        "grid",
+        "dataset",
+        "subs",
+        "lines",
+        "gens",
+        "loads",
+        "storage",
+        "scenarios",
+        "episode length",
+        "train/eval episodes",
+        "agents",
+        "actions",
+        "voltage band pu",
+    ):
+        table.add_column(column)
+    for r in rows:
+        table.add_row(
+            r["grid"],
+            r["dataset"],
+            str(r["substations"]),
+            str(r["lines"]),
+            str(r["generators"]),
+            str(r["loads"]),
+            str(r["storage"]),
+            str(r["scenarios"]),
+            str(r["episode_length"]),
+            f"{r['train_episodes']}/{r['eval_episodes']}",
+            str(r["agents"]),
+            f"{r['actions']} (of {r['all_configurations']})",
+            r["voltage_band"],
+        )
+    Console().print(table)
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from magrid.config import EvalConfig, validated
+    from magrid.evaluate import evaluate, validate_agents
+    from magrid.grid.make import resolve_grid
+
+    agents = validate_agents(args.agent.split(","))
+    resolve_grid(args.env)  # fail fast on a bad grid, before any worker starts
+    config = validated(
+        EvalConfig,
+        {
+            "grid": args.env,
+            "agents": agents,
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "workers": args.workers,
+            "backend": args.backend,
+            "out": args.out,
+            "max_steps": args.max_steps,
+        },
+        "evaluate",
+    )
+    console = Console(stderr=True)
+    columns = [
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[last]}"),
+        TimeRemainingColumn(),
+    ]
+    with Progress(*columns, console=console, transient=args.json) as progress:
+        task = progress.add_task(f"evaluating on {args.env}", total=len(agents) * args.episodes, last="")
+
+        def done(result: Any) -> None:
+            m = result.metrics
+            progress.update(
+                task,
+                advance=1,
+                last=f"{result.agent} {result.scenario} seed {result.seed}: "
+                f"{m['survival_steps']}/{m['episode_length']} steps",
+            )
+
+        summary = evaluate(config, on_episode=done)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    Console().print(_results_table(summary))
+    if args.out:
+        Console().print(f"written: {args.out}/metrics.md, results.json, steps.csv")
+    return 0
+
+
+def _results_table(summary: dict[str, Any]) -> Any:
+    from rich.table import Table
+
+    table = Table(title=f"{summary['grid']}: evaluation episodes (mean over episodes in bold)")
+    for column in (
+        "agent",
+        "episode",
+        "seed",
+        "survival/length",
+        "reward",
+        "overload %",
+        "voltage %",
+        "SafetyCost",
+        "ms/step",
+    ):
+        table.add_column(column, justify="left" if column in ("agent", "episode") else "right")
+
+    def cells(e: dict[str, Any]) -> list[str]:
+        return [
+            f"{e['survival_steps']:.0f}/{e['episode_length']:.0f}",
+            f"{e['reward']:.1f}",
+            f"{e['overload_rate']:.2f}",
+            f"{e['voltage_violation_rate']:.2f}",
+            f"{e['safety_cost']:.3f}",
+            f"{e['decision_ms']:.2f}",
+        ]
+
+    for agent, block in summary["results"].items():
+        for e in block["episodes"]:
+            table.add_row(agent, e["scenario"], str(e["seed"]), *cells(e))
+        table.add_row(
+            f"[b]{agent}[/b]",
+            "[b]mean[/b]",
+            "",
+            *(f"[b]{c}[/b]" for c in cells(block["mean"])),
+            end_section=True,
+        )
+    return table
+
+
+COMMANDS = {"envs": cmd_envs, "evaluate": cmd_evaluate}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except MagridInputError as error:
+        print(f"magrid: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("magrid: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,186 @@
+"""Typed configuration: grids, safety indicators, reward, evaluation.
+
+Every value a run depends on lives in one of these models, and the models are loaded from the YAML
+files in ``configs/``.  A run folder's ``config.yaml`` is the dump of these models, so it reproduces
+the run.  Validation errors become one-line :class:`~magrid.errors.MagridInputError` messages.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from magrid.errors import MagridInputError
+
+CONFIG_DIR = Path(os.environ.get("MAGRID_CONFIGS", Path(__file__).resolve().parents[1] / "configs"))
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class EpisodeSpec(_Strict):
+    """One episode: a time series of the dataset, cut at ``start`` for ``length`` steps.
+
+    ``length=None`` runs to the end of the time series.  Cutting a long time series by start offset
+    is how the paper's 864-step episodes are obtained from the shipped 36-bus data.
+    """
+
+    chronic: str
+    start: int = Field(0, ge=0)
+    length: int | None = Field(None, gt=0)
+
+    @property
+    def label(self) -> str:
+        return f"{self.chronic}@{self.start}"
+
+
+class SplitConfig(_Strict):
+    """Which episodes train and which evaluate.
+
+    ``train_seed_offset`` keeps the seeds (opponent, maintenance draws) of training episodes apart from
+    those of evaluation when a dataset holds too few time series to split them by time alone.
+    """
+
+    train: list[EpisodeSpec]
+    eval: list[EpisodeSpec]
+    train_seed_offset: int = 100_000
+
+
+class VoltageBand(_Strict):
+    """Admissible per-unit voltage range of every energised bus."""
+
+    low: float = Field(gt=0)
+    high: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> VoltageBand:
+        if self.low >= self.high:
+            raise ValueError(f"voltage band low ({self.low}) must be below high ({self.high})")
+        return self
+
+
+class AugmentConfig(_Strict):
+    """Optional perturbation of the shipped time series for more training episodes.
+
+    Loads and renewable productions are scaled by ``scale`` times a per-episode factor drawn in
+    ``[1 - scale_jitter, 1 + scale_jitter]`` and get multiplicative Gaussian noise of std ``noise``;
+    the start offset moves by up to ``offset_jitter`` steps.  Off by default and never used in
+    evaluation.
+    """
+
+    enabled: bool = False
+    scale: float = Field(1.0, gt=0)
+    scale_jitter: float = Field(0.0, ge=0, lt=1)
+    noise: float = Field(0.0, ge=0, lt=1)
+    offset_jitter: int = Field(0, ge=0)
+
+
+class GridConfig(_Strict):
+    """A grid magrid knows: the Grid2Op dataset behind it and how magrid uses it."""
+
+    name: str
+    dataset: str = Field(description="grid2op dataset name (shipped test data) or a dataset directory")
+    test: bool = Field(True, description="use the small dataset shipped inside the grid2op package")
+    description: str = ""
+    episode_length: int | None = Field(None, gt=0)
+    voltage_band: VoltageBand
+    splits: SplitConfig | None = None
+    danger_rho: float = Field(0.95, gt=0, description="max line loading at which agents are woken")
+    augment: AugmentConfig = AugmentConfig()
+    action_sets: str | None = Field(None, description="shipped action-set key (default: the grid's name)")
+
+
+class SafetyConfig(_Strict):
+    """Weights of the safety cost ``C = a_v C_v + a_l C_l`` (paper eq. safety_cost).
+
+    The paper's implementation section uses ``a_v = 0.9, a_l = 0.1``; the SafetyCost *metric*
+    (0.9 overload + 0.1 voltage) is a separate, fixed definition (PAPER-NOTES item 3).
+    """
+
+    a_v: float = Field(0.9, ge=0)
+    a_l: float = Field(0.1, ge=0)
+
+
+class RewardConfig(_Strict):
+    """Parameters of the normalised paper reward (see :mod:`magrid.grid.reward`)."""
+
+    tracking_penalty: float = Field(10.0, ge=0, description="weight of the generator-tracking term")
+    rho_cap: float = Field(1.0, gt=0, description="loading at which the reward reaches 0")
+    loading_order: float = Field(8.0, ge=1, description="order k of the power mean of line loadings")
+
+
+Backend = Literal["lightsim2grid", "pandapower"]
+
+
+class EvalConfig(_Strict):
+    grid: str
+    agents: list[str]
+    episodes: int = Field(gt=0)
+    seed: int = 0
+    workers: int = Field(1, ge=1)
+    backend: Backend = "lightsim2grid"
+    out: str | None = None
+    max_steps: int | None = Field(None, gt=0, description="cut every episode to at most this many steps")
+
+    @field_validator("agents")
+    @classmethod
+    def _some_agents(cls, value: list[str]) -> list[str]:
+        if not value:
+            raise ValueError("at least one agent is needed")
+        return value
+
+
+def _one_line(error: ValidationError, what: str) -> str:
+    first = error.errors()[0]
+    where = ".".join(str(p) for p in first["loc"]) or "value"
+    return f"{what}: {where}: {first['msg']}"
+
+
+def validated(model: type[BaseModel], data: dict[str, Any], what: str) -> Any:
+    """Build ``model`` from ``data``; a validation error becomes a one-line input error."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as error:
+        raise MagridInputError(_one_line(error, what)) from None
+
+
+def load_yaml(path: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise MagridInputError(f"config file {path} does not exist") from None
+    except yaml.YAMLError as error:
+        raise MagridInputError(f"config file {path} is not valid YAML ({error.__class__.__name__})") from None
+    if not isinstance(data, dict):
+        raise MagridInputError(f"config file {path} must hold a mapping at its top level")
+    return data
+
+
+@lru_cache(maxsize=1)
+def known_grids() -> dict[str, GridConfig]:
+    """The named grids of ``configs/grids.yaml``."""
+    raw = load_yaml(CONFIG_DIR / "grids.yaml")
+    return {
+        name: validated(GridConfig, {"name": name, **spec}, f"configs/grids.yaml: {name}")
+        for name, spec in raw["grids"].items()
+    }
+
+
+def safety_defaults() -> SafetyConfig:
+    raw = load_yaml(CONFIG_DIR / "grids.yaml")
+    return validated(SafetyConfig, raw.get("safety", {}), "configs/grids.yaml: safety")
+
+
+def default_voltage_band() -> VoltageBand:
+    raw = load_yaml(CONFIG_DIR / "grids.yaml")
+    return validated(
+        VoltageBand,
+        raw.get("default_voltage_band", {"low": 0.9, "high": 1.1}),
+        "configs/grids.yaml: default_voltage_band",
+    )

@@ -1,0 +1,269 @@
+"""Evaluate agents over a grid's evaluation episodes and report the paper's metrics.
+
+One job is (agent, episode, seed).  Jobs run in this process or in a pool of worker processes (each
+builds its own environment once); results do not depend on the number of workers, since every
+episode is reset with its own seed.  Outputs, written atomically into ``--out``:
+
+* ``metrics.md``: a markdown table per agent, per episode and on average;
+* ``results.json``: ``{"grid", "results": {agent: {"episodes": [...], "mean": {...}}}}``, plus
+  top-level ``episodes`` and ``mean`` when one agent was evaluated;
+* ``steps.csv``: one row per step (agent, episode, step, reward, max rho, C_v, C_l, C, action).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from magrid.agents.references import REFERENCE_AGENTS, make_reference_agent
+from magrid.config import EpisodeSpec, EvalConfig, GridConfig, RewardConfig, SafetyConfig, safety_defaults
+from magrid.errors import MagridInputError
+from magrid.grid.actions import load_action_sets
+from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode, resolve_grid
+from magrid.grid.reward import PaperReward
+from magrid.grid.safety import MetricAccumulator, SafetyModel
+
+METRIC_KEYS = (
+    "survival_steps",
+    "episode_length",
+    "reward",
+    "overload_rate",
+    "voltage_violation_rate",
+    "safety_cost",
+    "decision_ms",
+)
+
+
+@dataclass
+class EpisodeResult:
+    agent: str
+    scenario: str
+    seed: int
+    metrics: dict[str, float]
+    steps: list[dict[str, Any]] = field(default_factory=list)
+
+    def record(self) -> dict[str, Any]:
+        return {"agent": self.agent, "scenario": self.scenario, "seed": self.seed, **self.metrics}
+
+
+def validate_agents(names: Iterable[str]) -> list[str]:
+    names = [n.strip() for n in names if n.strip()]
+    for name in names:
+        if name not in REFERENCE_AGENTS:
+            raise MagridInputError(f"--agent {name}: unknown agent; valid: {', '.join(REFERENCE_AGENTS)}")
+    if not names:
+        raise MagridInputError(f"--agent: empty; valid: {', '.join(REFERENCE_AGENTS)}")
+    return names
+
+
+class EpisodeRunner:
+    """Holds one environment and its helpers; plays episodes of any reference agent on it."""
+
+    def __init__(
+        self,
+        grid: GridConfig,
+        backend: str = "lightsim2grid",
+        safety: SafetyConfig | None = None,
+        reward: RewardConfig | None = None,
+    ) -> None:
+        self.grid = grid
+        reward_config = reward or RewardConfig()
+
+        class _Reward(PaperReward):
+            def __init__(self, logger: Any = None) -> None:
+                super().__init__(logger=logger, normalised=True, config=reward_config)
+
+        self.env = make_env(grid, backend=backend, reward_class=_Reward)
+        self.safety = SafetyModel(self.env, grid.voltage_band, safety or safety_defaults())
+        self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name)
+        self._agents: dict[str, Any] = {}
+
+    def agent(self, name: str) -> Any:
+        if name not in self._agents:
+            self._agents[name] = make_reference_agent(name, self.env, self.action_sets, self.grid.danger_rho)
+        return self._agents[name]
+
+    def play(
+        self,
+        agent_name: str,
+        spec: EpisodeSpec,
+        seed: int,
+        max_steps: int | None = None,
+        keep_steps: bool = True,
+    ) -> EpisodeResult:
+        agent = self.agent(agent_name)
+        agent.seed(seed)
+        obs = reset_episode(self.env, spec, seed, max_steps)
+        acc = MetricAccumulator(episode_length=episode_length(self.env))
+        steps: list[dict[str, Any]] = []
+        reward, done = 0.0, False
+        while not done:
+            t0 = time.perf_counter()
+            action = agent.act(obs, reward, done)
+            decision = time.perf_counter() - t0
+            obs, reward, done, info = self.env.step(action)
+            game_over = done and bool(info.get("exception"))
+            indicators = None if game_over else self.safety.indicators(obs)
+            acc.add(reward, indicators, decision)
+            if keep_steps:
+                steps.append(
+                    {
+                        "step": acc.steps,
+                        "reward": round(float(reward), 6),
+                        "max_rho": round(indicators.max_rho, 6) if indicators else "",
+                        "cost_voltage": round(indicators.cost_voltage, 6) if indicators else "",
+                        "cost_overload": round(indicators.cost_overload, 6) if indicators else "",
+                        "cost": round(indicators.cost, 6) if indicators else "",
+                        "game_over": int(game_over),
+                        "decision_ms": round(1000 * decision, 3),
+                        "action": _action_text(action),
+                    }
+                )
+        return EpisodeResult(agent_name, spec.label, seed, acc.summary(), steps)
+
+
+def _action_text(action: Any) -> str:
+    impact = action.impact_on_objects()
+    parts = []
+    for change in impact["topology"]["assigned_bus"]:
+        parts.append(f"{change['object_type']} {change['object_id']}->bus{change['bus']}")
+    for change in impact["force_line"]["reconnections"]["powerlines"]:
+        parts.append(f"reconnect line {int(change)}")
+    return "; ".join(parts) or "do nothing"
+
+
+_WORKER: dict[str, EpisodeRunner] = {}
+
+
+def _worker_init(grid: GridConfig, backend: str) -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _WORKER["runner"] = EpisodeRunner(grid, backend)
+
+
+def _worker_play(job: tuple[str, EpisodeSpec, int, int | None]) -> EpisodeResult:
+    agent, spec, seed, max_steps = job
+    return _WORKER["runner"].play(agent, spec, seed, max_steps)
+
+
+def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | None = None) -> dict[str, Any]:
+    """Run ``config``'s evaluation and return the results (see the module docstring)."""
+    agents = validate_agents(config.agents)
+    grid = resolve_grid(config.grid)
+    runner = EpisodeRunner(grid, config.backend) if config.workers == 1 else None
+    env = runner.env if runner else make_env(grid, backend=config.backend)
+    plan = episode_plan(grid, env, config.episodes, config.seed)
+    jobs = [(agent, spec, seed, config.max_steps) for agent in agents for spec, seed in plan]
+    results: list[EpisodeResult] = []
+    if runner is not None:
+        for job in jobs:
+            result = runner.play(*job)
+            results.append(result)
+            if on_episode:
+                on_episode(result)
+    else:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(
+            min(config.workers, len(jobs)), initializer=_worker_init, initargs=(grid, config.backend)
+        ) as pool:
+            for result in pool.imap(_worker_play, jobs):
+                results.append(result)
+                if on_episode:
+                    on_episode(result)
+    summary = summarise(grid.name, agents, results)
+    if config.out:
+        write_outputs(Path(config.out), summary, results)
+    return summary
+
+
+def mean_metrics(episodes: list[dict[str, Any]]) -> dict[str, float]:
+    return {k: float(np.mean([e[k] for e in episodes])) for k in METRIC_KEYS}
+
+
+def std_metrics(episodes: list[dict[str, Any]]) -> dict[str, float]:
+    return {k: float(np.std([e[k] for e in episodes])) for k in METRIC_KEYS}
+
+
+def summarise(grid_name: str, agents: list[str], results: list[EpisodeResult]) -> dict[str, Any]:
+    per_agent = {}
+    for agent in agents:
+        episodes = [
+            {**r.record(), **{k: r.metrics[k] for k in METRIC_KEYS}} for r in results if r.agent == agent
+        ]
+        for e in episodes:
+            e.pop("agent")
+        per_agent[agent] = {
+            "episodes": episodes,
+            "mean": mean_metrics(episodes),
+            "std": std_metrics(episodes),
+        }
+    summary: dict[str, Any] = {"grid": grid_name, "results": per_agent}
+    if len(agents) == 1:
+        summary["agent"] = agents[0]
+        summary["episodes"] = per_agent[agents[0]]["episodes"]
+        summary["mean"] = per_agent[agents[0]]["mean"]
+    return summary
+
+
+def markdown_table(summary: dict[str, Any]) -> str:
+    header = (
+        "| agent | episode | seed | survival / length | reward | overload % | voltage % | SafetyCost "
+        "| decision ms |\n|---|---|---|---|---|---|---|---|---|\n"
+    )
+    rows = []
+    for agent, block in summary["results"].items():
+        for e in block["episodes"]:
+            rows.append(
+                f"| {agent} | {e['scenario']} | {e['seed']} | {e['survival_steps']} / {e['episode_length']} "
+                f"| {e['reward']:.1f} | {e['overload_rate']:.2f} | {e['voltage_violation_rate']:.2f} "
+                f"| {e['safety_cost']:.3f} | {e['decision_ms']:.2f} |"
+            )
+        m = block["mean"]
+        rows.append(
+            f"| **{agent}** | **mean** | | {m['survival_steps']:.1f} / {m['episode_length']:.0f} "
+            f"| {m['reward']:.1f} | {m['overload_rate']:.2f} | {m['voltage_violation_rate']:.2f} "
+            f"| {m['safety_cost']:.3f} | {m['decision_ms']:.2f} |"
+        )
+    return f"# {summary['grid']}: evaluation\n\n" + header + "\n".join(rows) + "\n"
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def write_outputs(out: Path, summary: dict[str, Any], results: list[EpisodeResult]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_write(out / "results.json", json.dumps(summary, indent=2))
+    _atomic_write(out / "metrics.md", markdown_table(summary))
+    tmp = out / "steps.csv.tmp"
+    fields = [
+        "agent",
+        "scenario",
+        "seed",
+        "step",
+        "reward",
+        "max_rho",
+        "cost_voltage",
+        "cost_overload",
+        "cost",
+        "game_over",
+        "decision_ms",
+        "action",
+    ]
+    with tmp.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        for r in results:
+            for step in r.steps:
+                writer.writerow({"agent": r.agent, "scenario": r.scenario, "seed": r.seed, **step})
+    tmp.replace(out / "steps.csv")

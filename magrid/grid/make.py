@@ -1,0 +1,147 @@
+"""Grid2Op environments from a grid name or a dataset directory; episodes and seeding.
+
+A *grid* is a :class:`~magrid.config.GridConfig`: either one of the named grids of
+``configs/grids.yaml`` (backed by the small datasets shipped inside the grid2op package) or any Grid2Op
+dataset directory given as a path, which is how users bring the full competition datasets.
+
+Seeding: :func:`reset_episode` calls ``env.reset(seed=..., options=...)``, which seeds the environment
+(time-series sampling, maintenance, opponent, action-space sampling) exactly as
+``env.seed(seed); env.reset(options=...)`` does in plain grid2op, so a magrid episode can be replayed
+with grid2op alone.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+from magrid.config import (
+    Backend,
+    EpisodeSpec,
+    GridConfig,
+    SplitConfig,
+    default_voltage_band,
+    known_grids,
+)
+from magrid.errors import MagridInputError
+
+
+def _is_dataset_dir(path: Path) -> bool:
+    return path.is_dir() and (path / "config.py").is_file() and (path / "chronics").is_dir()
+
+
+def resolve_grid(name_or_path: str) -> GridConfig:
+    """A named grid, or a :class:`GridConfig` derived from a Grid2Op dataset directory."""
+    grids = known_grids()
+    if name_or_path in grids:
+        return grids[name_or_path]
+    path = Path(name_or_path).expanduser()
+    if path.exists():
+        if not _is_dataset_dir(path):
+            raise MagridInputError(
+                f"--env {name_or_path}: not a Grid2Op dataset (a directory with config.py and chronics/)"
+            )
+        return GridConfig(
+            name=path.name,
+            dataset=str(path.resolve()),
+            test=False,
+            description=f"Grid2Op dataset at {path}",
+            voltage_band=default_voltage_band(),
+        )
+    valid = ", ".join(grids)
+    raise MagridInputError(f"--env {name_or_path}: unknown grid; valid: {valid}, or a Grid2Op dataset path")
+
+
+def make_backend(backend: Backend = "lightsim2grid") -> Any:
+    if backend == "lightsim2grid":
+        from lightsim2grid import LightSimBackend
+
+        return LightSimBackend()
+    if backend == "pandapower":
+        from grid2op.Backend import PandaPowerBackend
+
+        return PandaPowerBackend()
+    raise MagridInputError(f"--backend {backend}: unknown backend; valid: lightsim2grid, pandapower")
+
+
+def make_env(grid: GridConfig | str, backend: Backend = "lightsim2grid", **kwargs: Any) -> Any:
+    """A grid2op environment for ``grid`` (lightsim2grid by default)."""
+    grid = resolve_grid(grid) if isinstance(grid, str) else grid
+    import grid2op
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return grid2op.make(grid.dataset, test=grid.test, backend=make_backend(backend), **kwargs)
+
+
+def chronic_names(env: Any) -> list[str]:
+    """Names of the time series (chronics) of ``env``, in grid2op's id order."""
+    return [Path(p).name for p in env.chronics_handler.real_data.subpaths]
+
+
+def chronic_id(env: Any, chronic: str) -> int:
+    names = chronic_names(env)
+    if chronic in names:
+        return names.index(chronic)
+    if chronic.isdigit() and int(chronic) < len(names):
+        return int(chronic)
+    raise MagridInputError(f"episode chronic {chronic!r}: not in this dataset; valid: {', '.join(names)}")
+
+
+def default_splits(env: Any, episode_length: int | None) -> SplitConfig:
+    """Splits for a dataset path: the last fifth of its time series evaluate, the rest train."""
+    names = chronic_names(env)
+    n_eval = max(1, len(names) // 5)
+    specs = [EpisodeSpec(chronic=n, length=episode_length) for n in names]
+    train = specs[:-n_eval] or specs
+    return SplitConfig(train=train, eval=specs[-n_eval:])
+
+
+def grid_splits(grid: GridConfig, env: Any) -> SplitConfig:
+    return grid.splits or default_splits(env, grid.episode_length)
+
+
+def episode_plan(
+    grid: GridConfig, env: Any, n_episodes: int, seed: int, split: str = "eval"
+) -> list[tuple[EpisodeSpec, int]]:
+    """The ``n_episodes`` (episode, seed) pairs of an evaluation (or training) run.
+
+    Episode ``i`` plays the split's episode ``i mod len(split)`` with seed ``seed + i``, so a larger
+    count cycles the episodes with fresh seeds (opponent and maintenance draws differ).
+    """
+    if n_episodes <= 0:
+        raise MagridInputError(f"--episodes {n_episodes}: must be a positive integer")
+    splits = grid_splits(grid, env)
+    specs = splits.eval if split == "eval" else splits.train
+    offset = 0 if split == "eval" else splits.train_seed_offset
+    plan = []
+    for i in range(n_episodes):
+        spec = specs[i % len(specs)]
+        if spec.length is None and grid.episode_length is not None:
+            spec = spec.model_copy(update={"length": grid.episode_length})
+        plan.append((spec, seed + offset + i))
+    return plan
+
+
+def reset_options(env: Any, spec: EpisodeSpec, max_steps: int | None = None) -> dict[str, int]:
+    """grid2op ``reset`` options that play ``spec``: time series, start offset, length."""
+    options = {"time serie id": chronic_id(env, spec.chronic)}
+    if spec.start:
+        options["init ts"] = spec.start
+    length = spec.length
+    if max_steps is not None:
+        length = min(length, max_steps) if length is not None else max_steps
+    if length is not None:
+        options["max step"] = length
+    return options
+
+
+def reset_episode(env: Any, spec: EpisodeSpec, seed: int, max_steps: int | None = None) -> Any:
+    """Reset ``env`` onto ``spec`` with ``seed``; returns the first observation."""
+    return env.reset(seed=seed, options=reset_options(env, spec, max_steps))
+
+
+def episode_length(env: Any) -> int:
+    """Steps in the episode that ``env`` is playing (after :func:`reset_episode`)."""
+    return int(env.max_episode_duration())

@@ -1,0 +1,159 @@
+"""Safety indicators of a grid state and the metrics built from them.
+
+* ``C_v`` (paper eq. P_voltage): fraction of energised buses whose per-unit voltage lies outside the
+  grid's band.  A *bus* is a (substation, busbar) pair with at least one connected element; its voltage
+  is read from the elements on it (loads, generators, line ends), since Grid2Op observations carry
+  element voltages in kV, and divided by the substation's nominal voltage.
+* ``C_l`` (paper eq. P_overload): fraction of lines with ``rho > 1`` (flow above the thermal limit).
+* ``C = a_v C_v + a_l C_l`` (paper eq. safety_cost).
+
+The episode metrics (:class:`MetricAccumulator`) are the paper's: survival steps, summed reward,
+overload rate (% of steps with at least one overloaded line), voltage-violation rate (% of steps with
+at least one bus out of band) and ``SafetyCost = 0.9 overload + 0.1 voltage``.  This is the one
+implementation of them; evaluation and training logs both use it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from magrid.config import SafetyConfig, VoltageBand
+
+SAFETY_COST_WEIGHTS = (0.9, 0.1)  # (overload, voltage): the paper's metric, fixed on purpose
+
+
+@dataclass(frozen=True)
+class Indicators:
+    """Safety indicators of one state."""
+
+    cost_voltage: float  # C_v
+    cost_overload: float  # C_l
+    cost: float  # C = a_v C_v + a_l C_l
+    any_overload: bool
+    any_voltage_violation: bool
+    max_rho: float
+
+
+class SafetyModel:
+    """Computes bus voltages and indicators for one grid, from observations.
+
+    Nominal voltages are read once from the backend (they do not change with topology), so the
+    per-step work is a few vectorised numpy operations.
+    """
+
+    def __init__(self, env: Any, band: VoltageBand, weights: SafetyConfig | None = None) -> None:
+        self.band = band
+        self.weights = weights or SafetyConfig()
+        cls = type(env)
+        self.n_sub = int(cls.n_sub)
+        backend = env.backend
+        sub_kv = np.zeros(self.n_sub)
+        for to_sub, to_kv in (
+            (cls.line_or_to_subid, backend.lines_or_pu_to_kv),
+            (cls.line_ex_to_subid, backend.lines_ex_pu_to_kv),
+            (cls.load_to_subid, backend.load_pu_to_kv),
+            (cls.gen_to_subid, backend.prod_pu_to_kv),
+        ):
+            sub_kv[np.asarray(to_sub)] = np.asarray(to_kv, dtype=float)
+        if np.any(sub_kv <= 0):
+            raise ValueError("could not read the nominal voltage of every substation from the backend")
+        self.sub_kv = sub_kv
+        self._load_pos = np.asarray(cls.load_pos_topo_vect)
+        self._gen_pos = np.asarray(cls.gen_pos_topo_vect)
+        self._or_pos = np.asarray(cls.line_or_pos_topo_vect)
+        self._ex_pos = np.asarray(cls.line_ex_pos_topo_vect)
+        self._pos_sub = np.repeat(np.arange(self.n_sub), np.asarray(cls.sub_info))
+        self._dim_topo = int(cls.dim_topo)
+
+    def bus_voltages_pu(self, obs: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Per-unit voltage of every energised bus, and each bus's substation.
+
+        Buses are indexed ``2 * sub + (busbar - 1)`` internally; only energised ones are returned.
+        """
+        v_elem = np.full(self._dim_topo, np.nan)
+        v_elem[self._load_pos] = obs.load_v
+        v_elem[self._gen_pos] = obs.gen_v
+        v_elem[self._or_pos] = obs.v_or
+        v_elem[self._ex_pos] = obs.v_ex
+        topo = np.asarray(obs.topo_vect)
+        ok = (topo > 0) & np.isfinite(v_elem) & (v_elem > 0)
+        bus = 2 * self._pos_sub[ok] + (topo[ok] - 1)
+        v_bus = np.zeros(2 * self.n_sub)
+        np.maximum.at(v_bus, bus, v_elem[ok])
+        energised = np.flatnonzero(v_bus > 0)
+        subs = energised // 2
+        return v_bus[energised] / self.sub_kv[subs], subs
+
+    def indicators(self, obs: Any) -> Indicators:
+        v_pu, _ = self.bus_voltages_pu(obs)
+        out_of_band = (v_pu < self.band.low) | (v_pu > self.band.high)
+        cost_voltage = float(out_of_band.mean()) if v_pu.size else 0.0
+        rho = np.asarray(obs.rho, dtype=float)
+        overloaded = rho > 1.0
+        cost_overload = float(overloaded.mean())
+        cost = self.weights.a_v * cost_voltage + self.weights.a_l * cost_overload
+        return Indicators(
+            cost_voltage,
+            cost_overload,
+            float(cost),
+            bool(overloaded.any()),
+            bool(out_of_band.any()),
+            float(rho.max()) if rho.size else 0.0,
+        )
+
+
+def safety_cost_metric(overload_rate_pct: float, voltage_rate_pct: float) -> float:
+    """The paper's SafetyCost = 0.9 OverloadRate + 0.1 ViolationRate (both in %)."""
+    w_overload, w_voltage = SAFETY_COST_WEIGHTS
+    return w_overload * overload_rate_pct + w_voltage * voltage_rate_pct
+
+
+@dataclass
+class MetricAccumulator:
+    """Accumulates one episode's metrics step by step.
+
+    ``survival_steps`` counts every ``env.step`` played, the one that ends in a game over included,
+    as ``grid2op.Runner`` does.  The state reached by a game-over step carries no meaningful flows, so
+    it adds to neither rate: rates are over the steps that reached a valid state.
+    """
+
+    episode_length: int
+    steps: int = 0
+    reward: float = 0.0
+    overload_steps: int = 0
+    voltage_steps: int = 0
+    cost_sum: float = 0.0
+    valid_steps: int = 0
+    decision_seconds: float = 0.0
+    game_over: bool = False
+
+    def add(self, reward: float, indicators: Indicators | None, decision_seconds: float = 0.0) -> None:
+        """Record one environment step; ``indicators=None`` for the game-over step."""
+        self.steps += 1
+        self.reward += float(reward)
+        self.decision_seconds += decision_seconds
+        if indicators is None:
+            self.game_over = True
+            return
+        self.valid_steps += 1
+        self.overload_steps += indicators.any_overload
+        self.voltage_steps += indicators.any_voltage_violation
+        self.cost_sum += indicators.cost
+
+    def summary(self) -> dict[str, float]:
+        steps = max(self.valid_steps, 1)
+        overload = 100.0 * self.overload_steps / steps
+        voltage = 100.0 * self.voltage_steps / steps
+        return {
+            "survival_steps": self.steps,
+            "episode_length": self.episode_length,
+            "reward": self.reward,
+            "overload_rate": overload,
+            "voltage_violation_rate": voltage,
+            "safety_cost": safety_cost_metric(overload, voltage),
+            "mean_cost": self.cost_sum / steps,
+            "decision_ms": 1000.0 * self.decision_seconds / max(self.steps, 1),
+        }

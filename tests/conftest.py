@@ -1,0 +1,27 @@
+"""Shared fixtures: real Grid2Op environments on the data shipped inside the grid2op package."""
+
+from __future__ import annotations
+
+import pytest
+
+import magrid  # noqa: F401  (quiet grid2op import first)
+from magrid.grid.make import make_env, resolve_grid
+
+
+@pytest.fixture(scope="session")
+def grid14():
+    return resolve_grid("ieee14")
+
+
+@pytest.fixture(scope="session")
+def env14(grid14):
+    env = make_env(grid14)
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="session")
+def env36():
+    env = make_env("ieee36")
+    yield env
+    env.close()

@@ -1,0 +1,86 @@
+"""The command line: one-line errors with exit code 2, JSON output, the grid list."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "magrid.cli", *args], capture_output=True, text=True, timeout=600
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["evaluate", "--env", "ieee999", "--agent", "greedy"], "--env ieee999: unknown grid; valid: ieee14"),
+        (["evaluate", "--env", "/", "--agent", "greedy"], "not a Grid2Op dataset"),
+        (
+            ["evaluate", "--env", "ieee14", "--agent", "greedy", "--episodes", "0"],
+            "--episodes 0: must be a positive",
+        ),
+        (["evaluate", "--env", "ieee14", "--agent", "greedy", "--episodes", "-3"], "must be a positive"),
+        (
+            ["evaluate", "--env", "ieee14", "--agent", "greedy", "--seed", "1.5"],
+            "--seed '1.5': not an integer",
+        ),
+        (
+            ["evaluate", "--env", "ieee14", "--agent", "sarsa"],
+            "--agent sarsa: unknown agent; valid: do-nothing",
+        ),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_code_2(args, needle):
+    result = run(*args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_corrupt_action_set_file_is_reported_in_one_line(tmp_path, monkeypatch):
+    from magrid.errors import MagridInputError
+    from magrid.grid.actions import ActionSets
+    from magrid.grid.make import make_env
+
+    bad = tmp_path / "actions.npz"
+    bad.write_text("garbage")
+    with pytest.raises(MagridInputError) as error:
+        ActionSets.load(bad, make_env("ieee14"))
+    assert "\n" not in str(error.value) and str(bad) in str(error.value)
+
+
+def test_evaluate_json_to_stdout():
+    result = run(
+        "evaluate",
+        "--env",
+        "ieee14",
+        "--agent",
+        "do-nothing",
+        "--episodes",
+        "1",
+        "--seed",
+        "4",
+        "--max-steps",
+        "12",
+        "--json",
+    )
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data) >= {"episodes", "mean"}
+    assert data["episodes"][0]["seed"] == 4 and data["episodes"][0]["survival_steps"] == 12
+
+
+def test_envs_lists_the_named_grids():
+    result = run("envs", "--json")
+    assert result.returncode == 0, result.stderr
+    rows = {r["grid"]: r for r in json.loads(result.stdout)}
+    assert rows["ieee36"]["substations"] == 36 and rows["ieee36"]["lines"] == 59
+    assert rows["ieee36"]["all_configurations"] == 66810
+    assert rows["ieee118"]["substations"] == 118 and rows["ieee118"]["all_configurations"] == 72957
+    assert rows["ieee118"]["actions"] < 5000
