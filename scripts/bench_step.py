@@ -6,6 +6,8 @@ Measured on the same machine in the same process, one after the other:
 * raw power flow: ``backend.runpf()`` on a copy of the backend (lightsim2grid's Newton-Raphson);
 * grid2op step: ``env.step(do_nothing)`` with grid2op's default reward;
 * magrid step: ``env.step`` with the normalised paper reward, plus the safety indicators;
+* the PettingZoo ``SubstationParallelEnv`` step (graph, masks and observations included, every agent
+  proposing keep, no skipping of safe steps so that one call is one grid step);
 * each reference agent's decision (``agent.act``) over the same episode prefix.
 Prints a table, and saves ``step_costs_<env>.json`` and a bar chart ``step_costs_<env>.png``.
 """
@@ -39,6 +41,23 @@ def time_env_steps(env, spec, steps: int, safety: SafetyModel | None) -> float:
         n += 1
         if done:
             reset_episode(env, spec, seed=n)
+    return total / n
+
+
+def time_parallel_env_steps(grid, steps: int) -> float:
+    from magrid.marl import SubstationParallelEnv
+
+    env = SubstationParallelEnv(grid, split="eval", skip_safe_steps=False)
+    env.reset(seed=0)
+    total, n = 0.0, 0
+    while n < steps:
+        t0 = time.perf_counter()
+        env.step({})
+        total += time.perf_counter() - t0
+        n += 1
+        if not env.agents:
+            env.reset()
+    env.close()
     return total / n
 
 

@@ -35,6 +35,47 @@ def simulated_max_rho(obs: Any, action: Any) -> float:
     return float(sim_obs.rho.max())
 
 
+def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
+    """The reconnection of a disconnected line (cooldown over) with the lowest simulated max loading."""
+    candidates = np.flatnonzero(
+        ~np.asarray(obs.line_status) & (np.asarray(obs.time_before_cooldown_line) == 0)
+    )
+    best: tuple[Any, float] | None = None
+    for line_id in candidates:
+        action = action_space({"set_line_status": [(int(line_id), 1)]})
+        score = simulated_max_rho(obs, action)
+        if np.isfinite(score) and (best is None or score < best[1]):
+            best = (action, score)
+    return best
+
+
+def revert_action(obs: Any, action_space: Any, action_sets: ActionSets, danger_rho: float) -> Any | None:
+    """Bring one split substation back to its reference topology, if a simulation says it is safe."""
+    topo = np.asarray(obs.topo_vect)
+    for sub_id, sub in action_sets.subs.items():
+        part = topo[sub.start : sub.start + len(sub.elements)]
+        if (part == 2).any() and int(obs.time_before_cooldown_sub[sub_id]) == 0:
+            vector = np.where(part > 0, 1, 0).astype(np.int32)
+            action = action_space({"set_bus": {"substations_id": [(sub_id, vector)]}})
+            if simulated_max_rho(obs, action) < danger_rho:
+                return action
+    return None
+
+
+def safe_mode_action(
+    obs: Any, action_space: Any, action_sets: ActionSets | None, danger_rho: float, revert: bool = True
+) -> Any:
+    """What an agent does while the grid is not in danger: reconnect, else revert, else nothing."""
+    found = best_reconnection(obs, action_space)
+    if found is not None:
+        return found[0]
+    if revert and action_sets is not None:
+        action = revert_action(obs, action_space, action_sets, danger_rho)
+        if action is not None:
+            return action
+    return action_space({})
+
+
 class DoNothingAgent(BaseAgent):
     """Never acts."""
 
@@ -45,25 +86,12 @@ class DoNothingAgent(BaseAgent):
 class ReconnectAgent(BaseAgent):
     """Reconnects a disconnected line when its cooldown allows; the safest one when several can."""
 
-    def reconnect_action(self, obs: Any) -> tuple[Any, float] | None:
-        """The best reconnection and its simulated max loading, or None."""
-        candidates = np.flatnonzero(
-            ~np.asarray(obs.line_status) & (np.asarray(obs.time_before_cooldown_line) == 0)
-        )
-        best: tuple[Any, float] | None = None
-        for line_id in candidates:
-            action = self.action_space({"set_line_status": [(int(line_id), 1)]})
-            score = simulated_max_rho(obs, action)
-            if np.isfinite(score) and (best is None or score < best[1]):
-                best = (action, score)
-        return best
-
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
-        found = self.reconnect_action(observation)
+        found = best_reconnection(observation, self.action_space)
         return found[0] if found else self.action_space({})
 
 
-class _TopologyExpert(ReconnectAgent):
+class _TopologyExpert(BaseAgent):
     """Safe mode plus simulated topology search in danger; subclasses choose the candidates."""
 
     def __init__(self, action_space: Any, action_sets: ActionSets, danger_rho: float = 0.95) -> None:
@@ -73,18 +101,6 @@ class _TopologyExpert(ReconnectAgent):
 
     def candidate_substations(self, obs: Any) -> Iterable[int]:
         raise NotImplementedError
-
-    def revert_action(self, obs: Any) -> Any | None:
-        """Bring one split substation back to its reference topology, if a simulation says it is safe."""
-        topo = np.asarray(obs.topo_vect)
-        for sub_id, sub in self.action_sets.subs.items():
-            part = topo[sub.start : sub.start + len(sub.elements)]
-            if (part == 2).any() and int(obs.time_before_cooldown_sub[sub_id]) == 0:
-                vector = np.where(part > 0, 1, 0).astype(np.int32)
-                action = self.action_space({"set_bus": {"substations_id": [(sub_id, vector)]}})
-                if simulated_max_rho(obs, action) < self.danger_rho:
-                    return action
-        return None
 
     def best_topology(self, obs: Any) -> tuple[Any, float] | None:
         """The candidate with the lowest simulated max loading, and that loading."""
@@ -102,14 +118,11 @@ class _TopologyExpert(ReconnectAgent):
 
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation
-        do_nothing = self.action_space({})
         if float(obs.rho.max()) < self.danger_rho:
-            reconnect = self.reconnect_action(obs)
-            if reconnect is not None:
-                return reconnect[0]
-            return self.revert_action(obs) or do_nothing
+            return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
+        do_nothing = self.action_space({})
         options = [(do_nothing, simulated_max_rho(obs, do_nothing))]
-        for found in (self.reconnect_action(obs), self.best_topology(obs)):
+        for found in (best_reconnection(obs, self.action_space), self.best_topology(obs)):
             if found is not None:
                 options.append(found)
         action, score = min(options, key=lambda o: o[1])

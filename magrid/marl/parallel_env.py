@@ -1,0 +1,247 @@
+"""PettingZoo ParallelEnv over Grid2Op: one agent per controllable substation.
+
+* ``possible_agents``: ``sub_<id>`` for every substation with an action set; each acts in
+  ``Discrete(1 + n_configs)`` (0 = keep).  Agents stay in ``agents`` for the whole episode; one that
+  may not act gets a mask with only "keep".
+* Observations: ``{"observation": its substation's node features (frame-stacked) and the grid's max
+  loading, "action_mask": int8 mask of the configurations legal now}``.  ``state()`` is the global view
+  (all node and edge features, flattened) and :attr:`graph` the same as a :class:`GridGraph` for the
+  encoder; :meth:`agent_node` names each agent's node.
+* ``step``: the :class:`~magrid.marl.coordinator.Coordinator` resolves the proposals into one legal
+  Grid2Op action.  Then, by default, the environment advances through safe steps on its own
+  (max loading below ``danger_rho``: reconnect lines, optionally revert split substations to the
+  reference topology) and returns to the agents when the grid is in danger again.  Reward and cost are
+  summed over the grid steps of such a decision step; ``infos`` give the counts.
+* The team reward is the normalised paper reward.  ``terminations`` are game overs, ``truncations``
+  the end of the episode's time series; the two never mix.
+* A proposal outside the action set or masked out is refused (reported in ``infos``), never raised,
+  so ``pettingzoo.test.parallel_seed_test`` (which samples without masks) passes.  ``infos`` hold no
+  wall-clock values, so two seeded runs compare equal.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from magrid.agents.references import safe_mode_action
+from magrid.config import EpisodeSpec, GridConfig, RewardConfig, SafetyConfig, safety_defaults
+from magrid.grid.actions import ActionSets, load_action_sets
+from magrid.grid.graph import GraphBuilder, GridGraph
+from magrid.grid.make import episode_plan, make_env, reset_episode, resolve_grid
+from magrid.grid.reward import PaperReward
+from magrid.grid.safety import SafetyModel
+from magrid.marl.coordinator import Coordinator, Scorer
+
+
+def _reward_class(config: RewardConfig) -> type[PaperReward]:
+    class ConfiguredPaperReward(PaperReward):
+        def __init__(self, logger: Any = None) -> None:
+            super().__init__(logger=logger, normalised=True, config=config)
+
+    return ConfiguredPaperReward
+
+
+class SubstationParallelEnv(ParallelEnv):
+    metadata: ClassVar[dict[str, Any]] = {"name": "magrid_substations_v0", "render_modes": []}
+
+    def __init__(
+        self,
+        grid: GridConfig | str,
+        *,
+        split: str = "train",
+        backend: str = "lightsim2grid",
+        action_sets: ActionSets | str | None = None,
+        frame_stack: int = 1,
+        danger_rho: float | None = None,
+        skip_safe_steps: bool = True,
+        revert_to_reference: bool = True,
+        max_sub_changed: int | None = None,
+        scorer: Scorer | None = None,
+        max_steps: int | None = None,
+        safety: SafetyConfig | None = None,
+        reward: RewardConfig | None = None,
+    ) -> None:
+        self.grid = resolve_grid(grid) if isinstance(grid, str) else grid
+        self.split = split
+        self.max_steps = max_steps
+        self.env = make_env(self.grid, backend=backend, reward_class=_reward_class(reward or RewardConfig()))
+        if max_sub_changed is not None and max_sub_changed != self.env.parameters.MAX_SUB_CHANGED:
+            params = self.env.parameters
+            params.MAX_SUB_CHANGED = int(max_sub_changed)
+            self.env.change_parameters(params)
+        self.max_sub_changed = int(max_sub_changed or self.env.parameters.MAX_SUB_CHANGED)
+        if isinstance(action_sets, ActionSets):
+            self.action_sets = action_sets
+        else:
+            self.action_sets = load_action_sets(
+                self.env, self.grid.action_sets or self.grid.name, action_sets
+            )
+        self.safety = SafetyModel(self.env, self.grid.voltage_band, safety or safety_defaults())
+        self.graphs = GraphBuilder(self.env, self.safety, frame_stack)
+        self.coordinator = Coordinator(self.action_sets, self.max_sub_changed, scorer)
+        self.danger_rho = float(danger_rho if danger_rho is not None else self.grid.danger_rho)
+        self.skip_safe_steps = skip_safe_steps
+        self.revert_to_reference = revert_to_reference
+
+        self.sub_of = {f"sub_{s}": s for s in self.action_sets.sub_ids}
+        self.possible_agents = list(self.sub_of)
+        self.agents: list[str] = []
+        self._obs_dim = self.graphs.node_dim + 1
+        n_nodes, n_edges = self.graphs.n_sub, 2 * self.graphs.n_line
+        self.state_space = spaces.Box(
+            -np.inf, np.inf, (n_nodes * self.graphs.node_dim + n_edges * self.graphs.edge_dim,), np.float32
+        )
+        self._mask_cache: dict[tuple[int, bytes], np.ndarray] = {}
+        self._base_seed = 0
+        self._episode = 0
+        self.obs: Any = None
+        self.graph: GridGraph | None = None
+        self.episode_spec: EpisodeSpec | None = None
+        self.episode_seed: int | None = None
+
+    # -- spaces ------------------------------------------------------------------------------------
+    @functools.cache  # noqa: B019 (spaces must be the same objects; env lives long)
+    def observation_space(self, agent: str) -> spaces.Space:
+        size = self.action_sets.size(self.sub_of[agent])
+        return spaces.Dict(
+            {
+                "observation": spaces.Box(-np.inf, np.inf, (self._obs_dim,), np.float32),
+                "action_mask": spaces.Box(0, 1, (size,), np.int8),
+            }
+        )
+
+    @functools.cache  # noqa: B019
+    def action_space(self, agent: str) -> spaces.Space:
+        return spaces.Discrete(self.action_sets.size(self.sub_of[agent]))
+
+    def agent_node(self, agent: str) -> int:
+        """Index of ``agent``'s substation node in :attr:`graph`."""
+        return self.sub_of[agent]
+
+    # -- masks -------------------------------------------------------------------------------------
+    def mask(self, sub_id: int) -> np.ndarray:
+        """The legal mask of one substation now; cached by what it depends on."""
+        sub = self.action_sets.subs[sub_id]
+        connected = np.asarray(self.obs.topo_vect[sub.start : sub.start + len(sub.elements)]) > 0
+        cooling = int(self.obs.time_before_cooldown_sub[sub_id]) > 0
+        key = (sub_id, connected.tobytes() + bytes([cooling]))
+        cached = self._mask_cache.get(key)
+        if cached is None:
+            cached = self.action_sets.legal_mask(self.obs, sub_id)
+            self._mask_cache[key] = cached
+        return cached
+
+    # -- PettingZoo API ----------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        """Start the next episode of the split.
+
+        ``reset(seed=s)`` restarts the sequence: episode 0 of the split with seed ``s``; later plain
+        ``reset()`` calls play episode ``i mod n`` with seed ``s + i``.  ``options={"episode": i}``
+        picks episode ``i`` of the sequence.
+        """
+        if seed is not None:
+            self._base_seed, self._episode = int(seed), 0
+        if options and "episode" in options:
+            self._episode = int(options["episode"])
+        spec, episode_seed = episode_plan(
+            self.grid, self.env, self._episode + 1, self._base_seed, self.split
+        )[-1]
+        self._episode += 1
+        self.episode_spec, self.episode_seed = spec, episode_seed
+        self.obs = reset_episode(self.env, spec, episode_seed, self.max_steps)
+        for agent in self.possible_agents:
+            self.action_space(agent).seed(episode_seed + self.sub_of[agent])
+        self.graph = self.graphs.reset(self.obs)
+        self.agents = list(self.possible_agents)
+        self.grid_steps = 0
+        self.decision_steps = 0
+        infos = {a: {"grid_steps": 0, "decision_steps": 0} for a in self.agents}
+        return self._observations(), infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        proposals = {self.sub_of[a]: int(v) for a, v in actions.items() if a in self.sub_of}
+        masks = {s: self.mask(s) for s in proposals}
+        resolution = self.coordinator.resolve(self.obs, proposals, masks)
+        action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
+        reward_sum, cost_sum, cost_v, cost_l, grid_steps = 0.0, 0.0, 0.0, 0.0, 0
+        terminated = truncated = False
+        illegal = False
+        while True:
+            obs, reward, done, info = self.env.step(action)
+            grid_steps += 1
+            illegal = illegal or bool(info.get("is_illegal"))
+            reward_sum += float(reward)
+            if done:
+                terminated = bool(info.get("exception"))
+                truncated = not terminated
+                if not terminated:
+                    self.obs = obs
+                    indicators = self.safety.indicators(obs)
+                    cost_sum += indicators.cost
+                    cost_v += indicators.cost_voltage
+                    cost_l += indicators.cost_overload
+                break
+            indicators = self.safety.indicators(obs)
+            cost_sum += indicators.cost
+            cost_v += indicators.cost_voltage
+            cost_l += indicators.cost_overload
+            self.obs = obs
+            if not self.skip_safe_steps or indicators.max_rho >= self.danger_rho:
+                break
+            self.graphs.push(obs)  # keep the frame stack in grid time
+            action = safe_mode_action(
+                obs, self.env.action_space, self.action_sets, self.danger_rho, revert=self.revert_to_reference
+            )
+        self.grid_steps += grid_steps
+        self.decision_steps += 1
+        if not (terminated or truncated):
+            self.graph = self.graphs.push(self.obs)
+        observations = self._observations()
+        executed_any = bool(resolution.executed)
+        infos = {}
+        for agent in self.agents:
+            sub_id = self.sub_of[agent]
+            infos[agent] = {
+                "cost": cost_sum,
+                "cost_voltage": cost_v,
+                "cost_overload": cost_l,
+                "proposed": proposals.get(sub_id, 0),
+                "executed": resolution.executed.get(sub_id, 0),
+                "refused": resolution.refused.get(sub_id, ""),
+                "deferred": sub_id in resolution.deferred,
+                "joint_executed": dict(resolution.executed),
+                "any_executed": executed_any,
+                "illegal_reached_grid2op": illegal,
+                "grid_steps": grid_steps,
+                "episode_grid_steps": self.grid_steps,
+                "decision_steps": self.decision_steps,
+            }
+        rewards = dict.fromkeys(self.agents, reward_sum)
+        terminations = dict.fromkeys(self.agents, terminated)
+        truncations = dict.fromkeys(self.agents, truncated)
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def _observations(self) -> dict[str, dict[str, np.ndarray]]:
+        max_rho = np.float32(np.max(self.obs.rho))
+        out = {}
+        x = self.graph.x
+        for agent in self.agents:
+            sub_id = self.sub_of[agent]
+            features = np.empty(self._obs_dim, dtype=np.float32)
+            features[:-1] = x[sub_id]
+            features[-1] = max_rho
+            out[agent] = {"observation": features, "action_mask": self.mask(sub_id).astype(np.int8)}
+        return out
+
+    def state(self) -> np.ndarray:
+        return np.concatenate([self.graph.x.ravel(), self.graph.edge_attr.ravel()]).astype(np.float32)
+
+    def close(self) -> None:
+        self.env.close()

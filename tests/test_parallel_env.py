@@ -1,0 +1,179 @@
+"""The PettingZoo ParallelEnv: API and seed tests, masks, coordinator, decision steps, graphs."""
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+from magrid.grid.actions import KEEP
+from magrid.grid.graph import batch_graphs, to_pyg
+from magrid.marl import Coordinator, SubstationParallelEnv
+
+
+@pytest.fixture(scope="module")
+def penv14():
+    env = SubstationParallelEnv("ieee14", max_steps=120)
+    yield env
+    env.close()
+
+
+def test_passes_pettingzoo_parallel_api_test(penv14):
+    parallel_api_test(penv14, num_cycles=300)
+
+
+def test_passes_pettingzoo_parallel_seed_test():
+    parallel_seed_test(
+        lambda: SubstationParallelEnv("ieee14", max_steps=60, skip_safe_steps=False), num_cycles=40
+    )
+
+
+def test_agents_spaces_and_state(penv14):
+    obs, _infos = penv14.reset(seed=0)
+    assert penv14.agents == [f"sub_{s}" for s in penv14.action_sets.sub_ids]
+    for agent in penv14.agents:
+        sub_id = penv14.agent_node(agent)
+        assert penv14.action_space(agent).n == penv14.action_sets.size(sub_id)
+        assert obs[agent]["action_mask"].shape == (penv14.action_sets.size(sub_id),)
+        assert obs[agent]["action_mask"][KEEP] == 1
+        assert penv14.observation_space(agent).contains(obs[agent])
+    assert penv14.state_space.contains(penv14.state())
+    assert penv14.graph.x.shape[0] == penv14.env.n_sub
+
+
+def test_masked_out_proposal_is_refused_not_raised(penv14):
+    penv14.reset(seed=0)
+    agent = penv14.agents[0]
+    size = penv14.action_space(agent).n
+    _, _, _, _, infos = penv14.step({agent: size + 5})
+    assert "outside" in infos[agent]["refused"]
+    assert infos[agent]["executed"] == KEEP and not infos[agent]["illegal_reached_grid2op"]
+
+
+def test_coordinator_runs_one_substation_and_defers_the_rest():
+    penv14 = SubstationParallelEnv("ieee14", max_steps=50, skip_safe_steps=False)
+    penv14.reset(seed=0)
+    legal = {a: int(np.flatnonzero(o["action_mask"])[-1]) for a, o in penv14._observations().items()}
+    legal = {a: i for a, i in legal.items() if i != KEEP}
+    assert len(legal) >= 2
+    _, _, _, _, infos = penv14.step(legal)
+    executed = [a for a in legal if infos[a]["executed"] != KEEP]
+    deferred = [a for a in legal if infos[a]["deferred"]]
+    assert len(executed) == 1 and len(deferred) == len(legal) - 1
+    assert not infos[executed[0]]["illegal_reached_grid2op"]
+    # acting put that substation into cooldown: its mask is now keep only
+    obs = penv14._observations()[executed[0]]
+    if penv14.env.parameters.NB_TIMESTEP_COOLDOWN_SUB > 0:
+        assert obs["action_mask"].sum() == 1
+    penv14.close()
+
+
+def test_rule_picks_the_substation_with_the_most_loaded_line(penv14):
+    penv14.reset(seed=0)
+    coord = penv14.coordinator
+    proposals = [(s, 1) for s in penv14.action_sets.sub_ids]
+    ranked = coord.rank(penv14.obs, proposals)
+    rho = np.asarray(penv14.obs.rho)
+    top = ranked[0][0]
+    lines = np.flatnonzero((penv14.action_sets.line_or_sub == top) | (penv14.action_sets.line_ex_sub == top))
+    assert np.isclose(
+        rho[lines].max(),
+        max(
+            rho[
+                np.flatnonzero((penv14.action_sets.line_or_sub == s) | (penv14.action_sets.line_ex_sub == s))
+            ].max()
+            for s, _ in proposals
+        ),
+    )
+
+
+def test_scorer_overrides_the_rule(penv14):
+    penv14.reset(seed=0)
+    last = penv14.action_sets.sub_ids[-1]
+    coord = Coordinator(
+        penv14.action_sets, 1, scorer=lambda obs, props: np.array([p[0] == last for p in props])
+    )
+    masks = {s: np.ones(penv14.action_sets.size(s), bool) for s in penv14.action_sets.sub_ids}
+    resolution = coord.resolve(penv14.obs, {s: 1 for s in penv14.action_sets.sub_ids}, masks)
+    assert list(resolution.executed) == [last]
+
+
+def test_safe_steps_are_skipped_and_counted():
+    env = SubstationParallelEnv("ieee14", max_steps=200, danger_rho=0.95)
+    env.reset(seed=0)
+    total_grid, decisions = 0, 0
+    while env.agents:
+        _, _rewards, terms, truncs, infos = env.step({})
+        info = next(iter(infos.values()))
+        total_grid += info["grid_steps"]
+        decisions += 1
+        assert info["decision_steps"] == decisions
+    assert total_grid == 200 and decisions < 200
+    assert not any(terms.values()) and all(truncs.values())
+    env.close()
+
+
+def test_without_skipping_every_grid_step_is_a_decision():
+    env = SubstationParallelEnv("ieee14", max_steps=30, skip_safe_steps=False)
+    env.reset(seed=0)
+    n = 0
+    while env.agents:
+        _, _, _, truncs, infos = env.step({})
+        n += 1
+        assert next(iter(infos.values()))["grid_steps"] == 1
+    assert n == 30 and all(truncs.values())
+    env.close()
+
+
+@pytest.mark.parametrize("grid", ["ieee14", "ieee36", "ieee118"])
+def test_random_masked_policy_never_sends_an_illegal_action(grid):
+    env = SubstationParallelEnv(grid, max_steps=150 if grid != "ieee14" else 300, skip_safe_steps=False)
+    obs, _ = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    steps = 0
+    while env.agents:
+        actions = {}
+        for agent, o in obs.items():
+            legal = np.flatnonzero(o["action_mask"])
+            actions[agent] = int(rng.choice(legal)) if rng.random() < 0.3 else KEEP
+        obs, _, _terms, _truncs, infos = env.step(actions)
+        steps += 1
+        for info in infos.values():
+            assert not info["illegal_reached_grid2op"]
+            assert info["refused"] == ""
+    assert steps > 0
+    env.close()
+
+
+def test_game_over_is_termination_not_truncation():
+    env = SubstationParallelEnv("ieee14", max_steps=300, skip_safe_steps=False)
+    env.reset(seed=0)
+    # thermal limits far below the flows: lines trip, the grid falls apart, the episode ends early
+    env.env.set_thermal_limit(env.env.get_thermal_limit() * 0.3)
+    steps = 0
+    while env.agents:
+        _, _, terms, truncs, _ = env.step({})
+        steps += 1
+    assert steps < 300
+    assert all(terms.values()) and not any(truncs.values())
+    env.close()
+
+
+def test_graph_batches_by_offsets_match_per_graph_data(penv14):
+    penv14.reset(seed=0)
+    g = penv14.graph
+    single = to_pyg(g)
+    batch = batch_graphs(np.stack([g.x, g.x]), np.stack([g.edge_attr, g.edge_attr]), g.edge_index)
+    assert batch.num_graphs == 2
+    assert batch.x.shape[0] == 2 * single.num_nodes
+    n = single.num_nodes
+    assert (batch.edge_index[:, single.edge_index.shape[1] :] == single.edge_index + n).all()
+
+
+def test_frame_stack_keeps_the_last_frames():
+    env = SubstationParallelEnv("ieee14", max_steps=10, frame_stack=3, skip_safe_steps=False)
+    env.reset(seed=0)
+    width = env.graphs.node_dim // 3
+    first = env.graph.x.copy()
+    assert np.allclose(first[:, :width], first[:, 2 * width :])
+    env.step({})
+    assert np.allclose(env.graph.x[:, :width], first[:, width : 2 * width])
+    env.close()
