@@ -70,6 +70,8 @@ grids:
       data is a single 288-step day, so training and evaluation play the same day with disjoint seeds
       (opponent attacks and maintenance differ); bring the full dataset as a path for a real split.
     voltage_band: {low: 0.956, high: 1.050}   # do-nothing: 3.6 % of steps out of band
+    # this grid runs hot (do-nothing's median max loading is 0.96), so "danger" starts higher here
+    danger_rho: 0.99
     splits:
       train:
         - {chronic: "2050-02-14_0"}

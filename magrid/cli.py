@@ -74,6 +74,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--out", default=None, help="folder for metrics.md, results.json and steps.csv")
     ev.add_argument("--json", action="store_true", help="print the results as JSON to stdout")
+
+    tr = sub.add_parser("train", help="train sac or safety-sac agents on a grid")
+    tr.add_argument("--env", default="ieee36", help="grid name or Grid2Op dataset path")
+    tr.add_argument("--method", choices=["sac", "safety-sac"], default="safety-sac")
+    tr.add_argument("--steps", type=_positive_int("--steps"), default=10_000, help="grid steps to train for")
+    tr.add_argument("--seed", type=_integer("--seed"), default=0)
+    tr.add_argument("--preset", default="cpu", help="configs/presets/<name>.yaml: cpu, paper, paper-fixed")
+    tr.add_argument("--out", default="runs", help="parent folder of the run folder")
+    tr.add_argument("--resume", default=None, metavar="RUN", help="continue the run in this folder")
+    tr.add_argument(
+        "--max-episode-steps",
+        type=_positive_int("--max-episode-steps"),
+        default=None,
+        help="cut training episodes to this many grid steps",
+    )
+    tr.add_argument("--threads", type=_positive_int("--threads"), default=None, help="torch CPU threads")
     return parser
 
 
@@ -218,7 +234,66 @@ def _results_table(summary: dict[str, Any]) -> Any:
     return table
 
 
-COMMANDS = {"envs": cmd_envs, "evaluate": cmd_evaluate}
+def cmd_train(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from magrid.config import train_config
+    from magrid.grid.make import resolve_grid
+    from magrid.train import Trainer, load_run_config, run_dir_for
+
+    if args.resume:
+        config = load_run_config(args.resume)
+        run_dir = args.resume
+    else:
+        resolve_grid(args.env)
+        config = train_config(
+            grid=args.env,
+            method=args.method,
+            steps=args.steps,
+            seed=args.seed,
+            preset=args.preset,
+            max_episode_steps=args.max_episode_steps,
+            threads=args.threads,
+        )
+        run_dir = run_dir_for(config, args.out)
+    console = Console(stderr=True)
+    trainer = Trainer(config, run_dir, resume=bool(args.resume))
+    console.print(
+        f"training {config.method} on {config.grid} (preset {config.preset}, seed {config.seed}) "
+        f"-> {run_dir}; {trainer.layout.n_agents} agents, {trainer.layout.n_joint} joint actions"
+    )
+    columns = [
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeRemainingColumn(),
+    ]
+    with Progress(*columns, console=console) as progress:
+        task = progress.add_task("grid steps", total=config.steps, completed=trainer.counters.step, info="")
+
+        def show(row: dict[str, float]) -> None:
+            progress.update(
+                task,
+                completed=row["step"],
+                info=(
+                    f"{row['steps_per_s']:.0f} st/s  surv {row['Metrics/EpSurvival']:.0f}  cost {row['Metrics/EpCost']:.4f}"
+                    f"  lambda {row['Metrics/LagrangeMultiplier']:.2f}  alpha {row['alpha/mean']:.3f}"
+                ),
+            )
+
+        try:
+            trainer.run(show)
+        except KeyboardInterrupt:
+            console.print(f"interrupted: checkpoint written; continue with magrid train --resume {run_dir}")
+            return 130
+    trainer.env.close()
+    Console().print(f"run folder: {run_dir}")
+    return 0
+
+
+COMMANDS = {"envs": cmd_envs, "evaluate": cmd_evaluate, "train": cmd_train}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

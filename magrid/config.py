@@ -184,3 +184,87 @@ def default_voltage_band() -> VoltageBand:
         raw.get("default_voltage_band", {"low": 0.9, "high": 1.1}),
         "configs/grids.yaml: default_voltage_band",
     )
+
+
+class ModelConfig(_Strict):
+    """Encoder and heads (paper Table hyperparams: 8 heads, d = 128, frame stack 6, dropout 0.1)."""
+
+    hidden: int = Field(64, gt=0)
+    heads: int = Field(4, gt=0)
+    layers: int = Field(3, gt=0)
+    dropout: float = Field(0.0, ge=0, lt=1)
+    frame_stack: int = Field(1, gt=0)
+    head_hidden: int = Field(128, gt=0)
+    action_dim: int = Field(32, gt=0)
+
+
+class SACConfig(_Strict):
+    gamma: float = Field(0.99, gt=0, lt=1)
+    tau: float = Field(0.005, gt=0, le=1)
+    batch_size: int = Field(32, gt=0)
+    buffer_size: int = Field(5000, gt=0)
+    lr_actor: float = Field(5e-5, gt=0)
+    lr_critic: float = Field(1e-4, gt=0)
+    lr_encoder: float = Field(5e-5, gt=0)
+    lr_alpha: float = Field(3e-4, gt=0)
+    alpha_init: float = Field(0.01, gt=0)
+    target_entropy_ratio: float = Field(0.5, gt=0, lt=1, description="of the maximum entropy log(n legal)")
+    learning_starts: int = Field(200, ge=0, description="decision steps of random proposals first")
+    updates_per_step: int = Field(1, ge=0)
+    grad_clip: float = Field(10.0, gt=0)
+
+
+class SafetySACConfig(_Strict):
+    """Safety-SAC (Algorithm 1); see magrid/algos/safety_sac.py and PAPER-NOTES items 1-2."""
+
+    mode: Literal["normalised", "paper"] = "normalised"
+    eps_c: float = Field(0.01, ge=0, description="threshold on Q_c (paper: 1)")
+    beta: float = Field(1.0, ge=0, description="weight of the actor's safety hinge")
+    lambda_init: float = Field(1.0, ge=0)
+    lambda_lr: float = Field(0.01, gt=0)
+    signed_dual: bool = Field(True, description="signed dual ascent (paper: increment max(0, .))")
+
+
+Method = Literal["sac", "safety-sac"]
+
+
+class TrainConfig(_Strict):
+    """One training run: method, grid, seed, steps, and the preset's model and algorithm settings."""
+
+    method: Method = "safety-sac"
+    grid: str = "ieee36"
+    seed: int = 0
+    steps: int = Field(10_000, gt=0, description="grid steps (the paper's interaction steps)")
+    preset: str = "cpu"
+    backend: Backend = "lightsim2grid"
+    device: str = "cpu"
+    model: ModelConfig = ModelConfig()
+    sac: SACConfig = SACConfig()
+    safety_sac: SafetySACConfig = SafetySACConfig()
+    safety: SafetyConfig = SafetyConfig()
+    reward: RewardConfig = RewardConfig()
+    skip_safe_steps: bool = True
+    danger_rho: float | None = Field(
+        None, ge=0, description="wake the agents at this max loading (grid's default)"
+    )
+    max_episode_steps: int | None = Field(None, gt=0, description="cut training episodes (grid steps)")
+    log_every: int = Field(50, gt=0)
+    checkpoint_every: int = Field(1000, gt=0)
+    threads: int = Field(2, gt=0, description="torch CPU threads")
+
+
+def load_preset(name: str) -> dict[str, Any]:
+    """A preset of ``configs/presets/<name>.yaml`` as a dict (model, sac, safety_sac sections)."""
+    path = CONFIG_DIR / "presets" / f"{name}.yaml"
+    if not path.exists():
+        valid = ", ".join(sorted(p.stem for p in (CONFIG_DIR / "presets").glob("*.yaml")))
+        raise MagridInputError(f"--preset {name}: unknown preset; valid: {valid}")
+    return load_yaml(path)
+
+
+def train_config(**overrides: Any) -> TrainConfig:
+    """A :class:`TrainConfig` from its preset plus ``overrides`` (CLI flags)."""
+    preset = overrides.get("preset", "cpu")
+    data = {**load_preset(preset), **{k: v for k, v in overrides.items() if v is not None}}
+    data["preset"] = preset
+    return validated(TrainConfig, data, f"train config (preset {preset})")

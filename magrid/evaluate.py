@@ -56,10 +56,16 @@ class EpisodeResult:
 
 
 def validate_agents(names: Iterable[str]) -> list[str]:
+    """Reference agent names or trained run folders (``runs/<method>-<grid>/seed-...``)."""
+    from magrid.agents.policy import is_run_dir
+
     names = [n.strip() for n in names if n.strip()]
     for name in names:
-        if name not in REFERENCE_AGENTS:
-            raise MagridInputError(f"--agent {name}: unknown agent; valid: {', '.join(REFERENCE_AGENTS)}")
+        if name not in REFERENCE_AGENTS and not is_run_dir(name):
+            raise MagridInputError(
+                f"--agent {name}: unknown agent; valid: {', '.join(REFERENCE_AGENTS)}, "
+                "or a trained run folder"
+            )
     if not names:
         raise MagridInputError(f"--agent: empty; valid: {', '.join(REFERENCE_AGENTS)}")
     return names
@@ -89,7 +95,14 @@ class EpisodeRunner:
 
     def agent(self, name: str) -> Any:
         if name not in self._agents:
-            self._agents[name] = make_reference_agent(name, self.env, self.action_sets, self.grid.danger_rho)
+            if name in REFERENCE_AGENTS:
+                self._agents[name] = make_reference_agent(
+                    name, self.env, self.action_sets, self.grid.danger_rho
+                )
+            else:
+                from magrid.agents.policy import load_policy_agent
+
+                self._agents[name] = load_policy_agent(name, self.env)
         return self._agents[name]
 
     def play(

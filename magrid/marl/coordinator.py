@@ -49,9 +49,12 @@ class Coordinator:
             for s in action_sets.subs
         }
 
-    def rank(self, obs: Any, proposals: list[tuple[int, int]]) -> list[tuple[int, int]]:
-        if self.scorer is not None:
-            scores = np.asarray(self.scorer(obs, proposals), dtype=float)
+    def rank(
+        self, obs: Any, proposals: list[tuple[int, int]], scorer: Scorer | None = None
+    ) -> list[tuple[int, int]]:
+        scorer = scorer or self.scorer
+        if scorer is not None:
+            scores = np.asarray(scorer(obs, proposals), dtype=float)
         else:
             rho = np.asarray(obs.rho)
             scores = np.array(
@@ -60,7 +63,14 @@ class Coordinator:
         order = sorted(range(len(proposals)), key=lambda i: (-scores[i], proposals[i][0]))
         return [proposals[i] for i in order]
 
-    def resolve(self, obs: Any, proposals: Mapping[int, int], masks: Mapping[int, np.ndarray]) -> Resolution:
+    def resolve(
+        self,
+        obs: Any,
+        proposals: Mapping[int, int],
+        masks: Mapping[int, np.ndarray],
+        scorer: Scorer | None = None,
+    ) -> Resolution:
+        """Refuse, rank (``scorer`` overrides the coordinator's own for this call) and pick."""
         refused: dict[int, str] = {}
         valid: list[tuple[int, int]] = []
         for sub_id, index in sorted(proposals.items()):
@@ -74,7 +84,7 @@ class Coordinator:
                 refused[sub_id] = self.action_sets.legality(obs, sub_id, index).reason or "masked out"
             else:
                 valid.append((sub_id, index))
-        ranked = self.rank(obs, valid) if len(valid) > self.max_sub_changed else valid
+        ranked = self.rank(obs, valid, scorer) if len(valid) > self.max_sub_changed else valid
         executed = dict(ranked[: self.max_sub_changed])
         deferred = dict(ranked[self.max_sub_changed :])
         return Resolution(executed, refused, deferred)

@@ -169,6 +169,7 @@ class SubstationParallelEnv(ParallelEnv):
         resolution = self.coordinator.resolve(self.obs, proposals, masks)
         action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
         reward_sum, cost_sum, cost_v, cost_l, grid_steps = 0.0, 0.0, 0.0, 0.0, 0
+        step_rewards: list[float] = []
         terminated = truncated = False
         illegal = False
         while True:
@@ -176,6 +177,7 @@ class SubstationParallelEnv(ParallelEnv):
             grid_steps += 1
             illegal = illegal or bool(info.get("is_illegal"))
             reward_sum += float(reward)
+            step_rewards.append(float(reward))
             if done:
                 terminated = bool(info.get("exception"))
                 truncated = not terminated
@@ -199,7 +201,7 @@ class SubstationParallelEnv(ParallelEnv):
             )
         self.grid_steps += grid_steps
         self.decision_steps += 1
-        if not (terminated or truncated):
+        if not terminated:  # a truncated episode's last state is real: its value still counts
             self.graph = self.graphs.push(self.obs)
         observations = self._observations()
         executed_any = bool(resolution.executed)
@@ -218,6 +220,7 @@ class SubstationParallelEnv(ParallelEnv):
                 "any_executed": executed_any,
                 "illegal_reached_grid2op": illegal,
                 "grid_steps": grid_steps,
+                "step_rewards": step_rewards,
                 "episode_grid_steps": self.grid_steps,
                 "decision_steps": self.decision_steps,
             }
@@ -239,6 +242,10 @@ class SubstationParallelEnv(ParallelEnv):
             features[-1] = max_rho
             out[agent] = {"observation": features, "action_mask": self.mask(sub_id).astype(np.int8)}
         return out
+
+    def action_masks(self) -> dict[str, np.ndarray]:
+        """Every agent's current mask, also after the episode ended (for a truncated last state)."""
+        return {a: self.mask(self.sub_of[a]).astype(np.int8) for a in self.possible_agents}
 
     def state(self) -> np.ndarray:
         return np.concatenate([self.graph.x.ravel(), self.graph.edge_attr.ravel()]).astype(np.float32)

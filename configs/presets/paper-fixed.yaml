@@ -1,0 +1,16 @@
+# The paper's model and optimiser settings (see paper.yaml) with Safety-SAC fixed as PAPER-NOTES
+# items 1-2 propose: a normalised safety critic (discounted average cost in (0, 1)), a threshold
+# inside its range, and signed dual ascent.
+preset: paper-fixed
+model: {hidden: 128, heads: 8, layers: 3, dropout: 0.1, frame_stack: 6, head_hidden: 128, action_dim: 32}
+sac:
+  gamma: 0.99
+  tau: 0.005
+  batch_size: 32
+  buffer_size: 5000
+  lr_actor: 5.0e-5
+  lr_critic: 1.0e-4
+  lr_encoder: 5.0e-5
+  learning_starts: 200
+  updates_per_step: 1
+safety_sac: {mode: normalised, eps_c: 0.01, beta: 1.0, lambda_init: 1.0, lambda_lr: 0.01, signed_dual: true}

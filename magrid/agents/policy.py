@@ -1,0 +1,115 @@
+"""A trained run as a ``grid2op.Agent.BaseAgent``: decentralised execution of the learned agents.
+
+``grid2op.Runner`` and ``magrid evaluate --agent runs/<run>`` both take it.  Out of danger it does what
+the environment did in training (reconnect, revert to the reference topology); in danger every
+substation agent proposes its most probable action from its own node embedding, and the coordinator
+runs the proposal the central critic values most.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from grid2op.Agent import BaseAgent
+
+from magrid.agents.references import safe_mode_action
+from magrid.algos.sac import Learner, MultiAgentModel
+from magrid.config import TrainConfig
+from magrid.errors import MagridInputError
+from magrid.grid.actions import load_action_sets
+from magrid.grid.graph import GraphBuilder
+from magrid.grid.make import resolve_grid
+from magrid.grid.safety import SafetyModel
+from magrid.marl.coordinator import Coordinator
+from magrid.nn.heads import ActionLayout
+
+
+def is_run_dir(name: str) -> bool:
+    path = Path(name)
+    return (path / "config.yaml").is_file() and (path / "checkpoints" / "last.pt").is_file()
+
+
+class PolicyAgent(BaseAgent):
+    def __init__(
+        self, env: Any, config: TrainConfig, learner: Learner, danger_rho: float | None = None
+    ) -> None:
+        super().__init__(env.action_space)
+        grid = resolve_grid(config.grid)
+        self.config = config
+        self.learner = learner
+        self.action_sets = load_action_sets(env, grid.action_sets or grid.name)
+        self.layout = ActionLayout.from_action_sets(self.action_sets)
+        self.graphs = GraphBuilder(
+            env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack
+        )
+        if danger_rho is None:
+            danger_rho = grid.danger_rho if config.danger_rho is None else config.danger_rho
+        self.danger_rho = danger_rho
+        self.coordinator = Coordinator(self.action_sets, 1)
+        self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
+        self._last_step = -1
+        self.last_proposals: dict[int, int] = {}
+
+    def _graph(self, obs: Any) -> Any:
+        step = int(obs.current_step)
+        graph = (
+            self.graphs.reset(obs)
+            if step <= self._last_step or self._last_step < 0
+            else self.graphs.push(obs)
+        )
+        self._last_step = step
+        return graph
+
+    def act(self, observation: Any, reward: float, done: bool = False) -> Any:
+        obs = observation
+        graph = self._graph(obs)
+        if float(obs.rho.max()) < self.danger_rho:
+            self.last_proposals = {}
+            return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
+        masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
+        slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
+        proposals, q = self.learner.act(graph.x, graph.edge_attr, slot_mask, None, deterministic=True)
+        self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
+
+        def critic(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
+            return np.array([q[self.layout.joint_index(self._agent_index[s], i)] for s, i in props])
+
+        resolution = self.coordinator.resolve(obs, self.last_proposals, masks, scorer=critic)
+        return self.coordinator.to_action(self.action_space, obs, resolution.executed)
+
+
+def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
+    """The config and learner of a run folder, weights from its last checkpoint, for ``env``'s grid."""
+    from magrid.train import CHECKPOINT, load_run_config
+
+    run_dir = Path(run_dir)
+    config = load_run_config(run_dir)
+    path = run_dir / CHECKPOINT
+    if not path.exists():
+        raise MagridInputError(f"--agent {run_dir}: run has no checkpoint yet ({path})")
+    grid = resolve_grid(config.grid)
+    sets = load_action_sets(env, grid.action_sets or grid.name)
+    layout = ActionLayout.from_action_sets(sets)
+    graphs = GraphBuilder(env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack)
+    model = MultiAgentModel(
+        layout, sets.sub_ids, graphs.node_dim, graphs.edge_dim, graphs.n_sub, graphs.edge_index, config
+    )
+    learner = Learner(model, config)
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    try:
+        learner.load_state_dict(state["learner"])
+    except (RuntimeError, KeyError) as error:
+        raise MagridInputError(
+            f"--agent {run_dir}: checkpoint does not fit this grid "
+            f"(trained on {config.grid}): {str(error).splitlines()[0][:120]}"
+        ) from None
+    model.eval()
+    return config, learner
+
+
+def load_policy_agent(run_dir: str | Path, env: Any) -> PolicyAgent:
+    config, learner = load_learner(run_dir, env)
+    return PolicyAgent(env, config, learner)

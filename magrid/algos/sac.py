@@ -1,0 +1,277 @@
+"""Discrete multi-agent (Safety-)SAC with a shared encoder and central critics.
+
+Readable top to bottom; each loss is written once, with the paper's equation beside it.
+
+Decentralised actors ``pi_i`` (one shared head, see :mod:`magrid.nn.heads`) propose; the coordinator
+runs the proposal the central reward critic values most.  Expectations over actions are exact (no
+reparameterisation): :func:`~magrid.nn.heads.executed_distribution` gives the probability ``P(j|s)``
+that joint action ``j`` is the one executed, so
+
+    V(s) = sum_j P(j|s) Q(s, j) + sum_i alpha_i H(pi_i(.|s))
+
+A decision step may span ``k`` grid steps (safe steps are skipped), so the discount is ``gamma^k``.
+``method="sac"`` is the baseline: the safety critic is still trained (on a detached encoder) for
+logging, but neither the encoder nor the actors see it, and lambda stays 0.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from magrid.algos.replay import Batch
+from magrid.algos.safety_sac import LagrangeMultiplier, safety_hinge, safety_target
+from magrid.config import TrainConfig
+from magrid.nn.encoder import EncoderConfig, GridEncoder
+from magrid.nn.heads import ActionLayout, ActorHead, CentralCritic, executed_distribution
+
+
+class MultiAgentModel(nn.Module):
+    """Encoder, actor head, twin reward critics and the safety critic of one grid."""
+
+    def __init__(
+        self,
+        layout: ActionLayout,
+        agent_nodes: list[int],
+        node_dim: int,
+        edge_dim: int,
+        n_nodes: int,
+        edge_index: np.ndarray,
+        config: TrainConfig,
+    ) -> None:
+        super().__init__()
+        m = config.model
+        self.layout = layout
+        self.n_nodes = n_nodes
+        self.register_buffer("edge_index", torch.as_tensor(edge_index, dtype=torch.long), persistent=False)
+        self.encoder = GridEncoder(EncoderConfig(node_dim, edge_dim, m.hidden, m.heads, m.layers, m.dropout))
+        d, gd = m.hidden, 2 * m.hidden
+        self.actor = ActorHead(layout, d, m.head_hidden, m.action_dim)
+        self.q1 = CentralCritic(layout, d, gd, m.head_hidden, m.action_dim)
+        self.q2 = CentralCritic(layout, d, gd, m.head_hidden, m.action_dim)
+        self.qc = CentralCritic(layout, d, gd, m.head_hidden, m.action_dim, sigmoid=True)
+        self.register_buffer("agent_nodes", torch.as_tensor(agent_nodes, dtype=torch.long), persistent=False)
+        self.register_buffer("joint_slot", torch.as_tensor(layout.joint_slot), persistent=False)
+        self.register_buffer("joint_agent", torch.as_tensor(layout.joint_agent), persistent=False)
+        self.register_buffer("keep_slots", torch.as_tensor(layout.slot_offsets), persistent=False)
+
+    def encode(self, x: torch.Tensor, edge_attr: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Agent node embeddings (B, N_agents, d) and graph embeddings (B, 2d) of a batch of states.
+
+        The batch is built by index offsets into the grid's fixed edge index (no ``Batch`` objects).
+        """
+        b = x.shape[0]
+        offsets = (torch.arange(b) * self.n_nodes).view(b, 1, 1)
+        index = (self.edge_index.unsqueeze(0) + offsets).permute(1, 0, 2).reshape(2, -1)
+        node_batch = torch.arange(b).repeat_interleave(self.n_nodes)
+        h, g = self.encoder(
+            x.reshape(b * self.n_nodes, -1), index, edge_attr.reshape(-1, edge_attr.shape[-1]), node_batch
+        )
+        return h.view(b, self.n_nodes, -1)[:, self.agent_nodes], g
+
+    def policy(self, h_agents: torch.Tensor, slot_mask: torch.Tensor) -> torch.Tensor:
+        """Per-agent log-probabilities over slots (B, S)."""
+        return self.actor.log_probs(self.actor.logits(h_agents, slot_mask))
+
+    def distribution(self, log_pi: torch.Tensor, score: torch.Tensor) -> torch.Tensor:
+        return executed_distribution(
+            log_pi, score, self.layout, self.joint_slot, self.joint_agent, self.keep_slots
+        )
+
+
+def entropies(log_pi: torch.Tensor, slot_agent: torch.Tensor, n_agents: int) -> torch.Tensor:
+    """Entropy of each agent's policy, (B, N_agents)."""
+    # masked actions have log pi = -inf; zero them *before* the product (a where() after it would
+    # still send NaN gradients through the -inf branch)
+    safe_log_pi = log_pi.masked_fill(~torch.isfinite(log_pi), 0.0)
+    p_log_p = log_pi.exp() * safe_log_pi
+    idx = slot_agent.unsqueeze(0).expand_as(log_pi)
+    return -torch.zeros(log_pi.shape[0], n_agents).scatter_add(1, idx, p_log_p)
+
+
+class Learner:
+    """Networks, targets, optimisers, temperatures and the multiplier; ``update`` is one gradient step."""
+
+    def __init__(self, model: MultiAgentModel, config: TrainConfig) -> None:
+        self.config = config
+        self.model = model
+        self.target = copy.deepcopy(model)
+        for p in self.target.parameters():
+            p.requires_grad_(False)
+        sac = config.sac
+        self.safe = config.method == "safety-sac"
+        self.normalised = config.safety_sac.mode == "normalised"
+        critic_params = [*model.q1.parameters(), *model.q2.parameters(), *model.qc.parameters()]
+        self.critic_opt = torch.optim.Adam(
+            [
+                {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
+                {"params": critic_params, "lr": sac.lr_critic},
+            ]
+        )
+        self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=sac.lr_actor)
+        n_agents = model.layout.n_agents
+        self.log_alpha = torch.full((n_agents,), float(np.log(sac.alpha_init)), requires_grad=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=sac.lr_alpha)
+        ss = config.safety_sac
+        self.multiplier = LagrangeMultiplier(
+            ss.lambda_init if self.safe else 0.0, ss.lambda_lr, ss.signed_dual
+        )
+        self.slot_agent = torch.as_tensor(model.layout.slot_agent)
+        self.updates = 0
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        return self.log_alpha.exp().detach()
+
+    def target_entropy(self, slot_mask: torch.Tensor) -> torch.Tensor:
+        """``ratio * log(number of legal actions)`` per agent, (B, N_agents)."""
+        legal = torch.zeros(slot_mask.shape[0], self.model.layout.n_agents).scatter_add(
+            1, self.slot_agent.unsqueeze(0).expand_as(slot_mask), slot_mask.float()
+        )
+        return self.config.sac.target_entropy_ratio * torch.log(legal.clamp_min(1.0))
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        cfg, m, n_agents = self.config, self.model, self.model.layout.n_agents
+        discount = torch.pow(torch.tensor(cfg.sac.gamma), batch.grid_steps)
+        not_done = 1.0 - batch.terminated
+
+        # ---- targets (eqs. yr, yc): expectations over the executed-action distribution at s' ----
+        with torch.no_grad():
+            h_next, _ = m.encode(batch.next_x, batch.next_edge_attr)
+            log_pi_next = m.policy(h_next, batch.next_slot_mask)
+            th_next, tg_next = self.target.encode(batch.next_x, batch.next_edge_attr)
+            q_next = torch.min(self.target.q1(tg_next, th_next), self.target.q2(tg_next, th_next))
+            p_next = m.distribution(log_pi_next, q_next)
+            h_ent_next = entropies(log_pi_next, self.slot_agent, n_agents)
+            v_next = (p_next * q_next).sum(1) + (self.alpha * h_ent_next).sum(1)
+            y_r = batch.reward + discount * not_done * v_next  # eq. yr
+            vc_next = (p_next * self.target.qc(tg_next, th_next)).sum(1)
+            y_c = safety_target(
+                batch.cost, batch.cost_sum, discount, vc_next, not_done, self.normalised
+            )  # eq. yc
+
+        # ---- critic and encoder (eqs. Lr, Lc, Lenc) ----
+        h, g = m.encode(batch.x, batch.edge_attr)
+        j = batch.joint.unsqueeze(1)
+        q1 = m.q1(g, h).gather(1, j).squeeze(1)
+        q2 = m.q2(g, h).gather(1, j).squeeze(1)
+        loss_r = F.mse_loss(q1, y_r) + F.mse_loss(q2, y_r)  # eq. Lr, twin
+        if self.safe:
+            qc_all = m.qc(g, h)
+        else:  # baseline: the safety critic learns on a detached encoder, for logging only
+            qc_all = m.qc(g.detach(), h.detach())
+        qc = qc_all.gather(1, j).squeeze(1)
+        loss_c = F.mse_loss(qc, y_c)  # eq. Lc
+        lam = self.multiplier.value
+        loss_enc = loss_r + (lam * loss_c if self.safe else loss_c)  # eq. Lenc: L_r + lambda_c L_c
+        self.critic_opt.zero_grad()
+        loss_enc.backward()
+        nn.utils.clip_grad_norm_(
+            [p for grp in self.critic_opt.param_groups for p in grp["params"]], cfg.sac.grad_clip
+        )
+        self.critic_opt.step()
+
+        # ---- Lagrange multiplier (Algorithm 1): lambda <- [lambda + eta L_co]_+ ----
+        mean_qc = float(qc.detach().mean())
+        if self.safe:
+            self.multiplier.update(mean_qc, cfg.safety_sac.eps_c)
+
+        # ---- actor (eqs. Lpir, Lpic, Lpi) on the detached embeddings, with the updated critics ----
+        h_d, g_d = h.detach(), g.detach()
+        with torch.no_grad():
+            q_all = torch.min(m.q1(g_d, h_d), m.q2(g_d, h_d))
+            qc_now = m.qc(g_d, h_d)
+        log_pi = m.policy(h_d, batch.slot_mask)
+        p = m.distribution(log_pi, q_all)
+        h_ent = entropies(log_pi, self.slot_agent, n_agents)
+        loss_pi_r = -((p * q_all).sum(1) + (self.alpha * h_ent).sum(1)).mean()  # eq. Lpir
+        loss_pi_c = (p * safety_hinge(qc_now, cfg.safety_sac.eps_c)).sum(1).mean()  # eq. Lpic
+        loss_pi = loss_pi_r + (cfg.safety_sac.beta * loss_pi_c if self.safe else 0.0)  # eq. Lpi
+        self.actor_opt.zero_grad()
+        loss_pi.backward()
+        nn.utils.clip_grad_norm_(m.actor.parameters(), cfg.sac.grad_clip)
+        self.actor_opt.step()
+
+        # ---- temperatures, one per agent: move H(pi_i) towards its target ----
+        gap = (h_ent.detach() - self.target_entropy(batch.slot_mask)).mean(0)
+        loss_alpha = (self.log_alpha * gap).sum()
+        self.alpha_opt.zero_grad()
+        loss_alpha.backward()
+        self.alpha_opt.step()
+
+        # ---- soft target updates ----
+        with torch.no_grad():
+            for p_t, p_o in zip(self.target.parameters(), m.parameters(), strict=True):
+                p_t.mul_(1 - cfg.sac.tau).add_(p_o, alpha=cfg.sac.tau)
+        self.updates += 1
+        return {
+            "loss/reward_critic": loss_r.item(),
+            "loss/safety_critic": loss_c.item(),
+            "loss/encoder": loss_enc.item(),
+            "loss/actor": loss_pi.item(),
+            "loss/actor_safety": loss_pi_c.item(),
+            "loss/alpha": loss_alpha.item(),
+            "q/reward": float(q1.detach().mean()),
+            "q/safety": mean_qc,
+            "Metrics/LagrangeMultiplier": self.multiplier.value,
+            "alpha/mean": float(self.alpha.mean()),
+            "entropy/mean": float(h_ent.detach().mean()),
+        }
+
+    # -- acting ------------------------------------------------------------------------------------
+    @torch.no_grad()
+    def act(
+        self,
+        x: np.ndarray,
+        edge_attr: np.ndarray,
+        slot_mask: np.ndarray,
+        rng: np.random.Generator | None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per-agent proposals (N_agents,) and the critic's values of every joint action (n_joint,)."""
+        m = self.model
+        was_training = m.training
+        m.eval()
+        h, g = m.encode(torch.from_numpy(x[None]), torch.from_numpy(edge_attr[None]))
+        log_pi = m.policy(h, torch.from_numpy(slot_mask[None]))[0].numpy()
+        q = torch.min(m.q1(g, h), m.q2(g, h))[0].numpy()
+        m.train(was_training)
+        layout = m.layout
+        proposals = np.zeros(layout.n_agents, dtype=np.int64)
+        for i, (start, size) in enumerate(zip(layout.slot_offsets, layout.sizes, strict=True)):
+            lp = log_pi[start : start + size]
+            if deterministic or rng is None:
+                proposals[i] = int(np.argmax(lp))
+            else:
+                probs = np.exp(lp - lp.max())
+                proposals[i] = int(rng.choice(size, p=probs / probs.sum()))
+        return proposals, q
+
+    # -- persistence -------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "model": self.model.state_dict(),
+            "target": self.target.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "alpha_opt": self.alpha_opt.state_dict(),
+            "log_alpha": self.log_alpha.detach().clone(),
+            "multiplier": self.multiplier.state_dict(),
+            "updates": self.updates,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.model.load_state_dict(state["model"])
+        self.target.load_state_dict(state["target"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.alpha_opt.load_state_dict(state["alpha_opt"])
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])
+        self.multiplier.load_state_dict(state["multiplier"])
+        self.updates = int(state["updates"])

@@ -1,0 +1,189 @@
+"""Per-agent actor heads and the central critics, over a fixed layout of the union action space.
+
+Layout (:class:`ActionLayout`): the joint actions the coordinator can execute in one step (one
+substation at a time) form a union ``U = {keep} + all agents' non-keep configurations``, indexed
+``0 .. 1 + A - 1``.  An agent's own choices are its *slots*: its keep plus its configurations.
+
+* :class:`ActorHead`: one head shared by all agents.  Slot logits are ``MLP([h_sub ; e_slot])`` with
+  ``h_sub`` the agent's substation embedding (detached: the encoder learns from the critics, as in
+  SAC with a shared encoder) and ``e_slot`` a learned embedding of that configuration; masked slots get
+  ``-inf``; a softmax per agent gives ``pi_i``.  Each agent needs only its own node: decentralised
+  execution.
+* :class:`CentralCritic`: ``Q(s, j)`` for every joint action ``j`` of ``U`` from the graph embedding
+  ``g``, the embedding of the substation ``j`` touches and a learned embedding of ``j``; ``Q(s, keep)``
+  from ``g`` alone.  ``sigmoid=True`` makes it the safety critic ``Q_c`` in (0, 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from magrid.grid.actions import ActionSets
+
+
+@dataclass(frozen=True)
+class ActionLayout:
+    """Index maps between agents' actions, slots and the union of joint actions."""
+
+    sub_ids: list[int]  # agent order
+    sizes: list[int]  # per agent, keep included
+
+    @classmethod
+    def from_action_sets(cls, sets: ActionSets) -> ActionLayout:
+        return cls(list(sets.sub_ids), [sets.size(s) for s in sets.sub_ids])
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.sub_ids)
+
+    @property
+    def n_slots(self) -> int:
+        return sum(self.sizes)
+
+    @property
+    def n_joint(self) -> int:
+        """Size of the union: keep + every non-keep configuration."""
+        return 1 + sum(n - 1 for n in self.sizes)
+
+    @property
+    def slot_agent(self) -> np.ndarray:
+        return np.repeat(np.arange(self.n_agents), self.sizes)
+
+    @property
+    def slot_offsets(self) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(self.sizes)[:-1]]).astype(np.int64)
+
+    @property
+    def joint_agent(self) -> np.ndarray:
+        """Agent of each non-keep joint action (length ``n_joint - 1``)."""
+        return np.repeat(np.arange(self.n_agents), [n - 1 for n in self.sizes])
+
+    @property
+    def joint_slot(self) -> np.ndarray:
+        """Slot of each non-keep joint action."""
+        offsets = self.slot_offsets
+        return np.concatenate([offsets[i] + np.arange(1, n) for i, n in enumerate(self.sizes)]).astype(
+            np.int64
+        )
+
+    def joint_index(self, agent: int, index: int) -> int:
+        """Joint index of ``index`` of agent ``agent`` (0 for keep)."""
+        if index == 0:
+            return 0
+        return 1 + sum(n - 1 for n in self.sizes[:agent]) + index - 1
+
+    def joint_to_agent_action(self, joint: int) -> tuple[int, int] | None:
+        """(agent, index) of a non-keep joint action, None for keep."""
+        if joint == 0:
+            return None
+        rest = joint - 1
+        for agent, n in enumerate(self.sizes):
+            if rest < n - 1:
+                return agent, rest + 1
+            rest -= n - 1
+        raise IndexError(joint)
+
+
+def _mlp(inp: int, hidden: int, out: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Linear(inp, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, out)
+    )
+
+
+class ActorHead(nn.Module):
+    def __init__(self, layout: ActionLayout, node_dim: int, hidden: int = 128, action_dim: int = 32) -> None:
+        super().__init__()
+        self.layout = layout
+        self.slot_embedding = nn.Embedding(layout.n_slots, action_dim)
+        self.mlp = _mlp(node_dim + action_dim, hidden, 1)
+        self.register_buffer("slot_agent", torch.as_tensor(layout.slot_agent), persistent=False)
+
+    def logits(self, h_agents: torch.Tensor, slot_mask: torch.Tensor) -> torch.Tensor:
+        """Masked slot logits (B, S) from agent node embeddings (B, N_agents, d)."""
+        per_slot = h_agents[:, self.slot_agent]  # (B, S, d)
+        emb = self.slot_embedding.weight.unsqueeze(0).expand(per_slot.shape[0], -1, -1)
+        logits = self.mlp(torch.cat([per_slot, emb], dim=-1)).squeeze(-1)
+        return logits.masked_fill(~slot_mask, float("-inf"))
+
+    def log_probs(self, logits: torch.Tensor) -> torch.Tensor:
+        """Per-agent log-softmax over slots (B, S)."""
+        batch, _ = logits.shape
+        idx = self.slot_agent.unsqueeze(0).expand(batch, -1)
+        peak = torch.full((batch, self.layout.n_agents), float("-inf"), device=logits.device)
+        peak = peak.scatter_reduce(1, idx, logits, reduce="amax", include_self=True)
+        shifted = logits - peak.gather(1, idx)
+        total = torch.zeros_like(peak).scatter_add(1, idx, shifted.exp())
+        return shifted - total.log().gather(1, idx)
+
+
+class CentralCritic(nn.Module):
+    def __init__(
+        self,
+        layout: ActionLayout,
+        node_dim: int,
+        graph_dim: int,
+        hidden: int = 128,
+        action_dim: int = 32,
+        sigmoid: bool = False,
+    ) -> None:
+        super().__init__()
+        self.layout = layout
+        self.sigmoid = sigmoid
+        self.joint_embedding = nn.Embedding(layout.n_joint - 1, action_dim)
+        self.keep = _mlp(graph_dim, hidden, 1)
+        self.mlp = _mlp(graph_dim + node_dim + action_dim, hidden, 1)
+        self.register_buffer("joint_agent", torch.as_tensor(layout.joint_agent), persistent=False)
+
+    def forward(self, g: torch.Tensor, h_agents: torch.Tensor) -> torch.Tensor:
+        """Q(s, j) for every joint action, (B, n_joint)."""
+        batch = g.shape[0]
+        n = self.layout.n_joint - 1
+        per_action = torch.cat(
+            [
+                g.unsqueeze(1).expand(batch, n, -1),
+                h_agents[:, self.joint_agent],
+                self.joint_embedding.weight.unsqueeze(0).expand(batch, -1, -1),
+            ],
+            dim=-1,
+        )
+        q = torch.cat([self.keep(g), self.mlp(per_action).squeeze(-1)], dim=1)
+        return torch.sigmoid(q) if self.sigmoid else q
+
+
+def executed_distribution(
+    log_pi: torch.Tensor,
+    score: torch.Tensor,
+    layout: ActionLayout,
+    joint_slot: torch.Tensor,
+    joint_agent: torch.Tensor,
+    keep_slots: torch.Tensor,
+) -> torch.Tensor:
+    """Probability of each joint action being the one the coordinator executes, (B, n_joint).
+
+    Every agent ``i`` proposes from ``pi_i``; the coordinator runs the non-keep proposal with the
+    highest ``score`` (the critic's value).  So joint action ``j`` of agent ``i`` runs when ``i``
+    proposes it and no other agent proposes anything scored higher:
+
+        P(j) = pi_i(j) * prod_{l != i} (1 - sum_{m of l, score(m) > score(j)} pi_l(m))
+        P(keep) = prod_l pi_l(keep)
+
+    which sums to one.  Differentiable in every ``pi``.
+    """
+    pi = log_pi.exp()
+    pi_joint = pi[:, joint_slot]  # (B, A) non-keep joint actions
+    order = torch.argsort(score[:, 1:], dim=1, descending=True)
+    pi_sorted = pi_joint.gather(1, order)
+    agent_sorted = joint_agent[order]  # (B, A)
+    one_hot = torch.nn.functional.one_hot(agent_sorted, layout.n_agents).to(pi.dtype)  # (B, A, N)
+    mass = one_hot * pi_sorted.unsqueeze(-1)
+    above = torch.cumsum(mass, dim=1) - mass  # mass of each agent's strictly higher-ranked actions
+    log_free = torch.log((1.0 - above).clamp_min(1e-8))  # (B, A, N)
+    others = log_free.sum(-1) - (log_free * one_hot).sum(-1)
+    p_sorted = pi_sorted * others.exp()
+    p_joint = torch.zeros_like(pi_joint).scatter(1, order, p_sorted)
+    p_keep = log_pi[:, keep_slots].sum(1, keepdim=True).exp()
+    return torch.cat([p_keep, p_joint], dim=1)

@@ -1,0 +1,87 @@
+"""Training end to end on the shipped 14-bus data: determinism, resume, a run as an agent."""
+
+import numpy as np
+import pytest
+import torch
+from grid2op.Runner import Runner
+
+from magrid.agents.policy import load_policy_agent
+from magrid.config import EvalConfig, train_config
+from magrid.evaluate import evaluate
+from magrid.grid.make import make_env
+from magrid.train import Trainer, load_run_config
+
+
+def tiny(method: str = "safety-sac", steps: int = 60, **extra):
+    config = train_config(
+        grid="ieee14",
+        method=method,
+        steps=steps,
+        seed=3,
+        preset="cpu",
+        danger_rho=0.0,
+        max_episode_steps=40,
+        log_every=10,
+        checkpoint_every=1000,
+        threads=1,
+        **extra,
+    )
+    sac = config.sac.model_copy(update={"learning_starts": 5, "batch_size": 8})
+    model = config.model.model_copy(
+        update={"hidden": 16, "heads": 2, "layers": 1, "head_hidden": 16, "action_dim": 8}
+    )
+    return config.model_copy(update={"sac": sac, "model": model})
+
+
+def params(trainer: Trainer) -> torch.Tensor:
+    return torch.cat([p.detach().flatten() for p in trainer.learner.model.parameters()])
+
+
+@pytest.mark.parametrize("method", ["sac", "safety-sac"])
+def test_same_seed_gives_same_actions_and_losses(tmp_path, method):
+    a = Trainer(tiny(method), tmp_path / "a")
+    b = Trainer(tiny(method), tmp_path / "b")
+    row_a, row_b = a.run(), b.run()
+    assert row_a["loss/reward_critic"] == row_b["loss/reward_critic"]
+    assert row_a["loss/actor"] == row_b["loss/actor"]
+    np.testing.assert_array_equal(a.buffer.data["proposals"], b.buffer.data["proposals"])
+    assert torch.equal(params(a), params(b))
+    assert a.counters.decisions == 60 and a.learner.updates > 0
+
+
+def test_resumed_run_ends_where_a_straight_run_ends(tmp_path):
+    straight = Trainer(tiny(steps=70), tmp_path / "straight")
+    straight.run()
+    half = Trainer(tiny(steps=70).model_copy(update={"steps": 33}), tmp_path / "half")
+    half.run()  # stops mid-episode (episodes are 40 steps) and writes its checkpoint
+    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
+    resumed = Trainer(load_run_config(tmp_path / "half"), tmp_path / "half", resume=True)
+    assert resumed.counters.step == 33
+    resumed.run()
+    assert resumed.counters.step == straight.counters.step == 70
+    assert torch.equal(params(resumed), params(straight))
+    np.testing.assert_array_equal(resumed.buffer.data["joint"], straight.buffer.data["joint"])
+    assert resumed.learner.multiplier.value == straight.learner.multiplier.value
+
+
+def test_run_folder_holds_config_progress_tensorboard_checkpoint(tmp_path):
+    trainer = Trainer(tiny(), tmp_path / "run")
+    trainer.run()
+    files = {p.name for p in (tmp_path / "run").iterdir()}
+    assert {"config.yaml", "progress.csv", "tb", "checkpoints"} <= files
+    assert load_run_config(tmp_path / "run") == trainer.config
+    header = (tmp_path / "run" / "progress.csv").read_text().splitlines()[0]
+    assert "Metrics/EpCost" in header and "Metrics/LagrangeMultiplier" in header and "loss/actor" in header
+    assert any((tmp_path / "run" / "tb").iterdir())
+
+
+def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
+    run = tmp_path / "run"
+    Trainer(tiny(), run).run()
+    env = make_env("ieee14")
+    agent = load_policy_agent(run, env)
+    runner = Runner(**env.get_params_for_runner(), agentClass=None, agentInstance=agent)
+    results = runner.run(nb_episode=1, max_iter=15, env_seeds=[0], agent_seeds=[0])
+    assert results[0][3] == 15
+    summary = evaluate(EvalConfig(grid="ieee14", agents=[str(run)], episodes=1, seed=0, max_steps=15))
+    assert summary["episodes"][0]["survival_steps"] == 15
