@@ -278,8 +278,9 @@ def cmd_train(args: argparse.Namespace) -> int:
                 task,
                 completed=row["step"],
                 info=(
-                    f"{row['steps_per_s']:.0f} st/s  surv {row['Metrics/EpSurvival']:.0f}  cost {row['Metrics/EpCost']:.4f}"
-                    f"  lambda {row['Metrics/LagrangeMultiplier']:.2f}  alpha {row['alpha/mean']:.3f}"
+                    f"{row['steps_per_s']:.0f} st/s  surv {row['Metrics/EpSurvival']:.0f}"
+                    f"  cost {row['Metrics/EpCost']:.4f}  lambda {row['Metrics/LagrangeMultiplier']:.2f}"
+                    f"  alpha {row['alpha/mean']:.3f}"
                 ),
             )
 

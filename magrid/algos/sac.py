@@ -161,10 +161,8 @@ class Learner:
         q1 = m.q1(g, h).gather(1, j).squeeze(1)
         q2 = m.q2(g, h).gather(1, j).squeeze(1)
         loss_r = F.mse_loss(q1, y_r) + F.mse_loss(q2, y_r)  # eq. Lr, twin
-        if self.safe:
-            qc_all = m.qc(g, h)
-        else:  # baseline: the safety critic learns on a detached encoder, for logging only
-            qc_all = m.qc(g.detach(), h.detach())
+        # the baseline's safety critic learns on a detached encoder, for logging only
+        qc_all = m.qc(g, h) if self.safe else m.qc(g.detach(), h.detach())
         qc = qc_all.gather(1, j).squeeze(1)
         loss_c = F.mse_loss(qc, y_c)  # eq. Lc
         lam = self.multiplier.value

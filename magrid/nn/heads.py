@@ -4,14 +4,15 @@ Layout (:class:`ActionLayout`): the joint actions the coordinator can execute in
 substation at a time) form a union ``U = {keep} + all agents' non-keep configurations``, indexed
 ``0 .. 1 + A - 1``.  An agent's own choices are its *slots*: its keep plus its configurations.
 
-* :class:`ActorHead`: one head shared by all agents.  Slot logits are ``MLP([h_sub ; e_slot])`` with
-  ``h_sub`` the agent's substation embedding (detached: the encoder learns from the critics, as in
-  SAC with a shared encoder) and ``e_slot`` a learned embedding of that configuration; masked slots get
-  ``-inf``; a softmax per agent gives ``pi_i``.  Each agent needs only its own node: decentralised
+* :class:`ActorHead`: one head shared by all agents.  Slot logits are ``phi(h_sub) . e_slot + b_slot``
+  with ``h_sub`` the agent's substation embedding (detached: the encoder learns from the critics, as
+  in SAC with a shared encoder) and ``e_slot`` a learned embedding of that configuration; masked slots
+  get ``-inf``; a softmax per agent gives ``pi_i``.  Each agent needs only its own node: decentralised
   execution.
-* :class:`CentralCritic`: ``Q(s, j)`` for every joint action ``j`` of ``U`` from the graph embedding
-  ``g``, the embedding of the substation ``j`` touches and a learned embedding of ``j``; ``Q(s, keep)``
-  from ``g`` alone.  ``sigmoid=True`` makes it the safety critic ``Q_c`` in (0, 1).
+* :class:`CentralCritic`: ``Q(s, j) = phi([g ; h_sub(j)]) . e_j + b_j`` for every joint action ``j`` of
+  ``U``, from the graph embedding ``g``, the embedding of the substation ``j`` touches and a learned
+  embedding of ``j``; ``Q(s, keep)`` from ``g`` alone.  ``sigmoid=True`` makes it the safety critic
+  ``Q_c`` in (0, 1).
 """
 
 from __future__ import annotations
@@ -95,18 +96,24 @@ def _mlp(inp: int, hidden: int, out: int) -> nn.Sequential:
 
 
 class ActorHead(nn.Module):
+    """Slot logits ``phi(h_i) . e_slot + b_slot``: one MLP shared by all agents, one embedding per slot.
+
+    The bilinear form keeps the cost per state at one MLP call per agent plus a dot product per slot,
+    which is what makes thousands of configurations affordable on a CPU.
+    """
+
     def __init__(self, layout: ActionLayout, node_dim: int, hidden: int = 128, action_dim: int = 32) -> None:
         super().__init__()
         self.layout = layout
         self.slot_embedding = nn.Embedding(layout.n_slots, action_dim)
-        self.mlp = _mlp(node_dim + action_dim, hidden, 1)
+        self.slot_bias = nn.Parameter(torch.zeros(layout.n_slots))
+        self.phi = _mlp(node_dim, hidden, action_dim)
         self.register_buffer("slot_agent", torch.as_tensor(layout.slot_agent), persistent=False)
 
     def logits(self, h_agents: torch.Tensor, slot_mask: torch.Tensor) -> torch.Tensor:
         """Masked slot logits (B, S) from agent node embeddings (B, N_agents, d)."""
-        per_slot = h_agents[:, self.slot_agent]  # (B, S, d)
-        emb = self.slot_embedding.weight.unsqueeze(0).expand(per_slot.shape[0], -1, -1)
-        logits = self.mlp(torch.cat([per_slot, emb], dim=-1)).squeeze(-1)
+        per_slot = self.phi(h_agents)[:, self.slot_agent]  # (B, S, a)
+        logits = (per_slot * self.slot_embedding.weight).sum(-1) + self.slot_bias
         return logits.masked_fill(~slot_mask, float("-inf"))
 
     def log_probs(self, logits: torch.Tensor) -> torch.Tensor:
@@ -121,6 +128,8 @@ class ActorHead(nn.Module):
 
 
 class CentralCritic(nn.Module):
+    """``Q(s, j) = phi([g ; h_i(j)]) . e_j + b_j`` per non-keep joint action; ``Q(s, keep)`` from ``g``."""
+
     def __init__(
         self,
         layout: ActionLayout,
@@ -134,23 +143,17 @@ class CentralCritic(nn.Module):
         self.layout = layout
         self.sigmoid = sigmoid
         self.joint_embedding = nn.Embedding(layout.n_joint - 1, action_dim)
+        self.joint_bias = nn.Parameter(torch.zeros(layout.n_joint - 1))
         self.keep = _mlp(graph_dim, hidden, 1)
-        self.mlp = _mlp(graph_dim + node_dim + action_dim, hidden, 1)
+        self.phi = _mlp(graph_dim + node_dim, hidden, action_dim)
         self.register_buffer("joint_agent", torch.as_tensor(layout.joint_agent), persistent=False)
 
     def forward(self, g: torch.Tensor, h_agents: torch.Tensor) -> torch.Tensor:
         """Q(s, j) for every joint action, (B, n_joint)."""
-        batch = g.shape[0]
-        n = self.layout.n_joint - 1
-        per_action = torch.cat(
-            [
-                g.unsqueeze(1).expand(batch, n, -1),
-                h_agents[:, self.joint_agent],
-                self.joint_embedding.weight.unsqueeze(0).expand(batch, -1, -1),
-            ],
-            dim=-1,
-        )
-        q = torch.cat([self.keep(g), self.mlp(per_action).squeeze(-1)], dim=1)
+        batch, n_agents, _ = h_agents.shape
+        per_agent = self.phi(torch.cat([g.unsqueeze(1).expand(batch, n_agents, -1), h_agents], dim=-1))
+        q_moves = (per_agent[:, self.joint_agent] * self.joint_embedding.weight).sum(-1) + self.joint_bias
+        q = torch.cat([self.keep(g), q_moves], dim=1)
         return torch.sigmoid(q) if self.sigmoid else q
 
 
