@@ -70,8 +70,8 @@ class AugmentConfig(_Strict):
 
     Loads and renewable productions are scaled by ``scale`` times a per-episode factor drawn in
     ``[1 - scale_jitter, 1 + scale_jitter]`` and get multiplicative Gaussian noise of std ``noise``;
-    the start offset moves by up to ``offset_jitter`` steps.  Off by default and never used in
-    evaluation.
+    the start offset moves by up to ``offset_jitter`` steps.  Off by default; applied to training
+    episodes of the ParallelEnv only, never to evaluation (see :func:`magrid.grid.make.augment_time_series`).
     """
 
     enabled: bool = False
@@ -243,6 +243,7 @@ class TrainConfig(_Strict):
     safety_sac: SafetySACConfig = SafetySACConfig()
     safety: SafetyConfig = SafetyConfig()
     reward: RewardConfig = RewardConfig()
+    augment: AugmentConfig | None = Field(None, description="perturb training episodes (grid's default: off)")
     skip_safe_steps: bool = True
     danger_rho: float | None = Field(
         None, ge=0, description="wake the agents at this max loading (grid's default)"

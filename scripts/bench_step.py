@@ -8,7 +8,9 @@ Measured on the same machine in the same process, one after the other:
 * magrid step: ``env.step`` with the normalised paper reward, plus the safety indicators;
 * the PettingZoo ``SubstationParallelEnv`` step (graph, masks and observations included, every agent
   proposing keep, no skipping of safe steps so that one call is one grid step);
-* each reference agent's decision (``agent.act``) over the same episode prefix.
+* each reference agent's decision (``agent.act``): mean over the same episode prefix, and mean over
+  up to 8 do-nothing states of that episode in danger (max loading >= the grid's ``danger_rho``), where
+  the experts simulate.
 Prints a table, and saves ``step_costs_<env>.json`` and a bar chart ``step_costs_<env>.png``.
 """
 
@@ -61,6 +63,18 @@ def time_parallel_env_steps(grid, steps: int) -> float:
     return total / n
 
 
+def stressed_observations(runner: EpisodeRunner, spec, danger_rho: float, n: int) -> list:
+    """Up to ``n`` do-nothing observations of the episode with max loading >= ``danger_rho``."""
+    env = runner.env
+    obs = reset_episode(env, spec, seed=0)
+    found, done = [], False
+    while not done and len(found) < n:
+        if float(obs.rho.max()) >= danger_rho:
+            found.append(obs.copy())
+        obs, _, done, _ = env.step(env.action_space({}))
+    return found
+
+
 def time_powerflow(env, repeats: int) -> float:
     backend = env.backend.copy()
     backend.runpf()
@@ -87,9 +101,17 @@ def main() -> None:
     figures["magrid step (paper reward + indicators)"] = time_env_steps(
         runner.env, spec, args.steps, runner.safety
     )
+    figures["ParallelEnv step (graph, masks, obs)"] = time_parallel_env_steps(grid, args.steps)
     for name in REFERENCE_AGENTS:
         result = runner.play(name, spec.model_copy(update={"length": args.steps}), seed=0, keep_steps=False)
-        figures[f"{name} decision"] = result.metrics["decision_ms"] / 1000.0
+        figures[f"{name} decision (mean over steps)"] = result.metrics["decision_ms"] / 1000.0
+    stressed = stressed_observations(runner, spec, grid.danger_rho, n=8)
+    for name in REFERENCE_AGENTS:
+        agent = runner.agent(name)
+        t0 = time.perf_counter()
+        for obs in stressed:
+            agent.act(obs, 0.0, False)
+        figures[f"{name} decision (in danger)"] = (time.perf_counter() - t0) / max(len(stressed), 1)
     base = figures["grid2op step (do-nothing)"]
     print(f"{args.env}: per-step cost, ratio to the grid2op do-nothing step ({1000 * base:.3f} ms)")
     rows = []

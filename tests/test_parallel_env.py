@@ -177,3 +177,23 @@ def test_frame_stack_keeps_the_last_frames():
     env.step({})
     assert np.allclose(env.graph.x[:, :width], first[:, width : 2 * width])
     env.close()
+
+
+def test_augmentation_perturbs_training_series_repeatably():
+    from magrid.config import AugmentConfig
+
+    aug = AugmentConfig(enabled=True, scale=1.05, scale_jitter=0.05, noise=0.02, offset_jitter=20)
+
+    def loads(augment):
+        env = SubstationParallelEnv("ieee14", max_steps=20, skip_safe_steps=False, augment=augment)
+        env.reset(seed=5)
+        for _ in range(3):
+            env.step({})
+        out = np.asarray(env.obs.load_p).copy()
+        env.close()
+        return out
+
+    plain, first, second = loads(None), loads(aug), loads(aug)
+    np.testing.assert_array_equal(first, second)
+    assert not np.allclose(plain, first)
+    assert np.abs(first / plain - 1).max() < 0.3

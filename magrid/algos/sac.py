@@ -223,6 +223,23 @@ class Learner:
 
     # -- acting ------------------------------------------------------------------------------------
     @torch.no_grad()
+    def evaluate_state(
+        self, x: np.ndarray, edge_attr: np.ndarray, slot_mask: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Slot log-probabilities (S,), reward values ``min(Q1, Q2)`` and safety values (n_joint,)."""
+        m = self.model
+        was_training = m.training
+        m.eval()
+        h, g = m.encode(
+            torch.from_numpy(np.asarray(x, np.float32)[None]),
+            torch.from_numpy(np.asarray(edge_attr, np.float32)[None]),
+        )
+        log_pi = m.policy(h, torch.from_numpy(slot_mask[None]))[0].numpy()
+        q = torch.min(m.q1(g, h), m.q2(g, h))[0].numpy()
+        qc = m.qc(g, h)[0].numpy()
+        m.train(was_training)
+        return log_pi, q, qc
+
     def act(
         self,
         x: np.ndarray,
@@ -232,14 +249,8 @@ class Learner:
         deterministic: bool = False,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per-agent proposals (N_agents,) and the critic's values of every joint action (n_joint,)."""
-        m = self.model
-        was_training = m.training
-        m.eval()
-        h, g = m.encode(torch.from_numpy(x[None]), torch.from_numpy(edge_attr[None]))
-        log_pi = m.policy(h, torch.from_numpy(slot_mask[None]))[0].numpy()
-        q = torch.min(m.q1(g, h), m.q2(g, h))[0].numpy()
-        m.train(was_training)
-        layout = m.layout
+        log_pi, q, _ = self.evaluate_state(x, edge_attr, slot_mask)
+        layout = self.model.layout
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
         for i, (start, size) in enumerate(zip(layout.slot_offsets, layout.sizes, strict=True)):
             lp = log_pi[start : start + size]

@@ -80,6 +80,12 @@ class GraphBuilder:
         self._cooldown_sub = max(float(params.NB_TIMESTEP_COOLDOWN_SUB), 1.0)
         self._cooldown_line = max(float(params.NB_TIMESTEP_COOLDOWN_LINE), 1.0)
         self._overflow = max(float(params.NB_TIMESTEP_OVERFLOW_ALLOWED), 1.0)
+        # lines at each substation, padded with index n_line (a zero) so a max over rows is one call
+        lines_at = [np.flatnonzero((or_sub == s) | (ex_sub == s)) for s in range(self.n_sub)]
+        width = max(1, max(len(x) for x in lines_at))
+        self._node_lines = np.full((self.n_sub, width), self.n_line)
+        for s, lines in enumerate(lines_at):
+            self._node_lines[s, : len(lines)] = lines
         self._frames: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=frame_stack)
 
     @property
@@ -102,19 +108,13 @@ class GraphBuilder:
         topo = np.asarray(obs.topo_vect)
         x[:, 4] = np.bincount(self._pos_sub, topo == 2, n) / self._sub_size
         x[:, 5] = np.asarray(obs.time_before_cooldown_sub) / self._cooldown_sub
-        v_pu, subs = self.safety.bus_voltages_pu(obs)
-        x[:, 6] = np.bincount(subs, minlength=n) - 1
-        v_min = np.full(n, np.inf)
-        v_max = np.full(n, -np.inf)
-        np.minimum.at(v_min, subs, v_pu)
-        np.maximum.at(v_max, subs, v_pu)
-        energised = np.isfinite(v_min)
+        v_min, v_max, buses = self.safety.substation_voltage_range(obs)
+        x[:, 6] = buses - 1
+        energised = buses > 0
         x[energised, 7] = v_min[energised] - 1.0
         x[energised, 8] = v_max[energised] - 1.0
         rho = np.asarray(obs.rho, dtype=np.float32)
-        max_rho = np.zeros(n, dtype=np.float32)
-        np.maximum.at(max_rho, self.edge_index[0], np.concatenate([rho, rho]))
-        x[:, 9] = max_rho
+        x[:, 9] = np.append(rho, np.float32(0))[self._node_lines].max(axis=1)
 
         m = self.n_line
         e = np.zeros((2 * m, len(EDGE_FEATURES)), dtype=np.float32)

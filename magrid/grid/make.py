@@ -16,7 +16,10 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from magrid.config import (
+    AugmentConfig,
     Backend,
     EpisodeSpec,
     GridConfig,
@@ -145,3 +148,41 @@ def reset_episode(env: Any, spec: EpisodeSpec, seed: int, max_steps: int | None 
 def episode_length(env: Any) -> int:
     """Steps in the episode that ``env`` is playing (after :func:`reset_episode`)."""
     return int(env.max_episode_duration())
+
+
+def augmented_spec(spec: EpisodeSpec, augment: AugmentConfig, rng: Any, series_length: int) -> EpisodeSpec:
+    """``spec`` with its start moved by up to ``augment.offset_jitter`` steps (kept inside the series)."""
+    if not augment.enabled or augment.offset_jitter == 0:
+        return spec
+    start = spec.start + int(rng.integers(-augment.offset_jitter, augment.offset_jitter + 1))
+    longest = series_length - (spec.length or 1)
+    return spec.model_copy(update={"start": int(min(max(start, 0), max(longest, 0)))})
+
+
+def augment_time_series(env: Any, augment: AugmentConfig, rng: Any) -> None:
+    """Scale and perturb the loads and productions of the episode ``env`` just reset onto.
+
+    Loads and generators get the same per-episode factor (``scale`` times a draw in ``1 +- scale_jitter``)
+    so that the balance holds, plus independent multiplicative noise of std ``noise``; productions stay
+    within ``[0, Pmax]``.  Forecasts (used by ``obs.simulate``) get the factor, not the noise.  Only the
+    steps still to come change; the first observation is the unperturbed one.
+    """
+    if not augment.enabled:
+        return
+    data = env.chronics_handler.real_data.data
+    start = int(getattr(data, "current_index", 0))
+    factor = augment.scale * (1.0 + rng.uniform(-augment.scale_jitter, augment.scale_jitter))
+    pmax = np.asarray(type(env).gen_pmax, dtype=float)
+    for name, cap in (("load_p", None), ("load_q", None), ("prod_p", pmax)):
+        values = getattr(data, name, None)
+        if values is None:
+            continue
+        rest = values[start:]
+        noise = 1.0 + augment.noise * rng.standard_normal(rest.shape) if augment.noise else 1.0
+        perturbed = rest * factor * noise
+        if cap is not None:
+            perturbed = np.clip(perturbed, 0.0, cap)
+        values[start:] = perturbed.astype(values.dtype)
+        forecast = getattr(data, f"{name}_forecast", None)
+        if forecast is not None and forecast.shape == values.shape:
+            forecast[start:] = (forecast[start:] * factor).astype(forecast.dtype)

@@ -67,12 +67,17 @@ class SafetyModel:
         self._ex_pos = np.asarray(cls.line_ex_pos_topo_vect)
         self._pos_sub = np.repeat(np.arange(self.n_sub), np.asarray(cls.sub_info))
         self._dim_topo = int(cls.dim_topo)
+        self._last_obs: Any = None  # the graph builder and the indicators read the same step's voltages
+        self._last_voltages: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0, dtype=int))
+        self._last_bus_pu = np.zeros((self.n_sub, 2))
 
     def bus_voltages_pu(self, obs: Any) -> tuple[np.ndarray, np.ndarray]:
         """Per-unit voltage of every energised bus, and each bus's substation.
 
         Buses are indexed ``2 * sub + (busbar - 1)`` internally; only energised ones are returned.
         """
+        if obs is self._last_obs:
+            return self._last_voltages
         v_elem = np.full(self._dim_topo, np.nan)
         v_elem[self._load_pos] = obs.load_v
         v_elem[self._gen_pos] = obs.gen_v
@@ -82,10 +87,23 @@ class SafetyModel:
         ok = (topo > 0) & np.isfinite(v_elem) & (v_elem > 0)
         bus = 2 * self._pos_sub[ok] + (topo[ok] - 1)
         v_bus = np.zeros(2 * self.n_sub)
-        np.maximum.at(v_bus, bus, v_elem[ok])
+        v_bus[bus] = v_elem[ok]  # elements of one bus share its voltage: any of them will do
         energised = np.flatnonzero(v_bus > 0)
         subs = energised // 2
-        return v_bus[energised] / self.sub_kv[subs], subs
+        self._last_obs, self._last_voltages = obs, (v_bus[energised] / self.sub_kv[subs], subs)
+        self._last_bus_pu = v_bus.reshape(self.n_sub, 2) / self.sub_kv[:, None]
+        return self._last_voltages
+
+    def substation_voltage_range(self, obs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per substation: lowest and highest per-unit bus voltage (0 where not energised), bus count."""
+        self.bus_voltages_pu(obs)
+        per_bus = self._last_bus_pu
+        on = per_bus > 0
+        low = np.where(on, per_bus, np.inf).min(axis=1)
+        high = per_bus.max(axis=1)
+        count = on.sum(axis=1)
+        low[count == 0] = 0.0
+        return low, high, count
 
     def indicators(self, obs: Any) -> Indicators:
         v_pu, _ = self.bus_voltages_pu(obs)

@@ -29,10 +29,17 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from magrid.agents.references import safe_mode_action
-from magrid.config import EpisodeSpec, GridConfig, RewardConfig, SafetyConfig, safety_defaults
+from magrid.config import AugmentConfig, EpisodeSpec, GridConfig, RewardConfig, SafetyConfig, safety_defaults
 from magrid.grid.actions import ActionSets, load_action_sets
 from magrid.grid.graph import GraphBuilder, GridGraph
-from magrid.grid.make import episode_plan, make_env, reset_episode, resolve_grid
+from magrid.grid.make import (
+    augment_time_series,
+    augmented_spec,
+    episode_plan,
+    make_env,
+    reset_episode,
+    resolve_grid,
+)
 from magrid.grid.reward import PaperReward
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator, Scorer
@@ -53,6 +60,7 @@ class SubstationParallelEnv(ParallelEnv):
         self,
         grid: GridConfig | str,
         *,
+        augment: AugmentConfig | None = None,
         split: str = "train",
         backend: str = "lightsim2grid",
         action_sets: ActionSets | str | None = None,
@@ -67,6 +75,8 @@ class SubstationParallelEnv(ParallelEnv):
         reward: RewardConfig | None = None,
     ) -> None:
         self.grid = resolve_grid(grid) if isinstance(grid, str) else grid
+        if augment is not None:
+            self.grid = self.grid.model_copy(update={"augment": augment})
         self.split = split
         self.max_steps = max_steps
         self.env = make_env(self.grid, backend=backend, reward_class=_reward_class(reward or RewardConfig()))
@@ -96,7 +106,9 @@ class SubstationParallelEnv(ParallelEnv):
         self.state_space = spaces.Box(
             -np.inf, np.inf, (n_nodes * self.graphs.node_dim + n_edges * self.graphs.edge_dim,), np.float32
         )
-        self._mask_cache: dict[tuple[int, bytes], np.ndarray] = {}
+        self._mask_cache: dict[tuple[int, bytes, bool], np.ndarray] = {}
+        self._masks_key: bytes = b""
+        self._masks: dict[int, np.ndarray] = {}
         self._base_seed = 0
         self._episode = 0
         self.obs: Any = None
@@ -125,16 +137,35 @@ class SubstationParallelEnv(ParallelEnv):
 
     # -- masks -------------------------------------------------------------------------------------
     def mask(self, sub_id: int) -> np.ndarray:
-        """The legal mask of one substation now; cached by what it depends on."""
-        sub = self.action_sets.subs[sub_id]
-        connected = np.asarray(self.obs.topo_vect[sub.start : sub.start + len(sub.elements)]) > 0
-        cooling = int(self.obs.time_before_cooldown_sub[sub_id]) > 0
-        key = (sub_id, connected.tobytes() + bytes([cooling]))
-        cached = self._mask_cache.get(key)
-        if cached is None:
-            cached = self.action_sets.legal_mask(self.obs, sub_id)
-            self._mask_cache[key] = cached
-        return cached
+        """The legal mask (int8) of one substation now."""
+        return self.all_masks()[sub_id]
+
+    def all_masks(self) -> dict[int, np.ndarray]:
+        """Every substation's legal mask (int8), cached by what masks depend on.
+
+        Masks change only with the connected elements and the cooldowns, which most steps leave alone:
+        one key for the whole grid skips all work then, and a per-substation cache the rest.
+        """
+        obs = self.obs
+        connected = np.asarray(obs.topo_vect) > 0
+        cooling = np.asarray(obs.time_before_cooldown_sub) > 0
+        key = connected.tobytes() + cooling.tobytes()
+        if key == self._masks_key:
+            return self._masks
+        masks = {}
+        for sub_id, sub in self.action_sets.subs.items():
+            sub_key = (
+                sub_id,
+                connected[sub.start : sub.start + len(sub.elements)].tobytes(),
+                bool(cooling[sub_id]),
+            )
+            cached = self._mask_cache.get(sub_key)
+            if cached is None:
+                cached = self.action_sets.legal_mask(obs, sub_id).astype(np.int8)
+                self._mask_cache[sub_key] = cached
+            masks[sub_id] = cached
+        self._masks_key, self._masks = key, masks
+        return masks
 
     # -- PettingZoo API ----------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
@@ -152,8 +183,16 @@ class SubstationParallelEnv(ParallelEnv):
             self.grid, self.env, self._episode + 1, self._base_seed, self.split
         )[-1]
         self._episode += 1
+        augment = self.grid.augment if self.split == "train" else None
+        if augment is not None and augment.enabled:
+            rng = np.random.default_rng(episode_seed)
+            spec = augmented_spec(
+                spec, augment, rng, int(self.env.chronics_handler.real_data.data.load_p.shape[0])
+            )
         self.episode_spec, self.episode_seed = spec, episode_seed
         self.obs = reset_episode(self.env, spec, episode_seed, self.max_steps)
+        if augment is not None and augment.enabled:
+            augment_time_series(self.env, augment, rng)
         for agent in self.possible_agents:
             self.action_space(agent).seed(episode_seed + self.sub_of[agent])
         self.graph = self.graphs.reset(self.obs)
@@ -165,7 +204,8 @@ class SubstationParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         proposals = {self.sub_of[a]: int(v) for a, v in actions.items() if a in self.sub_of}
-        masks = {s: self.mask(s) for s in proposals}
+        all_masks = self.all_masks()
+        masks = {s: all_masks[s] for s in proposals}
         resolution = self.coordinator.resolve(self.obs, proposals, masks)
         action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
         reward_sum, cost_sum, cost_v, cost_l, grid_steps = 0.0, 0.0, 0.0, 0.0, 0
@@ -205,24 +245,27 @@ class SubstationParallelEnv(ParallelEnv):
             self.graph = self.graphs.push(self.obs)
         observations = self._observations()
         executed_any = bool(resolution.executed)
+        common = {
+            "cost": cost_sum,
+            "cost_voltage": cost_v,
+            "cost_overload": cost_l,
+            "joint_executed": dict(resolution.executed),
+            "any_executed": executed_any,
+            "illegal_reached_grid2op": illegal,
+            "grid_steps": grid_steps,
+            "step_rewards": step_rewards,
+            "episode_grid_steps": self.grid_steps,
+            "decision_steps": self.decision_steps,
+        }
         infos = {}
         for agent in self.agents:
             sub_id = self.sub_of[agent]
             infos[agent] = {
-                "cost": cost_sum,
-                "cost_voltage": cost_v,
-                "cost_overload": cost_l,
+                **common,
                 "proposed": proposals.get(sub_id, 0),
                 "executed": resolution.executed.get(sub_id, 0),
                 "refused": resolution.refused.get(sub_id, ""),
                 "deferred": sub_id in resolution.deferred,
-                "joint_executed": dict(resolution.executed),
-                "any_executed": executed_any,
-                "illegal_reached_grid2op": illegal,
-                "grid_steps": grid_steps,
-                "step_rewards": step_rewards,
-                "episode_grid_steps": self.grid_steps,
-                "decision_steps": self.decision_steps,
             }
         rewards = dict.fromkeys(self.agents, reward_sum)
         terminations = dict.fromkeys(self.agents, terminated)
@@ -232,20 +275,19 @@ class SubstationParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _observations(self) -> dict[str, dict[str, np.ndarray]]:
-        max_rho = np.float32(np.max(self.obs.rho))
-        out = {}
-        x = self.graph.x
-        for agent in self.agents:
-            sub_id = self.sub_of[agent]
-            features = np.empty(self._obs_dim, dtype=np.float32)
-            features[:-1] = x[sub_id]
-            features[-1] = max_rho
-            out[agent] = {"observation": features, "action_mask": self.mask(sub_id).astype(np.int8)}
-        return out
+        features = np.empty((self.graphs.n_sub, self._obs_dim), dtype=np.float32)
+        features[:, :-1] = self.graph.x
+        features[:, -1] = np.max(self.obs.rho)
+        masks = self.all_masks()
+        return {
+            a: {"observation": features[self.sub_of[a]], "action_mask": masks[self.sub_of[a]]}
+            for a in self.agents
+        }
 
     def action_masks(self) -> dict[str, np.ndarray]:
         """Every agent's current mask, also after the episode ended (for a truncated last state)."""
-        return {a: self.mask(self.sub_of[a]).astype(np.int8) for a in self.possible_agents}
+        masks = self.all_masks()
+        return {a: masks[self.sub_of[a]] for a in self.possible_agents}
 
     def state(self) -> np.ndarray:
         return np.concatenate([self.graph.x.ravel(), self.graph.edge_attr.ravel()]).astype(np.float32)

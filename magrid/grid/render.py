@@ -1,0 +1,69 @@
+"""Grid pictures for inspection and reports: substations at Grid2Op's layout, lines as segments."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def substation_positions(env: Any) -> np.ndarray:
+    """(n_sub, 2) coordinates from the dataset's ``grid_layout`` (a circle when it has none)."""
+    layout = env.grid_layout or {}
+    names = list(type(env).name_sub)
+    if all(n in layout for n in names):
+        return np.array([layout[n] for n in names], dtype=float)
+    angle = np.linspace(0, 2 * np.pi, len(names), endpoint=False)
+    return np.stack([np.cos(angle), np.sin(angle)], axis=1)
+
+
+def draw_grid(
+    env: Any,
+    ax: Any,
+    node_values: np.ndarray | None = None,
+    line_values: np.ndarray | None = None,
+    node_label: str = "",
+    cmap: str = "viridis",
+    highlight_lines: np.ndarray | None = None,
+    annotate: bool = True,
+) -> Any:
+    """Draw the grid on ``ax``: nodes coloured by ``node_values``, lines by ``line_values`` (e.g. rho)."""
+    cls = type(env)
+    pos = substation_positions(env)
+    or_sub, ex_sub = np.asarray(cls.line_or_to_subid), np.asarray(cls.line_ex_to_subid)
+    line_values = np.zeros(cls.n_line) if line_values is None else np.asarray(line_values, dtype=float)
+    import matplotlib.cm as cm
+
+    line_cmap = cm.get_cmap("RdYlGn_r")
+    for line in range(cls.n_line):
+        a, b = pos[or_sub[line]], pos[ex_sub[line]]
+        hot = highlight_lines is not None and bool(highlight_lines[line])
+        ax.plot(
+            [a[0], b[0]],
+            [a[1], b[1]],
+            color="red" if hot else line_cmap(min(line_values[line], 1.0)),
+            lw=2.5 if hot else 1.0,
+            zorder=1,
+        )
+    values = np.zeros(cls.n_sub) if node_values is None else np.asarray(node_values, dtype=float)
+    sc = ax.scatter(pos[:, 0], pos[:, 1], c=values, cmap=cmap, s=60, zorder=2, edgecolors="k", linewidths=0.5)
+    if annotate and cls.n_sub <= 40:
+        for s, (x, y) in enumerate(pos):
+            ax.annotate(str(s), (x, y), fontsize=6, ha="center", va="center", color="white", zorder=3)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if node_values is not None:
+        ax.figure.colorbar(sc, ax=ax, label=node_label, shrink=0.8)
+    return sc
+
+
+def save_figure(fig: Any, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
