@@ -90,6 +90,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="cut training episodes to this many grid steps",
     )
     tr.add_argument("--threads", type=_positive_int("--threads"), default=None, help="torch CPU threads")
+
+    ip = sub.add_parser("inspect-policy", help="per-substation inspection of a trained run")
+    ip.add_argument("run", help="run folder (runs/<method>-<grid>/seed-...)")
+    ip.add_argument("--sub", type=_integer("--sub"), default=None, help="one substation in detail")
+    ip.add_argument("--episodes", type=_positive_int("--episodes"), default=1)
+    ip.add_argument("--seed", type=_integer("--seed"), default=0)
+    ip.add_argument("--max-steps", type=_positive_int("--max-steps"), default=None)
+    ip.add_argument(
+        "--state",
+        type=_integer("--state"),
+        default=None,
+        help="index of one decision state: every agent's proposal and the coordinator's choice",
+    )
+    ip.add_argument("--out", default=None, help="folder for policy.json and PNGs (default RUN/inspect)")
     return parser
 
 
@@ -294,7 +308,75 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"envs": cmd_envs, "evaluate": cmd_evaluate, "train": cmd_train}
+def cmd_inspect_policy(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from magrid.agents.policy import is_run_dir
+    from magrid.inspect_policy import collect, write_report
+
+    if not is_run_dir(args.run):
+        raise MagridInputError(
+            f"{args.run}: not a trained run folder (needs config.yaml and checkpoints/last.pt)"
+        )
+    inspection, agent = collect(args.run, args.episodes, args.seed, args.max_steps)
+    out = Path(args.out or Path(args.run) / "inspect")
+    report = write_report(inspection, agent, out, args.sub, args.state)
+    console = Console()
+    table = Table(title=f"{report['grid']}: {report['decisions']} decisions in danger")
+    for column in (
+        "agent",
+        "proposed a change",
+        "ran",
+        "mean entropy",
+        "preferred configuration",
+        "Q_r",
+        "Q_c",
+    ):
+        table.add_column(column)
+    rows = report["agents"] if args.sub is None else [report["sub"]]
+    for r in sorted(rows, key=lambda r: -r["proposed_change"])[:25]:
+        best = r["preferred"][0] if r["preferred"] else None
+        table.add_row(
+            f"sub_{r['sub']}",
+            f"{r['proposed_change']} ({100 * r['proposal_rate']:.0f} %)",
+            str(r["ran"]),
+            f"{r['mean_entropy']:.2f}",
+            best["description"] if best else "keep",
+            f"{best['q_reward']:.2f}" if best else "",
+            f"{best['q_safety']:.3f}" if best else "",
+        )
+    console.print(table)
+    if "state" in report:
+        st = report["state"]
+        t2 = Table(title=f"decision {args.state}: step {st['step']}, max rho {st['max_rho']:.3f}")
+        for column in ("agent", "proposal", "p", "Q_r", "Q_c", "ran"):
+            t2.add_column(column)
+        for p in sorted(st["proposals"], key=lambda p: -p["q_reward"]):
+            t2.add_row(
+                f"sub_{p['sub']}",
+                p["description"],
+                f"{p['probability']:.2f}",
+                f"{p['q_reward']:.2f}",
+                f"{p['q_safety']:.3f}",
+                "yes" if p["ran"] else "",
+            )
+        console.print(t2)
+    console.print(
+        f"written: {out}/policy.json, {out}/activity.png"
+        + (f", {out}/sub_{args.sub}.png" if args.sub is not None else "")
+    )
+    return 0
+
+
+COMMANDS = {
+    "envs": cmd_envs,
+    "evaluate": cmd_evaluate,
+    "train": cmd_train,
+    "inspect-policy": cmd_inspect_policy,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -49,6 +49,7 @@ class PolicyAgent(BaseAgent):
             danger_rho = grid.danger_rho if config.danger_rho is None else config.danger_rho
         self.danger_rho = danger_rho
         self.coordinator = Coordinator(self.action_sets, 1)
+        self.grid_layout = dict(env.grid_layout or {})
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         self._last_step = -1
         self.last_proposals: dict[int, int] = {}
@@ -97,6 +98,7 @@ def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
     model = MultiAgentModel(
         layout, sets.sub_ids, graphs.node_dim, graphs.edge_dim, graphs.n_sub, graphs.edge_index, config
     )
+    config = config.model_copy(update={"device": "cpu"})  # decisions run on the CPU wherever it trained
     learner = Learner(model, config)
     state = torch.load(path, map_location="cpu", weights_only=False)
     try:

@@ -66,9 +66,10 @@ class MultiAgentModel(nn.Module):
         The batch is built by index offsets into the grid's fixed edge index (no ``Batch`` objects).
         """
         b = x.shape[0]
-        offsets = (torch.arange(b) * self.n_nodes).view(b, 1, 1)
+        dev = x.device
+        offsets = (torch.arange(b, device=dev) * self.n_nodes).view(b, 1, 1)
         index = (self.edge_index.unsqueeze(0) + offsets).permute(1, 0, 2).reshape(2, -1)
-        node_batch = torch.arange(b).repeat_interleave(self.n_nodes)
+        node_batch = torch.arange(b, device=dev).repeat_interleave(self.n_nodes)
         h, g = self.encoder(
             x.reshape(b * self.n_nodes, -1), index, edge_attr.reshape(-1, edge_attr.shape[-1]), node_batch
         )
@@ -91,7 +92,7 @@ def entropies(log_pi: torch.Tensor, slot_agent: torch.Tensor, n_agents: int) -> 
     safe_log_pi = log_pi.masked_fill(~torch.isfinite(log_pi), 0.0)
     p_log_p = log_pi.exp() * safe_log_pi
     idx = slot_agent.unsqueeze(0).expand_as(log_pi)
-    return -torch.zeros(log_pi.shape[0], n_agents).scatter_add(1, idx, p_log_p)
+    return -torch.zeros(log_pi.shape[0], n_agents, device=log_pi.device).scatter_add(1, idx, p_log_p)
 
 
 class Learner:
@@ -115,13 +116,18 @@ class Learner:
         )
         self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=sac.lr_actor)
         n_agents = model.layout.n_agents
-        self.log_alpha = torch.full((n_agents,), float(np.log(sac.alpha_init)), requires_grad=True)
+        self.device = torch.device(config.device)
+        model.to(self.device)
+        self.target.to(self.device)
+        self.log_alpha = torch.full(
+            (n_agents,), float(np.log(sac.alpha_init)), device=self.device, requires_grad=True
+        )
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=sac.lr_alpha)
         ss = config.safety_sac
         self.multiplier = LagrangeMultiplier(
             ss.lambda_init if self.safe else 0.0, ss.lambda_lr, ss.signed_dual
         )
-        self.slot_agent = torch.as_tensor(model.layout.slot_agent)
+        self.slot_agent = torch.as_tensor(model.layout.slot_agent, device=self.device)
         self.updates = 0
 
     @property
@@ -130,14 +136,15 @@ class Learner:
 
     def target_entropy(self, slot_mask: torch.Tensor) -> torch.Tensor:
         """``ratio * log(number of legal actions)`` per agent, (B, N_agents)."""
-        legal = torch.zeros(slot_mask.shape[0], self.model.layout.n_agents).scatter_add(
-            1, self.slot_agent.unsqueeze(0).expand_as(slot_mask), slot_mask.float()
-        )
+        legal = torch.zeros(
+            slot_mask.shape[0], self.model.layout.n_agents, device=slot_mask.device
+        ).scatter_add(1, self.slot_agent.unsqueeze(0).expand_as(slot_mask), slot_mask.float())
         return self.config.sac.target_entropy_ratio * torch.log(legal.clamp_min(1.0))
 
     def update(self, batch: Batch) -> dict[str, float]:
         cfg, m, n_agents = self.config, self.model, self.model.layout.n_agents
-        discount = torch.pow(torch.tensor(cfg.sac.gamma), batch.grid_steps)
+        batch = Batch(*(t.to(self.device) for t in batch))
+        discount = torch.pow(torch.tensor(cfg.sac.gamma, device=self.device), batch.grid_steps)
         not_done = 1.0 - batch.terminated
 
         # ---- targets (eqs. yr, yc): expectations over the executed-action distribution at s' ----
@@ -231,12 +238,12 @@ class Learner:
         was_training = m.training
         m.eval()
         h, g = m.encode(
-            torch.from_numpy(np.asarray(x, np.float32)[None]),
-            torch.from_numpy(np.asarray(edge_attr, np.float32)[None]),
+            torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device),
+            torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device),
         )
-        log_pi = m.policy(h, torch.from_numpy(slot_mask[None]))[0].numpy()
-        q = torch.min(m.q1(g, h), m.q2(g, h))[0].numpy()
-        qc = m.qc(g, h)[0].numpy()
+        log_pi = m.policy(h, torch.from_numpy(slot_mask[None]).to(self.device))[0].cpu().numpy()
+        q = torch.min(m.q1(g, h), m.q2(g, h))[0].cpu().numpy()
+        qc = m.qc(g, h)[0].cpu().numpy()
         m.train(was_training)
         return log_pi, q, qc
 

@@ -8,10 +8,10 @@ from typing import Any
 import numpy as np
 
 
-def substation_positions(env: Any) -> np.ndarray:
+def substation_positions(cls: Any, layout: dict | None) -> np.ndarray:
     """(n_sub, 2) coordinates from the dataset's ``grid_layout`` (a circle when it has none)."""
-    layout = env.grid_layout or {}
-    names = list(type(env).name_sub)
+    layout = layout or {}
+    names = list(cls.name_sub)
     if all(n in layout for n in names):
         return np.array([layout[n] for n in names], dtype=float)
     angle = np.linspace(0, 2 * np.pi, len(names), endpoint=False)
@@ -19,7 +19,8 @@ def substation_positions(env: Any) -> np.ndarray:
 
 
 def draw_grid(
-    env: Any,
+    cls: Any,
+    layout: dict | None,
     ax: Any,
     node_values: np.ndarray | None = None,
     line_values: np.ndarray | None = None,
@@ -28,14 +29,16 @@ def draw_grid(
     highlight_lines: np.ndarray | None = None,
     annotate: bool = True,
 ) -> Any:
-    """Draw the grid on ``ax``: nodes coloured by ``node_values``, lines by ``line_values`` (e.g. rho)."""
-    cls = type(env)
-    pos = substation_positions(env)
+    """Draw the grid (of environment class ``cls``, positions ``layout``) on ``ax``.
+
+    Nodes are coloured by ``node_values``, lines by ``line_values`` (e.g. rho), ``highlight_lines`` in red.
+    """
+    pos = substation_positions(cls, layout)
     or_sub, ex_sub = np.asarray(cls.line_or_to_subid), np.asarray(cls.line_ex_to_subid)
     line_values = np.zeros(cls.n_line) if line_values is None else np.asarray(line_values, dtype=float)
-    import matplotlib.cm as cm
+    import matplotlib
 
-    line_cmap = cm.get_cmap("RdYlGn_r")
+    line_cmap = matplotlib.colormaps["RdYlGn_r"]
     for line in range(cls.n_line):
         a, b = pos[or_sub[line]], pos[ex_sub[line]]
         hot = highlight_lines is not None and bool(highlight_lines[line])
