@@ -163,7 +163,9 @@ class Trainer:
         slot_mask = self._slot_mask()
         graph = env.graph
         proposals = self._propose(slot_mask)
-        env.coordinator.scorer = self._critic_scorer if self._last_q is not None else None
+        learned = self._last_q is not None
+        env.coordinator.scorer = self._critic_scorer if learned else None
+        env.coordinator.keep_scorer = (lambda _obs: float(self._last_q[0])) if learned else None
         actions = {f"sub_{s}": int(proposals[i]) for i, s in enumerate(self.layout.sub_ids)}
         _, rewards, terms, truncs, infos = env.step(actions)
         info = next(iter(infos.values()))

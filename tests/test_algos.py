@@ -41,6 +41,7 @@ def test_executed_distribution_matches_monte_carlo_of_the_coordinator(layout):
     mask[0, 2] = False  # one masked action
     log_pi = head.log_probs(head.logits(h, mask))
     score = torch.randn(1, layout.n_joint)
+    score[0, 0] = score[0, 1:].median()  # keep in the middle: some proposals are gated out
     p = _distribution(layout, log_pi, score)[0].detach().numpy()
     assert p.sum() == pytest.approx(1.0, abs=1e-6)
     # simulate: every agent samples a proposal, the coordinator runs the best-scored non-keep one
@@ -61,6 +62,8 @@ def test_executed_distribution_matches_monte_carlo_of_the_coordinator(layout):
                 j = layout.joint_index(agent, k)
                 if score[0, j] > best_score:
                     best, best_score = j, float(score[0, j])
+        if best and score[0, best] <= score[0, 0]:
+            best = 0  # the critic gates: keep unless the best proposal beats it
         counts[best] += 1
     np.testing.assert_allclose(counts / n, p, atol=0.01)
     assert p[layout.joint_index(0, 2)] == 0.0  # the masked action never runs

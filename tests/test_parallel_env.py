@@ -197,3 +197,17 @@ def test_augmentation_perturbs_training_series_repeatably():
     np.testing.assert_array_equal(first, second)
     assert not np.allclose(plain, first)
     assert np.abs(first / plain - 1).max() < 0.3
+
+
+def test_critic_gate_keeps_when_no_proposal_beats_keep(penv14):
+    penv14.reset(seed=0)
+    subs = penv14.action_sets.sub_ids
+    coord = Coordinator(
+        penv14.action_sets, 1, scorer=lambda obs, props: np.array([float(p[0]) for p in props])
+    )
+    masks = {s: np.ones(penv14.action_sets.size(s), bool) for s in subs}
+    proposals = {s: 1 for s in subs}
+    gated = coord.resolve(penv14.obs, proposals, masks, keep_score=float(max(subs)) + 1)
+    assert gated.executed == {} and set(gated.deferred) == set(subs)
+    passed = coord.resolve(penv14.obs, proposals, masks, keep_score=float(max(subs)) - 0.5)
+    assert list(passed.executed) == [max(subs)]

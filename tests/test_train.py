@@ -94,15 +94,37 @@ def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
 
     run = tmp_path / "run"
     Trainer(tiny(), run).run()
-    result = subprocess.run([sys.executable, "-m", "magrid.cli", "inspect-policy", str(run), "--sub", "1", "--state", "0",
-                             "--max-steps", "20"], capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "magrid.cli",
+            "inspect-policy",
+            str(run),
+            "--sub",
+            "1",
+            "--state",
+            "0",
+            "--max-steps",
+            "20",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert result.returncode == 0, result.stderr
     report = json.loads((run / "inspect" / "policy.json").read_text())
     assert report["decisions"] == 20  # danger_rho 0: every step is a decision
     assert {r["sub"] for r in report["agents"]} == set(Trainer(tiny(), tmp_path / "again").layout.sub_ids)
     assert len(report["state"]["proposals"]) == len(report["agents"])
     assert sum(p["ran"] for p in report["state"]["proposals"]) <= 1
-    assert (run / "inspect" / "activity.png").stat().st_size > 10_000 and (run / "inspect" / "sub_1.png").exists()
-    bad = subprocess.run([sys.executable, "-m", "magrid.cli", "inspect-policy", str(tmp_path)], capture_output=True,
-                         text=True, timeout=600)
+    assert (run / "inspect" / "activity.png").stat().st_size > 10_000 and (
+        run / "inspect" / "sub_1.png"
+    ).exists()
+    bad = subprocess.run(
+        [sys.executable, "-m", "magrid.cli", "inspect-policy", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert bad.returncode == 2 and "not a trained run folder" in bad.stderr

@@ -78,7 +78,9 @@ class PolicyAgent(BaseAgent):
         def critic(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
             return np.array([q[self.layout.joint_index(self._agent_index[s], i)] for s, i in props])
 
-        resolution = self.coordinator.resolve(obs, self.last_proposals, masks, scorer=critic)
+        resolution = self.coordinator.resolve(
+            obs, self.last_proposals, masks, scorer=critic, keep_score=float(q[0])
+        )
         return self.coordinator.to_action(self.action_space, obs, resolution.executed)
 
 

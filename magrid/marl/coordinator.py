@@ -8,7 +8,9 @@ multi-agent environment turns an illegal sum into do-nothing.  magrid arbitrates
 2. the valid proposals are ranked: by ``scorer`` when one is given (the central critic's value of the
    joint action "this proposal alone", higher first), else by the loading of the most loaded line at
    the proposing substation (the rule-based picker used before training), ties by substation id;
-3. the first ``max_sub_changed`` run; the others are *deferred* for this step.
+3. the first ``max_sub_changed`` run; the others are *deferred* for this step.  With a scorer that
+   values keep too (``keep_score``, the critic's value of changing nothing), a proposal runs only if
+   it is valued above keep: the critic gates execution.
 
 With one substation per step the joint action space is the union of the agents' sets
 (``1 + sum(n_i)`` joint actions), which a central critic can value directly.
@@ -25,6 +27,7 @@ import numpy as np
 from magrid.grid.actions import KEEP, ActionSets
 
 Scorer = Callable[[Any, list[tuple[int, int]]], np.ndarray]
+KeepScorer = Callable[[Any], float]
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,7 @@ class Coordinator:
         self.action_sets = action_sets
         self.max_sub_changed = max_sub_changed
         self.scorer = scorer
+        self.keep_scorer: KeepScorer | None = None
         # lines at each substation, for the rule-based ranking
         self._sub_lines = {
             s: np.flatnonzero((action_sets.line_or_sub == s) | (action_sets.line_ex_sub == s))
@@ -69,8 +73,9 @@ class Coordinator:
         proposals: Mapping[int, int],
         masks: Mapping[int, np.ndarray],
         scorer: Scorer | None = None,
+        keep_score: float | None = None,
     ) -> Resolution:
-        """Refuse, rank (``scorer`` overrides the coordinator's own for this call) and pick."""
+        """Refuse, gate, rank and pick (``scorer`` / ``keep_score`` override the coordinator's own)."""
         refused: dict[int, str] = {}
         valid: list[tuple[int, int]] = []
         for sub_id, index in sorted(proposals.items()):
@@ -84,9 +89,17 @@ class Coordinator:
                 refused[sub_id] = self.action_sets.legality(obs, sub_id, index).reason or "masked out"
             else:
                 valid.append((sub_id, index))
+        scorer = scorer or self.scorer
+        if keep_score is None and self.keep_scorer is not None:
+            keep_score = self.keep_scorer(obs)
+        held: list[tuple[int, int]] = []
+        if keep_score is not None and scorer is not None and valid:
+            scores = np.asarray(scorer(obs, valid), dtype=float)
+            held = [v for v, sc in zip(valid, scores, strict=True) if sc <= keep_score]
+            valid = [v for v, sc in zip(valid, scores, strict=True) if sc > keep_score]
         ranked = self.rank(obs, valid, scorer) if len(valid) > self.max_sub_changed else valid
         executed = dict(ranked[: self.max_sub_changed])
-        deferred = dict(ranked[self.max_sub_changed :])
+        deferred = dict(ranked[self.max_sub_changed :] + held)
         return Resolution(executed, refused, deferred)
 
     def to_action(self, action_space: Any, obs: Any, executed: Mapping[int, int]) -> Any:

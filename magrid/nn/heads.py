@@ -164,17 +164,19 @@ def executed_distribution(
     joint_slot: torch.Tensor,
     joint_agent: torch.Tensor,
     keep_slots: torch.Tensor,
+    gate: bool = True,
 ) -> torch.Tensor:
     """Probability of each joint action being the one the coordinator executes, (B, n_joint).
 
     Every agent ``i`` proposes from ``pi_i``; the coordinator runs the non-keep proposal with the
-    highest ``score`` (the critic's value).  So joint action ``j`` of agent ``i`` runs when ``i``
-    proposes it and no other agent proposes anything scored higher:
+    highest ``score`` (the critic's value), and with ``gate`` only if that beats the score of keep
+    (``score[:, 0]``).  So joint action ``j`` of agent ``i`` runs when ``i`` proposes it, no other agent
+    proposes anything scored higher, and (gated) ``score(j) > score(keep)``:
 
         P(j) = pi_i(j) * prod_{l != i} (1 - sum_{m of l, score(m) > score(j)} pi_l(m))
-        P(keep) = prod_l pi_l(keep)
+        P(keep) = 1 - sum_j P(j)
 
-    which sums to one.  Differentiable in every ``pi``.
+    Differentiable in every ``pi``.
     """
     pi = log_pi.exp()
     pi_joint = pi[:, joint_slot]  # (B, A) non-keep joint actions
@@ -188,5 +190,7 @@ def executed_distribution(
     others = log_free.sum(-1) - (log_free * one_hot).sum(-1)
     p_sorted = pi_sorted * others.exp()
     p_joint = torch.zeros_like(pi_joint).scatter(1, order, p_sorted)
-    p_keep = log_pi[:, keep_slots].sum(1, keepdim=True).exp()
+    if gate:
+        p_joint = p_joint * (score[:, 1:] > score[:, :1]).to(p_joint.dtype)
+    p_keep = (1.0 - p_joint.sum(1, keepdim=True)).clamp_min(0.0)
     return torch.cat([p_keep, p_joint], dim=1)
