@@ -72,6 +72,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="cut every episode to at most this many steps",
     )
+    ev.add_argument(
+        "--action-sets",
+        default=None,
+        metavar="FILE",
+        help="action sets (.npz of scripts/build_action_sets.py) instead of the shipped ones",
+    )
     ev.add_argument("--out", default=None, help="folder for metrics.md, results.json and steps.csv")
     ev.add_argument("--json", action="store_true", help="print the results as JSON to stdout")
 
@@ -163,7 +169,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from magrid.grid.make import resolve_grid
 
     agents = validate_agents(args.agent.split(","))
-    resolve_grid(args.env)  # fail fast on a bad grid, before any worker starts
+    grid = resolve_grid(args.env)  # fail fast on bad input, before any progress bar or worker starts
+    if args.action_sets:
+        from magrid.grid.actions import ActionSets
+        from magrid.grid.make import make_env
+
+        ActionSets.load(args.action_sets, make_env(grid))
     config = validated(
         EvalConfig,
         {
@@ -175,6 +186,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             "backend": args.backend,
             "out": args.out,
             "max_steps": args.max_steps,
+            "action_sets": args.action_sets,
         },
         "evaluate",
     )

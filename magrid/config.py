@@ -127,6 +127,7 @@ class EvalConfig(_Strict):
     backend: Backend = "lightsim2grid"
     out: str | None = None
     max_steps: int | None = Field(None, gt=0, description="cut every episode to at most this many steps")
+    action_sets: str | None = Field(None, description="action-set file instead of the grid's shipped one")
 
     @field_validator("agents")
     @classmethod

@@ -80,6 +80,7 @@ class EpisodeRunner:
         backend: str = "lightsim2grid",
         safety: SafetyConfig | None = None,
         reward: RewardConfig | None = None,
+        action_sets: str | None = None,
     ) -> None:
         self.grid = grid
         reward_config = reward or RewardConfig()
@@ -90,7 +91,7 @@ class EpisodeRunner:
 
         self.env = make_env(grid, backend=backend, reward_class=_Reward)
         self.safety = SafetyModel(self.env, grid.voltage_band, safety or safety_defaults())
-        self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name)
+        self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name, action_sets)
         self._agents: dict[str, Any] = {}
 
     def agent(self, name: str) -> Any:
@@ -157,9 +158,9 @@ def _action_text(action: Any) -> str:
 _WORKER: dict[str, EpisodeRunner] = {}
 
 
-def _worker_init(grid: GridConfig, backend: str) -> None:
+def _worker_init(grid: GridConfig, backend: str, action_sets: str | None) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    _WORKER["runner"] = EpisodeRunner(grid, backend)
+    _WORKER["runner"] = EpisodeRunner(grid, backend, action_sets=action_sets)
 
 
 def _worker_play(job: tuple[str, EpisodeSpec, int, int | None]) -> EpisodeResult:
@@ -171,7 +172,9 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     """Run ``config``'s evaluation and return the results (see the module docstring)."""
     agents = validate_agents(config.agents)
     grid = resolve_grid(config.grid)
-    runner = EpisodeRunner(grid, config.backend) if config.workers == 1 else None
+    runner = (
+        EpisodeRunner(grid, config.backend, action_sets=config.action_sets) if config.workers == 1 else None
+    )
     env = runner.env if runner else make_env(grid, backend=config.backend)
     plan = episode_plan(grid, env, config.episodes, config.seed)
     jobs = [(agent, spec, seed, config.max_steps) for agent in agents for spec, seed in plan]
@@ -185,7 +188,9 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     else:
         ctx = mp.get_context("spawn")
         with ctx.Pool(
-            min(config.workers, len(jobs)), initializer=_worker_init, initargs=(grid, config.backend)
+            min(config.workers, len(jobs)),
+            initializer=_worker_init,
+            initargs=(grid, config.backend, config.action_sets),
         ) as pool:
             for result in pool.imap(_worker_play, jobs):
                 results.append(result)

@@ -6,7 +6,7 @@
 For each grid and preset it builds the real trainer, plays ``--decisions`` decision steps with random
 proposals (timing the environment: grid steps/s and decision steps/s, safe steps skipped as in
 training), then times ``--updates`` gradient updates at batch 32 and the policy's decision (one
-forward pass).  From these it estimates the wall time of a 10,000-grid-step run: the environment's
+forward pass, also as a ratio to the grid2op do-nothing step measured in the same run).  From these it estimates the wall time of a 10,000-grid-step run: the environment's
 share plus one update and one decision per decision step.  Prints a table, and saves
 ``train_throughput.json`` and ``train_throughput.png``.
 """
@@ -41,6 +41,15 @@ def measure(grid: str, preset: str, decisions: int, updates: int, device: str) -
         for _ in range(updates):
             trainer.learner.update(trainer.buffer.sample(config.sac.batch_size, batch_rng))
         update_seconds = (time.perf_counter() - t0) / updates
+        env = trainer.env.env
+        env.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(100):
+            _, _, done, _ = env.step(env.action_space({}))
+            if done:
+                env.reset(seed=1)
+        do_nothing_step = (time.perf_counter() - t0) / 100
+        trainer.env.reset(seed=0)
         graph = trainer.env.graph
         mask = trainer._slot_mask()
         t0 = time.perf_counter()
@@ -87,6 +96,7 @@ def main() -> None:
         print(
             f"{r['grid']:8s} {r['preset']:8s} {r['grid_steps_per_s']:10.0f} {r['decisions_per_s']:12.1f} "
             f"{r['decision_share']:6.2f} {r['updates_per_s']:10.2f} {r['policy_decision_ms']:8.1f} "
+            f"{r['policy_decision_over_do_nothing_step']:9.1f} "
             f"{r['estimated_minutes_per_10k_steps']:16.1f}"
         )
     out = Path(args.out)

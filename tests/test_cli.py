@@ -43,16 +43,14 @@ def test_bad_input_is_one_line_and_exit_code_2(args, needle):
     assert "Traceback" not in result.stderr
 
 
-def test_corrupt_action_set_file_is_reported_in_one_line(tmp_path, monkeypatch):
-    from magrid.errors import MagridInputError
-    from magrid.grid.actions import ActionSets
-    from magrid.grid.make import make_env
-
+def test_corrupt_action_set_file_is_reported_in_one_line(tmp_path):
     bad = tmp_path / "actions.npz"
     bad.write_text("garbage")
-    with pytest.raises(MagridInputError) as error:
-        ActionSets.load(bad, make_env("ieee14"))
-    assert "\n" not in str(error.value) and str(bad) in str(error.value)
+    result = run("evaluate", "--env", "ieee14", "--agent", "greedy", "--episodes", "1", "--action-sets", str(bad))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(bad) in lines[0] and "corrupt" in lines[0]
+    assert "Traceback" not in result.stderr
 
 
 def test_evaluate_json_to_stdout():

@@ -94,3 +94,11 @@ def test_workers_do_not_change_results():
             {k: v for k, v in e.items() if k != "decision_ms"} for e in two["results"][agent]["episodes"]
         ]
         assert strip == again
+
+
+def test_pandapower_backend_plays_the_same_episode():
+    config = {"grid": "ieee14", "agents": ["do-nothing"], "episodes": 1, "seed": 0, "max_steps": 25}
+    light = evaluate(EvalConfig(**config))["episodes"][0]
+    panda = evaluate(EvalConfig(**config, backend="pandapower"))["episodes"][0]
+    assert panda["survival_steps"] == light["survival_steps"] == 25
+    assert panda["reward"] == pytest.approx(light["reward"], rel=1e-3)
