@@ -6,8 +6,9 @@
 For each grid and preset it builds the real trainer, plays ``--decisions`` decision steps with random
 proposals (timing the environment: grid steps/s and decision steps/s, safe steps skipped as in
 training), then times ``--updates`` gradient updates at batch 32 and the policy's decision (one
-forward pass, also as a ratio to the grid2op do-nothing step measured in the same run).  From these it estimates the wall time of a 10,000-grid-step run: the environment's
-share plus one update and one decision per decision step.  Prints a table, and saves
+forward pass, also as a ratio to the grid2op do-nothing step measured in the same run).  From these
+it estimates the wall time of a 10,000-grid-step run: the environment's share plus one update and one
+decision per decision step.  Prints a table, and saves
 ``train_throughput.json`` and ``train_throughput.png``.
 """
 
@@ -70,6 +71,7 @@ def measure(grid: str, preset: str, decisions: int, updates: int, device: str) -
         "decision_share": decisions_per_grid_step,
         "updates_per_s": 1.0 / update_seconds,
         "policy_decision_ms": 1000 * act_seconds,
+        "policy_decision_over_do_nothing_step": act_seconds / do_nothing_step,
         "estimated_minutes_per_10k_steps": per_10k / 60.0,
     }
 
