@@ -211,3 +211,20 @@ def test_critic_gate_keeps_when_no_proposal_beats_keep(penv14):
     assert gated.executed == {} and set(gated.deferred) == set(subs)
     passed = coord.resolve(penv14.obs, proposals, masks, keep_score=float(max(subs)) - 0.5)
     assert list(passed.executed) == [max(subs)]
+
+
+def test_graph_features_do_not_depend_on_the_state_the_builder_was_made_in(penv14):
+    from magrid.grid.graph import GraphBuilder
+    from magrid.grid.make import make_env
+    from magrid.grid.safety import SafetyModel
+
+    fresh = make_env("ieee14")
+    played = make_env("ieee14")
+    played.set_thermal_limit(played.get_thermal_limit() * 0.3)
+    while not played.done:
+        played.step(played.action_space({}))  # ends in a game over: no observation to read
+    obs = penv14.reset(seed=0) and penv14.obs
+    a = GraphBuilder(fresh, SafetyModel(fresh, penv14.grid.voltage_band)).frame(obs)
+    b = GraphBuilder(played, SafetyModel(played, penv14.grid.voltage_band)).frame(obs)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])

@@ -6,8 +6,8 @@ one fixed ``edge_index`` rather than by ``Batch.from_data_list`` at every step. 
 numpy (float32) so that the environment needs no torch; :func:`to_pyg` and :func:`batch_graphs` turn
 them into torch-geometric objects for the encoder.
 
-Node features (per substation): load P and Q, generation P, storage P (each over the grid's
-largest such value), busbar-2 share of its elements, cooldown (over the grid's maximum), number of
+Node features (per substation): load P and Q and generation P (over the grid's largest generator
+Pmax), storage P (over the largest storage power), busbar-2 share of its elements, cooldown (over the grid's maximum), number of
 energised buses minus one, lowest and highest per-unit bus voltage minus 1, max loading of its lines.
 Edge features (per directed edge): rho, signed loading at this end (+ when power leaves it), status,
 cooldown, overflow time, and the busbar of each end (0/1).
@@ -72,9 +72,10 @@ class GraphBuilder:
         self._sub_size = np.asarray(cls.sub_info, dtype=np.float32)
         self._or_pos = np.asarray(cls.line_or_pos_topo_vect)
         self._ex_pos = np.asarray(cls.line_ex_pos_topo_vect)
-        load_scale = max(float(np.max(np.abs(env.get_obs().load_p))) if cls.n_load else 1.0, 1.0)
-        self._load_scale = load_scale
+        # fixed scales from the grid's description, never from a state: features must mean the same in
+        # every environment built for the grid (training, evaluation, another process)
         self._gen_scale = max(float(np.max(cls.gen_pmax)) if cls.n_gen else 1.0, 1.0)
+        self._load_scale = self._gen_scale
         self._storage_scale = max(float(np.max(cls.storage_max_p_prod)) if cls.n_storage else 1.0, 1.0)
         params = env.parameters
         self._cooldown_sub = max(float(params.NB_TIMESTEP_COOLDOWN_SUB), 1.0)
