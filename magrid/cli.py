@@ -96,6 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="cut training episodes to this many grid steps",
     )
     tr.add_argument("--threads", type=_positive_int("--threads"), default=None, help="torch CPU threads")
+    tr.add_argument(
+        "--danger-rho",
+        type=float,
+        default=None,
+        help="wake the agents at this max loading (default: the grid's, 0.95; 0.99 on ieee118)",
+    )
 
     ip = sub.add_parser("inspect-policy", help="per-substation inspection of a trained run")
     ip.add_argument("run", help="run folder (runs/<method>-<grid>/seed-...)")
@@ -281,6 +287,7 @@ def cmd_train(args: argparse.Namespace) -> int:
             preset=args.preset,
             max_episode_steps=args.max_episode_steps,
             threads=args.threads,
+            danger_rho=args.danger_rho,
         )
         run_dir = run_dir_for(config, args.out)
     console = Console(stderr=True)

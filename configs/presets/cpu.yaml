@@ -12,7 +12,3 @@ sac:
   lr_encoder: 3.0e-4
   learning_starts: 100
   updates_per_step: 1
-# The agents act when the max loading reaches danger_rho.  At the grids' default (0.95) that is about
-# 1 % of the ieee36 steps: 10,000 grid steps then give some 70 decisions, too few to learn from
-# (measured).  0.85 gives about 10 times more.
-danger_rho: 0.85
