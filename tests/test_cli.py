@@ -46,7 +46,8 @@ def test_bad_input_is_one_line_and_exit_code_2(args, needle):
 def test_corrupt_action_set_file_is_reported_in_one_line(tmp_path):
     bad = tmp_path / "actions.npz"
     bad.write_text("garbage")
-    result = run("evaluate", "--env", "ieee14", "--agent", "greedy", "--episodes", "1", "--action-sets", str(bad))
+    args = ("evaluate", "--env", "ieee14", "--agent", "greedy", "--episodes", "1", "--action-sets", str(bad))
+    result = run(*args)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and str(bad) in lines[0] and "corrupt" in lines[0]

@@ -8,7 +8,8 @@ them into torch-geometric objects for the encoder.
 
 Node features (per substation): load P and Q and generation P (over the grid's largest generator
 Pmax), storage P (over the largest storage power), busbar-2 share of its elements, cooldown (over
-the grid's maximum), number of energised buses minus one, lowest and highest per-unit bus voltage minus 1, max loading of its lines.
+the grid's maximum), number of energised buses minus one, lowest and highest per-unit bus voltage
+minus 1, max loading of its lines.
 Edge features (per directed edge): rho, signed loading at this end (+ when power leaves it), status,
 cooldown, overflow time, and the busbar of each end (0/1).
 """
