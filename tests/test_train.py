@@ -128,3 +128,36 @@ def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
         timeout=600,
     )
     assert bad.returncode == 2 and "not a trained run folder" in bad.stderr
+
+
+def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "magrid.cli", "train", "--env", "ieee14", "--method", "sac", "--steps", "100000",
+           "--seed", "1", "--danger-rho", "0", "--max-episode-steps", "50", "--threads", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    progress = None
+    while time.time() < deadline:
+        found = list(out.glob("sac-ieee14/seed-1-*/progress.csv"))
+        if found and len(found[0].read_text().splitlines()) >= 3:
+            progress = found[0]
+            break
+        time.sleep(1)
+    assert progress is not None, "training did not start"
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    run = progress.parent
+    state = torch.load(run / "checkpoints" / "last.pt", weights_only=False)
+    stopped_at = state["counters"]["step"]
+    assert stopped_at >= 100
+    resumed = Trainer(load_run_config(run).model_copy(update={"steps": stopped_at + 20}), run, resume=True)
+    assert resumed.counters.step == stopped_at
+    resumed.run()
+    assert resumed.counters.step >= stopped_at + 20
