@@ -31,6 +31,11 @@ _API = {
     "PaperReward": ("magrid.grid.reward", "PaperReward"),
     "make_reference_agent": ("magrid.agents.references", "make_reference_agent"),
     "MagridInputError": ("magrid.errors", "MagridInputError"),
+    "make_gym_env": ("magrid.gym_env", "make_gym_env"),
+    "SubstationParallelEnv": ("magrid.marl.parallel_env", "SubstationParallelEnv"),
+    "train": ("magrid.train", "train"),
+    "TrainConfig": ("magrid.config", "TrainConfig"),
+    "train_config": ("magrid.config", "train_config"),
 }
 
 __all__ = ["__version__", *_API]

@@ -137,8 +137,28 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
     import time
 
     out = tmp_path / "runs"
-    cmd = [sys.executable, "-m", "magrid.cli", "train", "--env", "ieee14", "--method", "sac", "--steps", "100000",
-           "--seed", "1", "--danger-rho", "0", "--max-episode-steps", "50", "--threads", "1", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "magrid.cli",
+        "train",
+        "--env",
+        "ieee14",
+        "--method",
+        "sac",
+        "--steps",
+        "100000",
+        "--seed",
+        "1",
+        "--danger-rho",
+        "0",
+        "--max-episode-steps",
+        "50",
+        "--threads",
+        "1",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     progress = None
