@@ -210,7 +210,6 @@ class SubstationParallelEnv(ParallelEnv):
         action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
         reward_sum, cost_sum, cost_v, cost_l, grid_steps = 0.0, 0.0, 0.0, 0.0, 0
         step_rewards: list[float] = []
-        terminated = truncated = False
         illegal = False
         while True:
             obs, reward, done, info = self.env.step(action)
@@ -218,22 +217,16 @@ class SubstationParallelEnv(ParallelEnv):
             illegal = illegal or bool(info.get("is_illegal"))
             reward_sum += float(reward)
             step_rewards.append(float(reward))
-            if done:
-                terminated = bool(info.get("exception"))
-                truncated = not terminated
-                if not terminated:
-                    self.obs = obs
-                    indicators = self.safety.indicators(obs)
-                    cost_sum += indicators.cost
-                    cost_v += indicators.cost_voltage
-                    cost_l += indicators.cost_overload
+            terminated = done and bool(info.get("exception"))
+            truncated = done and not terminated
+            if terminated:  # the state a game over reaches has no meaningful flows: no cost from it
                 break
+            self.obs = obs
             indicators = self.safety.indicators(obs)
             cost_sum += indicators.cost
             cost_v += indicators.cost_voltage
             cost_l += indicators.cost_overload
-            self.obs = obs
-            if not self.skip_safe_steps or indicators.max_rho >= self.danger_rho:
+            if done or not self.skip_safe_steps or indicators.max_rho >= self.danger_rho:
                 break
             self.graphs.push(obs)  # keep the frame stack in grid time
             action = safe_mode_action(
