@@ -181,3 +181,22 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
     assert resumed.counters.step == stopped_at
     resumed.run()
     assert resumed.counters.step >= stopped_at + 20
+
+
+def test_trained_encoder_loads_alone_and_applies_to_another_grid(tmp_path):
+    from magrid.marl import SubstationParallelEnv
+    from magrid.nn import load_encoder
+
+    run = tmp_path / "run"
+    trainer = Trainer(tiny(steps=20), run)
+    trainer.run()
+    encoder = load_encoder(run)
+    for key, value in encoder.state_dict().items():
+        assert torch.equal(value, trainer.learner.model.encoder.state_dict()[key])
+    other = SubstationParallelEnv("ieee36", split="eval", skip_safe_steps=False)
+    other.reset(seed=0)
+    g = other.graph
+    h, pooled = encoder(torch.from_numpy(g.x), torch.from_numpy(g.edge_index), torch.from_numpy(g.edge_attr))
+    assert h.shape == (36, encoder.out_dim) and pooled.shape == (1, 2 * encoder.out_dim)
+    assert torch.isfinite(h).all()
+    other.close()

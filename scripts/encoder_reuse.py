@@ -1,0 +1,204 @@
+"""Reuse a trained GNN encoder for another grid task: forecasting each line's loading.
+
+    python scripts/encoder_reuse.py --run runs/safety-sac-ieee36/seed-0-<time> [--env ieee36]
+        [--horizon 6] [--epochs 30] [--out runs/encoder_reuse]
+
+Task: from the grid graph at step t, predict every line's loading rho at step t + horizon (30
+minutes ahead at 5-minute steps; the head forecasts the change over persistence), on do-nothing
+trajectories: the training episodes of the grid to fit, its evaluation episodes to score.  Three
+models with the same edge head ``MLP([h_or ; h_ex ; edge features])``, trained the same way:
+
+* raw: the head on the raw node features (no encoder);
+* frozen: the run's encoder, frozen, under the head;
+* fine-tuned: the run's encoder trained together with the head.
+
+Prints the test mean absolute error of each and of the persistence forecast (rho(t + h) = rho(t)),
+and saves ``encoder_reuse.json`` and a bar chart.  ``--env`` may name another grid than the run's:
+the encoder is graph-size agnostic.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from magrid.grid.graph import GraphBuilder
+from magrid.grid.make import grid_splits, make_env, reset_episode, resolve_grid
+from magrid.grid.safety import SafetyModel
+from magrid.nn import GridEncoder, load_encoder
+
+
+def trajectories(grid_name: str, split: str, horizon: int, max_steps: int) -> dict[str, np.ndarray]:
+    """Graphs at t and line loadings at t + horizon, from do-nothing episodes of a split."""
+    grid = resolve_grid(grid_name)
+    env = make_env(grid)
+    builder = GraphBuilder(env, SafetyModel(env, grid.voltage_band))
+    splits = grid_splits(grid, env)
+    xs, es, now, future = [], [], [], []
+    for spec in splits.train if split == "train" else splits.eval:
+        spec = spec.model_copy(
+            update={"length": min(spec.length or grid.episode_length or max_steps, max_steps)}
+        )
+        obs = reset_episode(env, spec, seed=0)
+        frames, rhos, done = [], [], False
+        while not done:
+            frames.append(builder.frame(obs))
+            rhos.append(np.asarray(obs.rho, dtype=np.float32))
+            obs, _, done, info = env.step(env.action_space({}))
+            if info.get("exception"):
+                break
+        for t in range(len(frames) - horizon):
+            xs.append(frames[t][0])
+            es.append(frames[t][1])
+            now.append(rhos[t])
+            future.append(rhos[t + horizon])
+    return {
+        "x": np.stack(xs),
+        "e": np.stack(es),
+        "now": np.stack(now),
+        "y": np.stack(future),
+        "edge_index": builder.edge_index,
+        "n_line": builder.n_line,
+    }
+
+
+class EdgeHead(nn.Module):
+    """Line loading from the embeddings of both ends and the line's own features."""
+
+    def __init__(self, node_dim: int, edge_dim: int, hidden: int = 64) -> None:
+        super().__init__()
+        self.mlp = nn.Sequential(
+            nn.Linear(2 * node_dim + edge_dim, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, 1),
+        )
+
+    def forward(
+        self, h: torch.Tensor, e: torch.Tensor, edge_index: torch.Tensor, n_line: int
+    ) -> torch.Tensor:
+        # h: (B, N, d), e: (B, 2m, E); the first m edges are the lines in their or -> ex direction
+        or_sub, ex_sub = edge_index[0, :n_line], edge_index[1, :n_line]
+        feats = torch.cat([h[:, or_sub], h[:, ex_sub], e[:, :n_line]], dim=-1)
+        return self.mlp(feats).squeeze(-1)
+
+
+def embed(
+    encoder: GridEncoder | None, x: torch.Tensor, e: torch.Tensor, edge_index: torch.Tensor
+) -> torch.Tensor:
+    if encoder is None:
+        return x
+    b, n, _ = x.shape
+    offsets = (torch.arange(b) * n).view(b, 1, 1)
+    index = (edge_index.unsqueeze(0) + offsets).permute(1, 0, 2).reshape(2, -1)
+    h, _ = encoder(
+        x.reshape(b * n, -1), index, e.reshape(-1, e.shape[-1]), torch.arange(b).repeat_interleave(n)
+    )
+    return h.view(b, n, -1)
+
+
+def fit(
+    name: str,
+    encoder: GridEncoder | None,
+    train_encoder: bool,
+    data: dict,
+    test: dict,
+    epochs: int,
+    seed: int,
+) -> dict[str, float]:
+    torch.manual_seed(seed)
+    edge_index = torch.as_tensor(data["edge_index"])
+    node_dim = encoder.out_dim if encoder is not None else data["x"].shape[-1]
+    head = EdgeHead(node_dim, data["e"].shape[-1])
+    params = list(head.parameters()) + (
+        list(encoder.parameters()) if encoder is not None and train_encoder else []
+    )
+    if encoder is not None:
+        encoder.train(train_encoder)
+        for p in encoder.parameters():
+            p.requires_grad_(train_encoder)
+    opt = torch.optim.Adam(params, lr=1e-3)
+    x, e, y, now = (torch.as_tensor(data[k]) for k in ("x", "e", "y", "now"))
+    rng = np.random.default_rng(seed)
+    t0 = time.time()
+    for _ in range(epochs):
+        for batch in np.array_split(rng.permutation(len(x)), max(1, len(x) // 64)):
+            change = head(
+                embed(encoder, x[batch], e[batch], edge_index), e[batch], edge_index, data["n_line"]
+            )
+            pred = now[batch] + change  # the head forecasts the change over persistence
+            loss = nn.functional.mse_loss(pred, y[batch])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    with torch.no_grad():
+        tx, te, ty, tnow = (torch.as_tensor(test[k]) for k in ("x", "e", "y", "now"))
+        if encoder is not None:
+            encoder.eval()
+        pred = tnow + head(embed(encoder, tx, te, edge_index), te, edge_index, test["n_line"])
+        mae = float((pred - ty).abs().mean())
+    return {"model": name, "test_mae": mae, "train_seconds": time.time() - t0}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", required=True, help="run folder whose encoder is reused")
+    parser.add_argument("--env", default=None, help="grid of the task (default: the run's)")
+    parser.add_argument("--horizon", type=int, default=6)
+    parser.add_argument("--epochs", type=int, default=30)
+    parser.add_argument("--max-steps", type=int, default=864)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="runs/encoder_reuse")
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    import yaml
+
+    grid = args.env or yaml.safe_load((Path(args.run) / "config.yaml").read_text())["grid"]
+    train = trajectories(grid, "train", args.horizon, args.max_steps)
+    test = trajectories(grid, "eval", args.horizon, args.max_steps)
+    encoder = load_encoder(args.run)
+    rows = [
+        {
+            "model": "persistence",
+            "test_mae": float(np.abs(test["now"] - test["y"]).mean()),
+            "train_seconds": 0.0,
+        },
+        fit("raw features", None, False, train, test, args.epochs, args.seed),
+        fit("frozen encoder", copy.deepcopy(encoder), False, train, test, args.epochs, args.seed),
+        fit("fine-tuned encoder", copy.deepcopy(encoder), True, train, test, args.epochs, args.seed),
+    ]
+    print(
+        f"{grid}: line loading {args.horizon} steps ahead, "
+        f"{len(train['x'])} train / {len(test['x'])} test states"
+    )
+    for r in rows:
+        print(f"  {r['model']:20s} test MAE {r['test_mae']:.4f}   ({r['train_seconds']:.0f} s)")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "encoder_reuse.json").write_text(
+        json.dumps({"grid": grid, "run": args.run, "horizon": args.horizon, "rows": rows}, indent=2)
+    )
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.2))
+    ax.bar([r["model"] for r in rows], [r["test_mae"] for r in rows], color=["#888", "#c84", "#48c", "#3a7"])
+    ax.set_ylabel("test MAE of rho")
+    ax.set_title(f"{grid}: line loading {args.horizon} steps ahead")
+    fig.tight_layout()
+    fig.savefig(out / "encoder_reuse.png", dpi=120)
+    print(f"saved {out / 'encoder_reuse.png'}")
+
+
+if __name__ == "__main__":
+    main()
