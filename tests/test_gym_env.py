@@ -19,7 +19,7 @@ def test_union_actions_cost_and_mask_in_info():
     mask = info["action_mask"]
     assert mask.shape == (env.action_space.n,) and mask[0]
     legal = int(np.flatnonzero(mask)[1])
-    obs, reward, terminated, truncated, info = env.step(legal)
+    obs, reward, _terminated, _truncated, info = env.step(legal)
     assert 0.0 <= reward <= 1.0 and env.observation_space.contains(obs)
     assert {"cost", "cost_voltage", "cost_overload"} <= set(info) and info["refused"] == ""
     assert sum(info["joint_executed"].values()) > 0
