@@ -1,7 +1,9 @@
 """magrid: safe, LLM-guided, multi-agent reinforcement learning of power-grid topology control.
 
-The Python API mirrors the command line; names are imported lazily so that ``import magrid`` stays
-fast.  See the README for a tour.
+The Python API mirrors the command line (``magrid.train``, ``magrid.evaluate``, ...); names are
+imported lazily so that ``import magrid`` stays fast.  The modules behind the two verbs are
+``magrid.training`` and ``magrid.evaluation``: a submodule named ``train`` would shadow the function.
+See the README for a tour.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ with warnings.catch_warnings():
     import grid2op.Backend  # noqa: F401
 
 _API = {
-    "evaluate": ("magrid.evaluate", "evaluate"),
+    "evaluate": ("magrid.evaluation", "evaluate"),
     "EvalConfig": ("magrid.config", "EvalConfig"),
     "GridConfig": ("magrid.config", "GridConfig"),
     "resolve_grid": ("magrid.grid.make", "resolve_grid"),
@@ -33,7 +35,7 @@ _API = {
     "MagridInputError": ("magrid.errors", "MagridInputError"),
     "make_gym_env": ("magrid.gym_env", "make_gym_env"),
     "SubstationParallelEnv": ("magrid.marl.parallel_env", "SubstationParallelEnv"),
-    "train": ("magrid.train", "train"),
+    "train": ("magrid.training", "train"),
     "TrainConfig": ("magrid.config", "TrainConfig"),
     "train_config": ("magrid.config", "train_config"),
 }
@@ -41,10 +43,15 @@ _API = {
 __all__ = ["__version__", *_API]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _API:
-        import importlib
+_SUBPACKAGES = ("agents", "algos", "grid", "marl", "nn")
 
+
+def __getattr__(name: str) -> Any:
+    import importlib
+
+    if name in _API:
         module, attr = _API[name]
         return getattr(importlib.import_module(module), attr)
+    if name in _SUBPACKAGES:
+        return importlib.import_module(f"magrid.{name}")
     raise AttributeError(f"module 'magrid' has no attribute {name!r}")

@@ -171,7 +171,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from magrid.config import EvalConfig, validated
-    from magrid.evaluate import evaluate, validate_agents
+    from magrid.evaluation import evaluate, validate_agents
     from magrid.grid.make import resolve_grid
 
     agents = validate_agents(args.agent.split(","))
@@ -272,7 +272,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     from magrid.config import train_config
     from magrid.grid.make import resolve_grid
-    from magrid.train import Trainer, load_run_config, run_dir_for
+    from magrid.training import Trainer, load_run_config, run_dir_for
 
     if args.resume:
         config = load_run_config(args.resume)

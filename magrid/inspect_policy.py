@@ -21,7 +21,7 @@ import numpy as np
 from magrid.agents.policy import PolicyAgent, load_learner
 from magrid.config import EvalConfig
 from magrid.errors import MagridInputError
-from magrid.evaluate import EpisodeRunner
+from magrid.evaluation import EpisodeRunner
 from magrid.grid.make import episode_plan, reset_episode, resolve_grid
 from magrid.grid.render import draw_grid, save_figure
 
@@ -54,7 +54,7 @@ def collect(
     run_dir: str | Path, episodes: int = 1, seed: int = 0, max_steps: int | None = None
 ) -> tuple[Inspection, Any]:
     """Play ``episodes`` evaluation episodes with the run and record every decision."""
-    from magrid.train import load_run_config
+    from magrid.training import load_run_config
 
     config = load_run_config(run_dir)
     grid = resolve_grid(config.grid)

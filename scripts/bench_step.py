@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS
-from magrid.evaluate import EpisodeRunner
+from magrid.evaluation import EpisodeRunner
 from magrid.grid.make import make_env, reset_episode, resolve_grid
 from magrid.grid.safety import SafetyModel
 

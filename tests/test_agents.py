@@ -4,7 +4,7 @@ import pytest
 from grid2op.Runner import Runner
 
 from magrid.agents.references import REFERENCE_AGENTS, make_reference_agent
-from magrid.evaluate import EpisodeRunner
+from magrid.evaluation import EpisodeRunner
 from magrid.grid.actions import load_action_sets
 from magrid.grid.make import resolve_grid
 

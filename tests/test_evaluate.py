@@ -7,7 +7,7 @@ import pytest
 from lightsim2grid import LightSimBackend
 
 from magrid.config import EvalConfig
-from magrid.evaluate import evaluate
+from magrid.evaluation import evaluate
 from magrid.grid.make import chronic_id, resolve_grid
 
 

@@ -7,9 +7,9 @@ from grid2op.Runner import Runner
 
 from magrid.agents.policy import load_policy_agent
 from magrid.config import EvalConfig, train_config
-from magrid.evaluate import evaluate
+from magrid.evaluation import evaluate
 from magrid.grid.make import make_env
-from magrid.train import Trainer, load_run_config
+from magrid.training import Trainer, load_run_config
 
 
 def tiny(method: str = "safety-sac", steps: int = 60, **extra):
@@ -200,3 +200,15 @@ def test_trained_encoder_loads_alone_and_applies_to_another_grid(tmp_path):
     assert h.shape == (36, encoder.out_dim) and pooled.shape == (1, 2 * encoder.out_dim)
     assert torch.isfinite(h).all()
     other.close()
+
+
+def test_python_api_mirrors_the_cli(tmp_path):
+    import magrid
+
+    run = magrid.train(tiny(steps=20), out=tmp_path)
+    summary = magrid.evaluate(
+        magrid.EvalConfig(grid="ieee14", agents=["do-nothing", str(run)], episodes=1, max_steps=10)
+    )
+    assert set(summary["results"]) == {"do-nothing", str(run)}
+    assert isinstance(magrid.nn.load_encoder(run), magrid.nn.GridEncoder)
+    assert magrid.make_gym_env("ieee14", max_steps=5).action_space.n > 1

@@ -86,7 +86,7 @@ class PolicyAgent(BaseAgent):
 
 def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
     """The config and learner of a run folder, weights from its last checkpoint, for ``env``'s grid."""
-    from magrid.train import CHECKPOINT, load_run_config
+    from magrid.training import CHECKPOINT, load_run_config
 
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
