@@ -29,7 +29,7 @@ from magrid.config import EpisodeSpec, EvalConfig, GridConfig, RewardConfig, Saf
 from magrid.errors import MagridInputError
 from magrid.grid.actions import load_action_sets
 from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode, resolve_grid
-from magrid.grid.reward import PaperReward
+from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
 
 METRIC_KEYS = (
@@ -83,13 +83,7 @@ class EpisodeRunner:
         action_sets: str | None = None,
     ) -> None:
         self.grid = grid
-        reward_config = reward or RewardConfig()
-
-        class _Reward(PaperReward):
-            def __init__(self, logger: Any = None) -> None:
-                super().__init__(logger=logger, normalised=True, config=reward_config)
-
-        self.env = make_env(grid, backend=backend, reward_class=_Reward)
+        self.env = make_env(grid, backend=backend, reward_class=configured_reward_class(reward))
         self.safety = SafetyModel(self.env, grid.voltage_band, safety or safety_defaults())
         self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name, action_sets)
         self._agents: dict[str, Any] = {}

@@ -96,3 +96,14 @@ class PaperReward(BaseReward):
         if self.normalised:
             return normalised_reward(rho, gen_p, gen_p_ref, type(env).gen_pmax, dt_hours, self.config)
         return raw_reward(rho, gen_p, gen_p_ref, dt_hours, self.config.tracking_penalty)
+
+
+def configured_reward_class(config: RewardConfig | None = None, normalised: bool = True) -> type[PaperReward]:
+    """A :class:`PaperReward` subclass bound to ``config``: grid2op builds reward classes itself."""
+    bound = config or RewardConfig()
+
+    class ConfiguredPaperReward(PaperReward):
+        def __init__(self, logger: Any = None) -> None:
+            super().__init__(logger=logger, normalised=normalised, config=bound)
+
+    return ConfiguredPaperReward

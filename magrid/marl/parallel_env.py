@@ -40,17 +40,9 @@ from magrid.grid.make import (
     reset_episode,
     resolve_grid,
 )
-from magrid.grid.reward import PaperReward
+from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator, Scorer
-
-
-def _reward_class(config: RewardConfig) -> type[PaperReward]:
-    class ConfiguredPaperReward(PaperReward):
-        def __init__(self, logger: Any = None) -> None:
-            super().__init__(logger=logger, normalised=True, config=config)
-
-    return ConfiguredPaperReward
 
 
 class SubstationParallelEnv(ParallelEnv):
@@ -79,7 +71,7 @@ class SubstationParallelEnv(ParallelEnv):
             self.grid = self.grid.model_copy(update={"augment": augment})
         self.split = split
         self.max_steps = max_steps
-        self.env = make_env(self.grid, backend=backend, reward_class=_reward_class(reward or RewardConfig()))
+        self.env = make_env(self.grid, backend=backend, reward_class=configured_reward_class(reward))
         if max_sub_changed is not None and max_sub_changed != self.env.parameters.MAX_SUB_CHANGED:
             params = self.env.parameters
             params.MAX_SUB_CHANGED = int(max_sub_changed)
