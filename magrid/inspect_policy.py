@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from magrid.agents.policy import PolicyAgent, load_learner
-from magrid.config import EvalConfig
 from magrid.errors import MagridInputError
 from magrid.evaluation import EpisodeRunner
 from magrid.grid.make import episode_plan, reset_episode, resolve_grid
@@ -64,14 +63,13 @@ def collect(
     agent = PolicyAgent(env, config, learner)
     layout = agent.layout
     inspection = Inspection(str(run_dir), grid.name)
-    EvalConfig(grid=grid.name, agents=["do-nothing"], episodes=episodes, seed=seed)  # validates the counts
     for spec, episode_seed in episode_plan(grid, env, episodes, seed):
         obs = reset_episode(env, spec, episode_seed, max_steps)
         done, step = False, 0
         while not done:
             action = agent.act(obs, 0.0, False)
             if agent.last_proposals:
-                graph = agent.graphs._stacked()
+                graph = agent.last_graph
                 masks = np.concatenate([agent.action_sets.legal_mask(obs, s) for s in layout.sub_ids])
                 log_pi, q, qc = learner.evaluate_state(graph.x, graph.edge_attr, masks)
                 record = DecisionRecord(

@@ -53,6 +53,7 @@ class PolicyAgent(BaseAgent):
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         self._last_step = -1
         self.last_proposals: dict[int, int] = {}
+        self.last_graph: Any = None
 
     def _graph(self, obs: Any) -> Any:
         step = int(obs.current_step)
@@ -66,7 +67,7 @@ class PolicyAgent(BaseAgent):
 
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation
-        graph = self._graph(obs)
+        graph = self.last_graph = self._graph(obs)
         if float(obs.rho.max()) < self.danger_rho:
             self.last_proposals = {}
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
