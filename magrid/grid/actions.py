@@ -192,8 +192,24 @@ class ActionSets:
         return self.subs[sub_id].describe(index)
 
     # -- legality ----------------------------------------------------------------------------------
+    @staticmethod
+    def _stranded_busbar(sub: SubstationActions, connected: np.ndarray, configs: np.ndarray) -> np.ndarray:
+        """Per configuration, the busbar (1 or 2) left with connected elements but no connected line; else 0.
+
+        Such a busbar strands a load, generator or storage unit: Grid2Op would end the episode.
+        """
+        is_line = np.array([e.is_line for e in sub.elements])
+        stranded = np.zeros(len(configs), dtype=np.int8)
+        for busbar in (2, 1):  # busbar 1 reported when both are
+            on_bus = (configs == busbar) & connected
+            stranded[on_bus.any(axis=1) & ~(on_bus & is_line).any(axis=1)] = busbar
+        return stranded
+
+    def _connected(self, obs: Any, sub: SubstationActions) -> np.ndarray:
+        return np.asarray(obs.topo_vect[sub.start : sub.start + len(sub.elements)]) > 0
+
     def legality(self, obs: Any, sub_id: int, index: int) -> Legality:
-        """Whether action ``index`` of ``sub_id`` is legal in ``obs``.
+        """Whether action ``index`` of ``sub_id`` is legal in ``obs``, and why not.
 
         Checks what Grid2Op would refuse or what would end the episode at once: the substation's
         cooldown, and a busbar left with a load, generator or storage unit but no connected line
@@ -204,39 +220,21 @@ class ActionSets:
         if sub_id not in self.subs or not 0 <= index < self.subs[sub_id].size:
             return Legality(False, f"no action {index} at sub {sub_id}")
         sub = self.subs[sub_id]
-        if int(obs.time_before_cooldown_sub[sub_id]) > 0:
-            return Legality(
-                False, f"sub {sub_id} in cooldown for {int(obs.time_before_cooldown_sub[sub_id])} steps"
-            )
-        current = np.asarray(obs.topo_vect[sub.start : sub.start + len(sub.elements)])
-        target = sub.config(index)
-        connected = current > 0
-        for busbar in (1, 2):
-            on_bus = connected & (target == busbar)
-            if not on_bus.any():
-                continue
-            lines = sum(1 for e, on in zip(sub.elements, on_bus, strict=True) if on and e.is_line)
-            if lines == 0:
-                return Legality(False, f"sub {sub_id}: busbar {busbar} would hold no connected line")
+        cooldown = int(obs.time_before_cooldown_sub[sub_id])
+        if cooldown > 0:
+            return Legality(False, f"sub {sub_id} in cooldown for {cooldown} steps")
+        busbar = int(self._stranded_busbar(sub, self._connected(obs, sub), sub.config(index)[None])[0])
+        if busbar:
+            return Legality(False, f"sub {sub_id}: busbar {busbar} would hold no connected line")
         return Legality(True)
 
     def legal_mask(self, obs: Any, sub_id: int) -> np.ndarray:
-        """Boolean mask over the substation's actions (keep always legal)."""
+        """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`."""
         sub = self.subs[sub_id]
         mask = np.zeros(sub.size, dtype=bool)
         mask[KEEP] = True
-        if int(obs.time_before_cooldown_sub[sub_id]) > 0:
-            return mask
-        current = np.asarray(obs.topo_vect[sub.start : sub.start + len(sub.elements)])
-        connected = current > 0
-        is_line = np.array([e.is_line for e in sub.elements])
-        ok = np.ones(len(sub.configs), dtype=bool)
-        for busbar in (1, 2):
-            on_bus = (sub.configs == busbar) & connected
-            has_any = on_bus.any(axis=1)
-            has_line = (on_bus & is_line).any(axis=1)
-            ok &= ~has_any | has_line
-        mask[1:] = ok
+        if int(obs.time_before_cooldown_sub[sub_id]) == 0:
+            mask[1:] = self._stranded_busbar(sub, self._connected(obs, sub), sub.configs) == 0
         return mask
 
     # -- text <-> actions --------------------------------------------------------------------------
