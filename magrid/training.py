@@ -241,8 +241,11 @@ class Trainer:
         t0, s0 = time.time(), c.step
         rate = deque(maxlen=20)
         interrupted = False
-        previous = signal.getsignal(signal.SIGTERM)
-        signal.signal(signal.SIGTERM, signal.default_int_handler)  # a kill also checkpoints first
+        # Ctrl-C and a kill both checkpoint first.  SIGINT is set explicitly because a process started in
+        # the background by a non-interactive shell inherits it ignored, and Python then never raises.
+        previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+        for sig in previous:
+            signal.signal(sig, signal.default_int_handler)
         try:
             with csv_path.open("a", newline="") as handle:
                 writer: csv.DictWriter | None = None
@@ -275,7 +278,8 @@ class Trainer:
         except KeyboardInterrupt:
             interrupted = True
         finally:
-            signal.signal(signal.SIGTERM, previous)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
             self.save_checkpoint()
             self._writer.close()
         if interrupted:

@@ -159,7 +159,8 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
         "--out",
         str(out),
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = (tmp_path / "train.log").open("w")  # a file, not a pipe: a full pipe would block the child
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True)
     deadline = time.time() + 300
     progress = None
     while time.time() < deadline:
@@ -170,9 +171,11 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
         time.sleep(1)
     assert progress is not None, "training did not start"
     proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=300)
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr
+    proc.wait(timeout=300)
+    log.close()
+    output = (tmp_path / "train.log").read_text()
+    assert proc.returncode == 130, output
+    assert "Traceback" not in output
     run = progress.parent
     state = torch.load(run / "checkpoints" / "last.pt", weights_only=False)
     stopped_at = state["counters"]["step"]
