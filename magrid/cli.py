@@ -241,7 +241,9 @@ def _results_table(summary: dict[str, Any]) -> Any:
         "SafetyCost",
         "ms/step",
     ):
-        table.add_column(column, justify="left" if column in ("agent", "episode") else "right")
+        table.add_column(
+            column, justify="left" if column in ("agent", "episode") else "right", overflow="fold"
+        )
 
     def cells(e: dict[str, Any]) -> list[str]:
         return [
