@@ -128,10 +128,6 @@ class SubstationParallelEnv(ParallelEnv):
         return self.sub_of[agent]
 
     # -- masks -------------------------------------------------------------------------------------
-    def mask(self, sub_id: int) -> np.ndarray:
-        """The legal mask (int8) of one substation now."""
-        return self.all_masks()[sub_id]
-
     def all_masks(self) -> dict[int, np.ndarray]:
         """Every substation's legal mask (int8), cached by what masks depend on.
 
