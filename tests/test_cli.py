@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -83,3 +84,11 @@ def test_envs_lists_the_named_grids():
     assert rows["ieee36"]["all_configurations"] == 66810
     assert rows["ieee118"]["substations"] == 118 and rows["ieee118"]["all_configurations"] == 72957
     assert rows["ieee118"]["actions"] < 5000
+
+
+def test_docs_cli_page_matches_the_parser():
+    script = Path(__file__).resolve().parents[1] / "scripts" / "cli_docs.py"
+    result = subprocess.run(
+        [sys.executable, str(script), "--check"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr
