@@ -31,6 +31,7 @@ from magrid.grid.actions import load_action_sets
 from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode, resolve_grid
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
+from magrid.io import atomic_path, atomic_write_text
 
 METRIC_KEYS = (
     "survival_steps",
@@ -247,17 +248,9 @@ def markdown_table(summary: dict[str, Any]) -> str:
     return f"# {summary['grid']}: evaluation\n\n" + header + "\n".join(rows) + "\n"
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-
-
 def write_outputs(out: Path, summary: dict[str, Any], results: list[EpisodeResult]) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "results.json", json.dumps(summary, indent=2))
-    _atomic_write(out / "metrics.md", markdown_table(summary))
-    tmp = out / "steps.csv.tmp"
+    atomic_write_text(out / "results.json", json.dumps(summary, indent=2))
+    atomic_write_text(out / "metrics.md", markdown_table(summary))
     fields = [
         "agent",
         "scenario",
@@ -272,10 +265,9 @@ def write_outputs(out: Path, summary: dict[str, Any], results: list[EpisodeResul
         "decision_ms",
         "action",
     ]
-    with tmp.open("w", newline="") as handle:
+    with atomic_path(out / "steps.csv") as tmp, tmp.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields)
         writer.writeheader()
         for r in results:
             for step in r.steps:
                 writer.writerow({"agent": r.agent, "scenario": r.scenario, "seed": r.seed, **step})
-    tmp.replace(out / "steps.csv")

@@ -21,7 +21,6 @@ the run in exactly the state it was in.  Ctrl-C writes a checkpoint before leavi
 from __future__ import annotations
 
 import csv
-import os
 import signal
 import time
 from collections import deque
@@ -39,6 +38,7 @@ from magrid.algos.sac import Learner, MultiAgentModel
 from magrid.config import TrainConfig, validated
 from magrid.errors import MagridInputError
 from magrid.grid.make import resolve_grid
+from magrid.io import atomic_path
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
 
@@ -58,10 +58,8 @@ def load_run_config(run_dir: str | Path) -> TrainConfig:
 
 
 def atomic_torch_save(obj: Any, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save(obj, tmp)
 
 
 @dataclass

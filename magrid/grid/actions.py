@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from magrid.errors import MagridInputError
+from magrid.io import atomic_path
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 FORMAT_VERSION = 1
@@ -322,7 +323,6 @@ class ActionSets:
     def save(self, path: str | Path) -> Path:
         """Write the sets as one ``.npz`` (atomic: written next to it, then renamed)."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {f"sub_{s}": a.configs for s, a in self.subs.items()}
         header = {
             "format": FORMAT_VERSION,
@@ -332,9 +332,10 @@ class ActionSets:
             "sub_ids": self.sub_ids,
             "meta": self.meta,
         }
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez_compressed(tmp, header=np.frombuffer(json.dumps(header).encode(), dtype=np.uint8), **arrays)
-        tmp.replace(path)
+        with atomic_path(path) as tmp:
+            np.savez_compressed(
+                tmp, header=np.frombuffer(json.dumps(header).encode(), dtype=np.uint8), **arrays
+            )
         return path
 
     @classmethod

@@ -23,6 +23,8 @@ from torch import nn
 from torch_geometric.nn import TransformerConv
 from torch_geometric.utils import scatter
 
+from magrid.io import atomic_path
+
 
 @dataclass(frozen=True)
 class EncoderConfig:
@@ -83,10 +85,8 @@ class GridEncoder(nn.Module):
     # -- standalone artefact -----------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save({"config": asdict(self.config), "state_dict": self.state_dict()}, tmp)
-        tmp.replace(path)
+        with atomic_path(path) as tmp:
+            torch.save({"config": asdict(self.config), "state_dict": self.state_dict()}, tmp)
         return path
 
     @classmethod
