@@ -25,7 +25,7 @@ import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS
 from magrid.evaluation import EpisodeRunner
-from magrid.grid.make import make_env, reset_episode, resolve_grid
+from magrid.grid.make import make_env, reset_episode, resolve_grid, sized
 from magrid.grid.safety import SafetyModel
 
 
@@ -92,7 +92,7 @@ def main() -> None:
     args = parser.parse_args()
 
     grid = resolve_grid(args.env)
-    spec = grid.splits.eval[0].model_copy(update={"length": grid.episode_length})
+    spec = sized(grid.splits.eval[0], grid)
     plain = make_env(grid)
     runner = EpisodeRunner(grid)
     figures: dict[str, float] = {}

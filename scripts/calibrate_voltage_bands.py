@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from magrid.config import VoltageBand
-from magrid.grid.make import grid_splits, make_env, reset_episode, resolve_grid
+from magrid.grid.make import grid_splits, make_env, reset_episode, resolve_grid, sized
 from magrid.grid.safety import SafetyModel
 
 
@@ -28,9 +28,7 @@ def collect(env_name: str, seeds: int) -> tuple[np.ndarray, np.ndarray]:
     model = SafetyModel(env, grid.voltage_band)
     splits = grid_splits(grid, env)
     v_min, v_max = [], []
-    for spec in [*splits.train, *splits.eval]:
-        if spec.length is None and grid.episode_length:
-            spec = spec.model_copy(update={"length": grid.episode_length})
+    for spec in (sized(s, grid) for s in [*splits.train, *splits.eval]):
         for seed in range(seeds):
             reset_episode(env, spec, seed)
             done = False

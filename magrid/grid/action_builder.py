@@ -22,7 +22,7 @@ import numpy as np
 
 from magrid.config import EpisodeSpec, GridConfig
 from magrid.grid.actions import ActionSets, SubstationActions
-from magrid.grid.make import grid_splits, make_env, reset_episode
+from magrid.grid.make import grid_splits, make_env, reset_episode, sized
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,7 @@ def find_stressed_states(
     """The ``n_states`` most loaded do-nothing states of the training split, ``min_gap`` steps apart."""
     splits = grid_splits(grid, env)
     found: list[StressedState] = []
-    for spec in splits.train:
-        if spec.length is None and grid.episode_length:
-            spec = spec.model_copy(update={"length": grid.episode_length})
+    for spec in (sized(s, grid) for s in splits.train):
         for seed in range(splits.train_seed_offset, splits.train_seed_offset + seeds):
             obs = reset_episode(env, spec, seed)
             step, done = 0, False

@@ -105,6 +105,13 @@ def grid_splits(grid: GridConfig, env: Any) -> SplitConfig:
     return grid.splits or default_splits(env, grid.episode_length)
 
 
+def sized(spec: EpisodeSpec, grid: GridConfig) -> EpisodeSpec:
+    """``spec`` with the grid's episode length when it sets none (the 864-step ieee36 windows)."""
+    if spec.length is None and grid.episode_length is not None:
+        return spec.model_copy(update={"length": grid.episode_length})
+    return spec
+
+
 def episode_plan(
     grid: GridConfig, env: Any, n_episodes: int, seed: int, split: str = "eval"
 ) -> list[tuple[EpisodeSpec, int]]:
@@ -120,10 +127,7 @@ def episode_plan(
     offset = 0 if split == "eval" else splits.train_seed_offset
     plan = []
     for i in range(n_episodes):
-        spec = specs[i % len(specs)]
-        if spec.length is None and grid.episode_length is not None:
-            spec = spec.model_copy(update={"length": grid.episode_length})
-        plan.append((spec, seed + offset + i))
+        plan.append((sized(specs[i % len(specs)], grid), seed + offset + i))
     return plan
 
 
