@@ -125,6 +125,9 @@ class Trainer:
         self._last_q: np.ndarray | None = None
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        from magrid.llm.refiner import make_refiner
+
+        self.refiner = make_refiner(config, self.env, self.layout, self.run_dir)
         if resume:
             self._load_checkpoint()
         else:
@@ -165,6 +168,9 @@ class Trainer:
         env.coordinator.scorer = self._critic_scorer if learned else None
         env.coordinator.keep_scorer = (lambda _obs: float(self._last_q[0])) if learned else None
         actions = {f"sub_{s}": int(proposals[i]) for i, s in enumerate(self.layout.sub_ids)}
+        refiner = self.refiner if self.refiner is not None and self.refiner.active else None
+        twin = env.fork() if refiner is not None else None  # s_t, kept if the transition turns out poor
+        grid_step = env.grid_steps
         _, rewards, terms, truncs, infos = env.step(actions)
         info = next(iter(infos.values()))
         executed = info["joint_executed"]
@@ -179,7 +185,8 @@ class Trainer:
         next_graph = env.graph
         next_mask = self._slot_mask()
         grid_steps = int(info["grid_steps"])
-        self.buffer.add(
+        serial = self.buffer.added
+        row = self.buffer.add(
             Transition(
                 x=graph.x,
                 edge_attr=graph.edge_attr,
@@ -200,6 +207,10 @@ class Trainer:
                 step=c.episode_decisions,
             )
         )
+        if refiner is not None:
+            refiner.observe(
+                twin, row, serial, executed, info, terminated, env, c.episodes, c.episode_decisions, grid_step
+            )
         c.episode_actions.append({f"sub_{s}": i for s, i in executed.items()})
         c.step += grid_steps
         c.decisions += 1
@@ -212,6 +223,8 @@ class Trainer:
                 self.last_losses = self.learner.update(
                     self.buffer.sample(self.config.sac.batch_size, self.rng)
                 )
+        if self.refiner is not None and c.decisions % self.config.refine.every == 0:
+            self.refiner.run_round(self.buffer)
         if terminated or truncated:
             stats = {
                 "survival": c.episode_grid_steps,
@@ -314,6 +327,17 @@ class Trainer:
             "entropy/mean",
         )
         row.update({k: self.last_losses.get(k, float("nan")) for k in keys})
+        if self.refiner is not None:
+            st = self.refiner.stats
+            row.update(
+                {
+                    "refine/rounds": st["rounds"],
+                    "refine/tries": st["tries"],
+                    "refine/accepted": st["accepted"],
+                    "refine/parse_rate": st["parsed"] / max(st["tries"], 1),
+                    "refine/llm_seconds": self.refiner.stats_latency,
+                }
+            )
         return row
 
     # -- checkpoints -------------------------------------------------------------------------------
@@ -328,6 +352,7 @@ class Trainer:
             "counters": {k: v for k, v in vars(c).items()},
             "env": {"base_seed": env._base_seed, "episode": env._episode, "actions": list(c.episode_actions)},
             "last_losses": self.last_losses,
+            "refiner": self.refiner.state_dict() if self.refiner is not None else None,
         }
         path = path or self.run_dir / CHECKPOINT
         atomic_torch_save(state, path)
@@ -345,6 +370,10 @@ class Trainer:
         for k, v in state["counters"].items():
             setattr(self.counters, k, v)
         self.last_losses = state["last_losses"]
+        if self.refiner is not None and state.get("refiner"):
+            # the stored states pending refinement are not in the checkpoint (a Grid2Op environment does
+            # not pickle); refinement goes on with the transitions that come after the resume
+            self.refiner.load_state_dict(state["refiner"])
         # replay the current episode: same seed, same executed actions -> the same grid state
         env_state = state["env"]
         self.env._base_seed = env_state["base_seed"]

@@ -25,3 +25,21 @@ def env36():
     env = make_env("ieee36")
     yield env
     env.close()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fresh_response_cache(tmp_path_factory):
+    """LLM answers are cached per test session, so every session makes real LLM calls (the
+    dequantised embedded model stays in the user cache: converting it again would only cost time)."""
+    import os
+
+    os.environ["MAGRID_RESPONSE_CACHE"] = str(tmp_path_factory.mktemp("responses"))
+
+
+@pytest.fixture(scope="session")
+def embedded():
+    from magrid.llm.backends import EmbeddedBackend
+
+    backend = EmbeddedBackend()
+    backend.load()
+    return backend

@@ -102,19 +102,25 @@ class _TopologyExpert(BaseAgent):
     def candidate_substations(self, obs: Any) -> Iterable[int]:
         raise NotImplementedError
 
-    def best_topology(self, obs: Any) -> tuple[Any, float] | None:
-        """The candidate with the lowest simulated max loading, and that loading."""
-        best: tuple[Any, float] | None = None
+    def ranked_topologies(self, obs: Any) -> list[tuple[int, int, float]]:
+        """Every candidate ``(sub_id, index, simulated max loading)``, best (lowest) first."""
+        found: list[tuple[int, int, float]] = []
         for sub_id in self.candidate_substations(obs):
             mask = self.action_sets.legal_mask(obs, sub_id)
             for index in np.flatnonzero(mask):
                 if index == KEEP:
                     continue
                 action = self.action_sets.to_action(self.action_space, sub_id, int(index), obs)
-                score = simulated_max_rho(obs, action)
-                if best is None or score < best[1]:
-                    best = (action, score)
-        return best
+                found.append((sub_id, int(index), simulated_max_rho(obs, action)))
+        return sorted(found, key=lambda f: f[2])
+
+    def best_topology(self, obs: Any) -> tuple[Any, float] | None:
+        """The candidate with the lowest simulated max loading, and that loading."""
+        ranked = self.ranked_topologies(obs)
+        if not ranked:
+            return None
+        sub_id, index, score = ranked[0]
+        return self.action_sets.to_action(self.action_space, sub_id, index, obs), score
 
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation

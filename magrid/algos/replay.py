@@ -95,6 +95,7 @@ class ReplayBuffer:
         }
         self.position = 0
         self.size = 0
+        self.added = 0  # transitions ever added: a row's serial number is ``added`` when it was written
 
     def __len__(self) -> int:
         return self.size
@@ -107,7 +108,12 @@ class ReplayBuffer:
         self.data["refined"][row] = False
         self.position = (self.position + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
+        self.added += 1
         return row
+
+    def holds(self, row: int, serial: int) -> bool:
+        """Whether ``row`` still holds the transition written with ``serial`` (not overwritten)."""
+        return 0 <= self.added - 1 - serial < self.capacity and (serial % self.capacity) == row
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
         index = rng.integers(0, self.size, size=batch_size)
@@ -143,6 +149,7 @@ class ReplayBuffer:
             "capacity": self.capacity,
             "position": self.position,
             "size": n,
+            "added": self.added,
             "data": {k: v[:n].copy() if n < self.capacity else v.copy() for k, v in self.data.items()},
         }
 
@@ -152,3 +159,4 @@ class ReplayBuffer:
         for key, value in state["data"].items():
             self.data[key][: len(value)] = value
         self.position, self.size = int(state["position"]), int(state["size"])
+        self.added = int(state.get("added", self.size))

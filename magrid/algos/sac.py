@@ -105,7 +105,7 @@ class Learner:
         for p in self.target.parameters():
             p.requires_grad_(False)
         sac = config.sac
-        self.safe = config.method == "safety-sac"
+        self.safe = config.safe
         self.normalised = config.safety_sac.mode == "normalised"
         critic_params = [*model.q1.parameters(), *model.q2.parameters(), *model.qc.parameters()]
         self.critic_opt = torch.optim.Adam(

@@ -21,7 +21,9 @@
 
 from __future__ import annotations
 
+import copy
 import functools
+from collections import deque
 from typing import Any, ClassVar
 
 import numpy as np
@@ -272,6 +274,25 @@ class SubstationParallelEnv(ParallelEnv):
 
     def state(self) -> np.ndarray:
         return np.concatenate([self.graph.x.ravel(), self.graph.edge_attr.ravel()]).astype(np.float32)
+
+    def fork(self) -> SubstationParallelEnv:
+        """An independent twin in the current state, to try other actions from it.
+
+        The refiner keeps one per stored low-reward transition and re-simulates proposals from it
+        (PAPER-NOTES item 7: from the transition's own state, never the live environment).  Grid2Op's
+        ``env.copy()`` carries the backend, the time series position and the random state of
+        maintenance and opponents, so a twin stepped with the stored action reproduces the stored
+        next state and reward (tests/test_refine.py).  About 20 ms and 1-2 MB here.  A twin's
+        coordinator ranks by its rule (no critic).
+        """
+        twin = copy.copy(self)
+        twin.env = self.env.copy()
+        twin.obs = self.obs.copy()
+        twin.graphs = copy.copy(self.graphs)
+        twin.graphs._frames = deque(self.graphs._frames, maxlen=self.graphs._frames.maxlen)
+        twin.coordinator = Coordinator(self.action_sets, self.max_sub_changed)
+        twin.agents = list(self.agents)
+        return twin
 
     def close(self) -> None:
         self.env.close()
