@@ -135,9 +135,16 @@ class EpisodeRunner:
                         "game_over": int(game_over),
                         "decision_ms": round(1000 * decision, 3),
                         "action": _action_text(action),
+                        "subs": _action_subs(action),
                     }
                 )
         return EpisodeResult(agent_name, spec.label, seed, acc.summary(), steps)
+
+
+def _action_subs(action: Any) -> str:
+    """The substations whose topology ``action`` sets, as ``sub4;sub16`` (for activity maps)."""
+    subs = sorted({int(c["substation"]) for c in action.impact_on_objects()["topology"]["assigned_bus"]})
+    return ";".join(f"sub{s}" for s in subs)
 
 
 def _action_text(action: Any) -> str:
@@ -264,6 +271,7 @@ def write_outputs(out: Path, summary: dict[str, Any], results: list[EpisodeResul
         "game_over",
         "decision_ms",
         "action",
+        "subs",
     ]
     with atomic_path(out / "steps.csv") as tmp, tmp.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields)

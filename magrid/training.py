@@ -71,6 +71,8 @@ class Counters:
     episode_cost: float = 0.0
     episode_grid_steps: int = 0
     episode_decisions: int = 0
+    episode_overload_steps: int = 0
+    episode_voltage_steps: int = 0
     episode_actions: list[dict[str, int]] = field(default_factory=list)
     recent: list[dict[str, float]] = field(default_factory=list)
 
@@ -218,6 +220,8 @@ class Trainer:
         c.episode_cost += info["cost"]
         c.episode_grid_steps += grid_steps
         c.episode_decisions += 1
+        c.episode_overload_steps += int(info["overload_steps"])
+        c.episode_voltage_steps += int(info["voltage_steps"])
         if c.decisions > self.config.sac.learning_starts and len(self.buffer) >= self.config.sac.batch_size:
             for _ in range(self.config.sac.updates_per_step):
                 self.last_losses = self.learner.update(
@@ -232,11 +236,14 @@ class Trainer:
                 "ep_cost": c.episode_cost / max(c.episode_grid_steps, 1),
                 "game_over": float(terminated),
                 "decisions": c.episode_decisions,
+                "overload_rate": 100 * c.episode_overload_steps / max(c.episode_grid_steps, 1),
+                "voltage_rate": 100 * c.episode_voltage_steps / max(c.episode_grid_steps, 1),
             }
             c.recent = [*c.recent[-9:], stats]
             c.episodes += 1
             c.episode_return = c.episode_cost = 0.0
             c.episode_grid_steps = c.episode_decisions = 0
+            c.episode_overload_steps = c.episode_voltage_steps = 0
             c.episode_actions = []
             env.reset()
             return stats
@@ -302,6 +309,7 @@ class Trainer:
         recent = c.recent or [
             {"survival": 0, "return": 0.0, "ep_cost": 0.0, "game_over": 0.0, "decisions": 0}
         ]
+        rates = [r for r in recent if "overload_rate" in r] or [{"overload_rate": 0.0, "voltage_rate": 0.0}]
         elapsed = max(time.time() - t0, 1e-9)
         row = {
             "step": c.step,
@@ -312,6 +320,8 @@ class Trainer:
             "Metrics/EpReturn": float(np.mean([r["return"] for r in recent])),
             "Metrics/EpCost": float(np.mean([r["ep_cost"] for r in recent])),
             "Metrics/GameOverRate": float(np.mean([r["game_over"] for r in recent])),
+            "Metrics/EpOverloadRate": float(np.mean([r["overload_rate"] for r in rates])),
+            "Metrics/EpVoltageRate": float(np.mean([r["voltage_rate"] for r in rates])),
             "Metrics/LagrangeMultiplier": self.learner.multiplier.value,
             "alpha/mean": float(self.learner.alpha.mean()),
         }

@@ -33,6 +33,16 @@ def run(*args: str) -> subprocess.CompletedProcess:
             "--agent sarsa: unknown agent; valid: do-nothing",
         ),
         (["frobnicate"], "invalid choice"),
+        (
+            ["train", "--env", "ieee14", "--llm-model", "/no/such/model"],
+            "--llm-model /no/such/model: not a model",
+        ),
+        (["train", "--env", "ieee14", "--llm", "openai"], "needs url and model"),
+        (
+            ["train", "--env", "ieee14", "--llm", "openai", "--llm-url", "ftp://x", "--llm-model", "m"],
+            "http://",
+        ),
+        (["inspect", "/"], "not a magrid run folder"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, needle):
@@ -92,3 +102,20 @@ def test_docs_cli_page_matches_the_parser():
         [sys.executable, str(script), "--check"], capture_output=True, text=True, timeout=120
     )
     assert result.returncode == 0, result.stderr
+
+
+def test_inspect_walks_through_a_pgrl_run(tmp_path):
+    result = run(
+        "train", "--env", "ieee14", "--method", "pgrl", "--steps", "300", "--danger-rho", "0.8",
+        "--refine-every", "20", "--refine-per-round", "2", "--out", str(tmp_path),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    run_dir = next(tmp_path.glob("pgrl-ieee14/seed-0-*"))
+    shown = run("inspect", str(run_dir))
+    assert shown.returncode == 0, shown.stderr
+    assert "tries" in shown.stdout and (run_dir / "inspect" / "refinements.md").exists()
+    assert list((run_dir / "inspect").glob("refinement_*.png"))
+    one = run("inspect", str(run_dir), "--try", "0")
+    assert one.returncode == 0 and "verdict" in one.stdout
+    missing = run("inspect", str(run_dir), "--try", "9999")
+    assert missing.returncode == 2 and "no such try" in missing.stderr

@@ -79,9 +79,10 @@ def test_prompt_matches_golden_file(danger_state, template):
 
 
 def test_ace_prompt_has_no_safety_information(danger_state):
-    build = lambda t: PromptBuilder(danger_state.action_sets, danger_state.safety, t).build(  # noqa: E731
-        prompt_input(danger_state)
-    ).text
+    def build(template: str) -> str:
+        builder = PromptBuilder(danger_state.action_sets, danger_state.safety, template)
+        return builder.build(prompt_input(danger_state)).text
+
     safety, ace = build("safety"), build("ace")
     for text in ("Voltage normal range", "Voltage abnormalities", "Voltage nodes", "Voltage impact"):
         assert text in safety and text not in ace
@@ -254,7 +255,7 @@ def test_openai_backend_against_a_real_server(transformers_server, danger_state)
 class _Misbehaving(http.server.BaseHTTPRequestHandler):
     mode = "500"
 
-    def do_POST(self) -> None:  # noqa: N802 (http.server API)
+    def do_POST(self) -> None:  # the http.server API names it so
         self.rfile.read(int(self.headers["Content-Length"]))
         mode = type(self).mode
         if mode == "slow":

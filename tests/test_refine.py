@@ -20,7 +20,7 @@ from magrid.training import Trainer
 
 
 def stepped(env: SubstationParallelEnv, actions: dict[str, int]):
-    _, rewards, terms, _, infos = env.step(actions)
+    _, _, terms, _, infos = env.step(actions)
     info = next(iter(infos.values()))
     return info["step_rewards"], env.graph.x.copy(), env.obs.rho.copy(), bool(next(iter(terms.values())))
 

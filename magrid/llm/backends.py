@@ -232,7 +232,11 @@ class EmbeddedBackend:
         if not self.constrained:
             with torch.no_grad():
                 out = model.generate(ids, max_new_tokens=self.max_new_tokens, **sampling)
-            return tok.decode(out[0, ids.shape[1] :], skip_special_tokens=True), out.shape[1] - ids.shape[1], prompt_tokens
+            return (
+                tok.decode(out[0, ids.shape[1] :], skip_special_tokens=True),
+                out.shape[1] - ids.shape[1],
+                prompt_tokens,
+            )
         analysis = ""
         if self.reasoning_tokens > 0:
             with torch.no_grad():
@@ -252,7 +256,9 @@ class EmbeddedBackend:
         forced = tok(prefix, add_special_tokens=False, return_tensors="pt")["input_ids"]
         full = torch.cat([ids, forced], dim=1)
         grammar = AnswerGrammar(request.allowed_lines, request.max_changes)
-        processor = GrammarLogitsProcessor(grammar, tok, full.shape[1], self._grammar_vocab(), self._eos_ids())
+        processor = GrammarLogitsProcessor(
+            grammar, tok, full.shape[1], self._grammar_vocab(), self._eos_ids()
+        )
         with torch.no_grad():
             out = model.generate(
                 full,
@@ -407,7 +413,14 @@ class OpenAIBackend:
             reply = json.loads(payload.decode("utf-8"))
             message = reply["choices"][0]["message"]
             content = message.get("content") or ""
-        except (UnicodeDecodeError, json.JSONDecodeError, KeyError, IndexError, TypeError, AttributeError) as e:
+        except (
+            UnicodeDecodeError,
+            json.JSONDecodeError,
+            KeyError,
+            IndexError,
+            TypeError,
+            AttributeError,
+        ) as e:
             raise ValueError(f"{type(e).__name__}") from e
         if not isinstance(content, str):
             raise ValueError("message content is not text")

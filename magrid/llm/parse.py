@@ -87,7 +87,9 @@ def parse_answer(
         elif bus not in (0, 1):
             answer.dropped[line] = f"bus {bus} for line {line} is not 0 or 1"
         elif allowed is not None and line not in allowed:
-            answer.dropped[line] = f"line {line} is not one the prompt allows (cooling or not at a crucial sub)"
+            answer.dropped[line] = (
+                f"line {line} is not one the prompt allows (cooling or not at a crucial sub)"
+            )
         else:
             answer.changes[line] = bus
     if len(answer.changes) > max_changes:
@@ -132,9 +134,7 @@ class AnswerGrammar:
             return True
         items = body.split(", ")
         lines = [self._full_item(item) for item in items]
-        return (
-            None not in lines and len(set(lines)) == len(lines) and len(items) <= self.max_changes
-        )
+        return None not in lines and len(set(lines)) == len(lines) and len(items) <= self.max_changes
 
     def _full_item(self, item: str) -> str | None:
         line, sep, bus = item.partition(" : ")

@@ -177,7 +177,8 @@ class PromptBuilder:
             label = f"{100 * rho[line]:.1f}%" + (f", {_severity(rho[line])}" if safety else "")
             out += [
                 f"  - Line {line} ({label})",
-                f"    Connection: Sub {int(self.sets.line_or_sub[line])} <-> Sub {int(self.sets.line_ex_sub[line])}",
+                f"    Connection: Sub {int(self.sets.line_or_sub[line])}"
+                f" <-> Sub {int(self.sets.line_ex_sub[line])}",
                 f"    Active power flow: {float(obs.p_or[line]):.1f} MW",
             ]
         section = 3
@@ -211,8 +212,9 @@ class PromptBuilder:
         ]
         if safety:
             out.append(
-                f"  - Voltage impact: {_voltage_impact(item.voltage_violations_before, item.voltage_violations_after)}"
-                f"; overloaded lines share {100 * item.cost_overload:.1f}%"
+                "  - Voltage impact: "
+                + _voltage_impact(item.voltage_violations_before, item.voltage_violations_after)
+                + f"; overloaded lines share {100 * item.cost_overload:.1f}%"
             )
         for changes, reason in item.failures:
             out.append(f"  - Also rejected: {format_changes(changes)} ({reason})")

@@ -90,7 +90,9 @@ class Proposal:
 class Proposer(Protocol):
     source: str
 
-    def propose(self, snap: Snapshot, failures: list[tuple[dict[int, int], str]], attempt: int) -> Proposal: ...
+    def propose(
+        self, snap: Snapshot, failures: list[tuple[dict[int, int], str]], attempt: int
+    ) -> Proposal: ...
 
 
 class LLMProposer:
@@ -139,15 +141,17 @@ class PGRLProposer:
 
     def __init__(self, action_sets: ActionSets, top_lines: int = 3) -> None:
         self.sets, self.top_lines = action_sets, top_lines
+        self._tried: set[tuple[int, int]] = set()
 
     def propose(self, snap: Snapshot, failures: list[tuple[dict[int, int], str]], attempt: int) -> Proposal:
         obs = snap.env.obs
+        if attempt == 1:  # a new transition: only the agents' own action has been tried
+            self._tried = set(snap.executed.items())
         expert = PGRLAgent(snap.env.env.action_space, self.sets, top_lines=self.top_lines)
-        tried = {(s, i) for s, i in snap.executed.items()}
-        tried |= {next(iter(f[0].items())) for f in failures if f[0]}
         for sub_id, index, score in expert.ranked_topologies(obs):
-            if (sub_id, index) in tried or not np.isfinite(score):
+            if (sub_id, index) in self._tried or not np.isfinite(score):
                 continue
+            self._tried.add((sub_id, index))
             changes = self.sets.to_changes(sub_id, index, obs)
             return Proposal(changes=changes, actions={sub_id: index}, prompt=f"simulated max rho {score:.3f}")
         return Proposal(reason="no untried configuration at the loaded lines' substations")
@@ -331,8 +335,10 @@ class Refiner:
         if outcome.terminated and not snap.terminated:
             return None, "rejected", f"game over after {outcome.grid_steps} grid steps"
         if outcome.mean_reward <= snap.mean_reward:
-            return None, "rejected", (
-                f"not better: reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f} per step"
+            return (
+                None,
+                "rejected",
+                (f"not better: reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f} per step"),
             )
         if outcome.cost > snap.cost + 1e-9:
             return None, "rejected", f"safety cost rose {snap.cost:.3f} -> {outcome.cost:.3f}"
@@ -340,8 +346,13 @@ class Refiner:
         buffer.data["refined"][snap.row] = True
         self.stats["accepted"] += 1
         record["appended_row"] = row
-        return row, "accepted", (
-            f"reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f}, cost {snap.cost:.3f} -> {outcome.cost:.3f}"
+        return (
+            row,
+            "accepted",
+            (
+                f"reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f}, "
+                f"cost {snap.cost:.3f} -> {outcome.cost:.3f}"
+            ),
         )
 
     def _transition(
@@ -432,7 +443,9 @@ def resimulate(env: SubstationParallelEnv, executed: dict[int, int]) -> Outcome:
 def _changes_of(snap: Snapshot) -> dict[str, int]:
     out: dict[str, int] = {}
     for sub_id, index in snap.executed.items():
-        out.update({str(k): v for k, v in snap.env.action_sets.to_changes(sub_id, index, snap.env.obs).items()})
+        out.update(
+            {str(k): v for k, v in snap.env.action_sets.to_changes(sub_id, index, snap.env.obs).items()}
+        )
     return out
 
 

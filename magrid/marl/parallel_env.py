@@ -199,6 +199,7 @@ class SubstationParallelEnv(ParallelEnv):
         resolution = self.coordinator.resolve(self.obs, proposals, masks)
         action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
         reward_sum, cost_sum, cost_v, cost_l, grid_steps = 0.0, 0.0, 0.0, 0.0, 0
+        overload_steps = voltage_steps = 0  # grid steps with a line over its limit / a bus out of band
         step_rewards: list[float] = []
         illegal = False
         while True:
@@ -216,6 +217,8 @@ class SubstationParallelEnv(ParallelEnv):
             cost_sum += indicators.cost
             cost_v += indicators.cost_voltage
             cost_l += indicators.cost_overload
+            overload_steps += indicators.any_overload
+            voltage_steps += indicators.any_voltage_violation
             if done or not self.skip_safe_steps or indicators.max_rho >= self.danger_rho:
                 break
             self.graphs.push(obs)  # keep the frame stack in grid time
@@ -232,6 +235,8 @@ class SubstationParallelEnv(ParallelEnv):
             "cost": cost_sum,
             "cost_voltage": cost_v,
             "cost_overload": cost_l,
+            "overload_steps": overload_steps,
+            "voltage_steps": voltage_steps,
             "joint_executed": dict(resolution.executed),
             "any_executed": executed_any,
             "illegal_reached_grid2op": illegal,

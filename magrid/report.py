@@ -1,0 +1,337 @@
+"""Tables, curves and the report of an experiment folder (see :mod:`magrid.experiments`).
+
+* :func:`write_tables`: the paper's two tables (reward and survival; overload %, voltage %,
+  SafetyCost) as markdown, mean +- std over seeds for trained methods (over episodes for the
+  references, which have no training seed), with the episode length; ``curves.png``: training
+  survival, overload rate and voltage-violation rate against grid step, one line per method (mean
+  over seeds).
+* :func:`write_ablation`: reward and survival against the ablated value, with error bars.
+* :func:`write_report`: one self-contained markdown report with PNGs beside it: configuration,
+  tables, curves, ablations, LLM statistics, per-substation activity maps, daily (and weekly, where
+  the episodes are long enough) analysis against do-nothing, and a few refinement examples.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import shutil
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from magrid.io import atomic_write_text
+
+STEPS_PER_DAY = 288  # 5-minute steps
+STEPS_PER_WEEK = 7 * STEPS_PER_DAY
+
+
+def _pm(entry: dict[str, Any], key: str, fmt: str = "{:.1f}") -> str:
+    return f"{fmt.format(entry['mean'][key])} ± {fmt.format(entry['std'][key])}"
+
+
+def _order(spec: Any, res: dict[str, Any]) -> list[str]:
+    labels = [*spec.references, *spec.methods] if spec.kind == "compare" else sorted(res)
+    return [label for label in labels if label in res]
+
+
+def tables_markdown(folder: Path) -> str:
+    from magrid.experiments import load_spec, results
+
+    spec, res = load_spec(folder), results(folder)
+    length = next(iter(res.values()))["mean"]["episode_length"] if res else 0
+    head = (
+        f"{spec.grid}: {spec.episodes} held-out episodes of {length:.0f} steps per run; trained methods "
+        f"{spec.seeds} seeds x {spec.steps} grid steps (mean ± std over seeds), references mean ± std over "
+        "episodes."
+    )
+    t1 = [f"| method | survival (steps of {length:.0f}) | reward |", "|---|---|---|"]
+    t2 = ["| method | overload rate % | voltage violation rate % | SafetyCost |", "|---|---|---|---|"]
+    for label in _order(spec, res):
+        e = res[label]
+        t1.append(f"| {label} | {_pm(e, 'survival_steps')} | {_pm(e, 'reward')} |")
+        t2.append(
+            f"| {label} | {_pm(e, 'overload_rate', '{:.2f}')} | {_pm(e, 'voltage_violation_rate', '{:.2f}')} "
+            f"| {_pm(e, 'safety_cost', '{:.3f}')} |"
+        )
+    return "\n".join(
+        [head, "", "Reward and survival (paper Tables 2 and 4)", "", *t1, "",
+         "Safety (paper Tables 3 and 5)", "", *t2, ""]
+    )  # fmt: skip
+
+
+def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
+    path = run_dir / "progress.csv"
+    if not path.exists():
+        return {}
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle))
+    out: dict[str, np.ndarray] = {}
+    for key in rows[0] if rows else []:
+        try:
+            out[key] = np.array([float(r[key]) if r[key] not in ("", None) else np.nan for r in rows])
+        except ValueError:
+            continue
+    return out
+
+
+CURVES = (
+    ("Metrics/EpSurvival", "training-episode survival (grid steps)"),
+    ("Metrics/EpOverloadRate", "overload rate %"),
+    ("Metrics/EpVoltageRate", "voltage-violation rate %"),
+)
+
+
+def plot_curves(folder: Path, labels: list[str], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(CURVES), figsize=(5 * len(CURVES), 3.6))
+    for label in labels:
+        runs = sorted((folder / "runs" / label).glob("seed-*"))
+        logs = [p for p in (read_progress(r) for r in runs) if p and "step" in p]
+        if not logs:
+            continue
+        grid = np.linspace(0, min(p["step"].max() for p in logs), 60)
+        for ax, (key, title) in zip(axes, CURVES, strict=True):
+            curves = [np.interp(grid, p["step"], p[key]) for p in logs if key in p]
+            if not curves:
+                continue
+            mean = np.mean(curves, axis=0)
+            ax.plot(grid, mean, label=label)
+            if len(curves) > 1:
+                std = np.std(curves, axis=0)
+                ax.fill_between(grid, mean - std, mean + std, alpha=0.15)
+            ax.set_title(title, fontsize=9)
+            ax.set_xlabel("grid step")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_tables(folder: str | Path) -> Path:
+    from magrid.experiments import load_spec, results
+
+    folder = Path(folder)
+    spec = load_spec(folder)
+    atomic_write_text(folder / "tables.md", tables_markdown(folder))
+    atomic_write_text(folder / "results.json", json.dumps(results(folder), indent=2))
+    plot_curves(folder, spec.methods, folder / "curves.png")
+    return folder / "tables.md"
+
+
+def write_ablation(folder: str | Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from magrid.experiments import _fmt, load_spec, results
+
+    folder = Path(folder)
+    spec, res = load_spec(folder), results(folder)
+    method = spec.methods[0]
+    rows = [(v, res.get(f"{method}-{spec.param}={_fmt(v)}")) for v in spec.values]
+    rows = [(v, e) for v, e in rows if e]
+    lines = [
+        f"Ablation of {spec.param} for {method} on {spec.grid}: "
+        f"{spec.seeds} seeds x {spec.steps} grid steps, "
+        f"{spec.episodes} held-out episodes (mean ± std over seeds)",
+        "",
+        f"| {spec.param} | survival | reward | overload % | voltage % | SafetyCost |",
+        "|---|---|---|---|---|---|",
+    ]
+    for v, e in rows:
+        lines.append(
+            f"| {_fmt(v)} | {_pm(e, 'survival_steps')} | {_pm(e, 'reward')} "
+            f"| {_pm(e, 'overload_rate', '{:.2f}')} "
+            f"| {_pm(e, 'voltage_violation_rate', '{:.2f}')} | {_pm(e, 'safety_cost', '{:.3f}')} |"
+        )
+    path = folder / f"ablation_{spec.param}.md"
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, key, title in zip(
+        axes, ("reward", "survival_steps"), ("reward", "survival (steps)"), strict=True
+    ):
+        xs = [v for v, _ in rows]
+        ax.errorbar(xs, [e["mean"][key] for _, e in rows], yerr=[e["std"][key] for _, e in rows], marker="o")
+        ax.set_xlabel(spec.param)
+        ax.set_title(title, fontsize=9)
+    fig.suptitle(f"{method} on {spec.grid}: ablation of {spec.param}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(folder / f"ablation_{spec.param}.png", dpi=120)
+    plt.close(fig)
+    return path
+
+
+# -- the report ------------------------------------------------------------------------------------
+def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
+    from magrid.inspect_refinements import load_records, summary
+
+    lines = [
+        "| method | transitions | tries | LLM calls | parse rate | maps to agents | accepted (of tries) "
+        "| latency |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label in labels:
+        records: list[dict[str, Any]] = []
+        for run in sorted((folder / "runs" / label).glob("seed-*")):
+            if (run / "refinements.jsonl").exists():
+                records += load_records(run)
+        if not records:
+            continue
+        s = summary(records)
+        mapped = sum(1 for r in records if "reward_after" in r or r["reason"].startswith("the same action"))
+        lines.append(
+            f"| {label} | {s['transitions']} | {s['tries']} | {s['llm_calls']} "
+            f"| {100 * s['parse_rate']:.0f} % "
+            f"| {100 * mapped / s['tries']:.0f} % | {100 * s['accepted'] / s['tries']:.0f} % "
+            f"| {s['mean_latency_s']:.2f} s |"
+        )
+    return lines if len(lines) > 2 else ["(no method of this experiment refines transitions)"]
+
+
+def read_steps(path: Path) -> list[dict[str, str]]:
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def period_analysis(folder: Path, labels: list[str], period: int, name: str) -> list[str]:
+    """Per day (or week) of the episodes: steps survived, overload %, voltage %, per label."""
+    lines = [f"| {name} | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    table: dict[int, dict[str, str]] = {}
+    for label in labels:
+        paths = sorted((folder / "eval" / label).glob("**/steps.csv"))
+        per: dict[int, list[tuple[int, int, int]]] = {}
+        for path in paths:
+            for row in read_steps(path):
+                step = int(row["step"])
+                over = row["cost_overload"] not in ("", "0.0") and float(row["cost_overload"]) > 0
+                volt = row["cost_voltage"] not in ("", "0.0") and float(row["cost_voltage"]) > 0
+                per.setdefault((step - 1) // period, []).append((1, int(over), int(volt)))
+        episodes = max(len({(r["scenario"], r["seed"]) for p in paths for r in read_steps(p)}), 1)
+        for index, rows in per.items():
+            arr = np.array(rows)
+            table.setdefault(index, {})[label] = (
+                f"{arr[:, 0].sum() / episodes:.0f} st, "
+                f"{100 * arr[:, 1].mean():.1f} / {100 * arr[:, 2].mean():.1f} %"
+            )
+    for index in sorted(table):
+        lines.append(
+            f"| {index + 1} | " + " | ".join(table[index].get(label, "-") for label in labels) + " |"
+        )
+    return lines
+
+
+def activity_map(folder: Path, label: str, path: Path) -> Path | None:
+    """Executed topology changes per substation in a label's evaluation episodes, on the grid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from magrid.experiments import load_spec
+    from magrid.grid.make import make_env, resolve_grid
+    from magrid.grid.render import draw_grid, save_figure
+
+    counts: Counter[int] = Counter()
+    for steps in sorted((folder / "eval" / label).glob("**/steps.csv")):
+        for row in read_steps(steps):
+            subs = {int(s) for s in re.findall(r"sub(\d+)", row.get("subs", "") or "")}
+            counts.update(subs)
+    if not counts:
+        return None
+    env = make_env(resolve_grid(load_spec(folder).grid))
+    values = np.array([counts.get(s, 0) for s in range(type(env).n_sub)], dtype=float)
+    fig, ax = plt.subplots(figsize=(6, 4.6))
+    draw_grid(type(env), env.grid_layout, ax, values, node_label="topology changes executed", cmap="magma")
+    ax.set_title(f"{label}: where the agents act (evaluation)", fontsize=9)
+    env.close()
+    return save_figure(fig, path)
+
+
+def write_report(folder: str | Path) -> Path:
+    """``report/report.md`` with its PNGs, self-contained (copy the folder anywhere)."""
+    from magrid.experiments import load_spec
+
+    folder = Path(folder)
+    spec = load_spec(folder)
+    out = folder / "report"
+    out.mkdir(exist_ok=True)
+    lines = [f"# magrid experiment: {folder.name}", "", "## Configuration", "", "```yaml"]
+    lines += [(folder / "experiment.yaml").read_text().rstrip(), "```", ""]
+    labels: list[str] = []
+    if spec.kind == "compare":
+        write_tables(folder)
+        shutil.copy(folder / "curves.png", out / "curves.png")
+        labels = [*spec.references, *spec.methods]
+        lines += [
+            "## Results",
+            "",
+            (folder / "tables.md").read_text(),
+            "## Training curves",
+            "",
+            "![curves](curves.png)",
+            "",
+        ]
+    for ablation in sorted(folder.glob("ablation_*.md")):
+        shutil.copy(ablation.with_suffix(".png"), out / ablation.with_suffix(".png").name)
+        lines += [
+            f"## {ablation.stem.replace('_', ' ')}",
+            "",
+            ablation.read_text(),
+            "",
+            f"![]({ablation.stem}.png)",
+            "",
+        ]
+    if spec.kind == "ablate":
+        labels = sorted(p.name for p in (folder / "runs").iterdir())
+    trained = [label for label in labels if (folder / "runs" / label).exists()]
+    lines += ["## LLM refinement", "", *llm_statistics(folder, trained), ""]
+    evaluated = [label for label in labels if (folder / "eval" / label).exists()]
+    lines += [
+        "## Daily analysis", "",
+        "Per day of the evaluation episodes (day 1 = the episode's first 288 steps): "
+        "steps survived per episode, "
+        "overload % / voltage %.", "",
+        *period_analysis(folder, evaluated, STEPS_PER_DAY, "day"), "",
+    ]  # fmt: skip
+    longest = max((int(r["step"]) for lab in evaluated for p in (folder / "eval" / lab).glob("**/steps.csv")
+                   for r in read_steps(p)), default=0)  # fmt: skip
+    if longest > STEPS_PER_WEEK:
+        lines += ["## Weekly analysis", "", *period_analysis(folder, evaluated, STEPS_PER_WEEK, "week"), ""]
+    else:
+        lines += [
+            f"(Episodes of {longest} steps hold no full week: no weekly analysis; a full dataset path has.)",
+            "",
+        ]
+    lines += ["## Where the agents act", ""]
+    for label in [lab for lab in evaluated if lab in trained or lab not in ("do-nothing", "reconnect")]:
+        picture = activity_map(folder, label, out / f"activity_{label}.png")
+        if picture:
+            lines.append(f"![{label}]({picture.name})")
+    lines.append("")
+    refining = [lab for lab in trained if any((folder / "runs" / lab).glob("seed-*/refinements.jsonl"))]
+    if refining:
+        from magrid.inspect_refinements import write_report as refinement_report
+
+        best = "ours" if "ours" in refining else refining[0]
+        run = sorted((folder / "runs" / best).glob("seed-*"))[0]
+        sub = refinement_report(run, out / "refinements", examples=3)
+        lines += [
+            "## Refinement examples",
+            "",
+            f"{best}, {run.name}: [refinements/{sub.name}](refinements/{sub.name})",
+            "",
+        ]
+    path = out / "report.md"
+    atomic_write_text(path, "\n".join(lines))
+    return path

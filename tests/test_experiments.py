@@ -1,0 +1,87 @@
+"""compare / ablate / report on tiny experiments: resume, local pool against Ray, tables and report."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from magrid.errors import MagridInputError
+from magrid.experiments import ExperimentSpec, plan, results, run_experiment
+
+TINY = {
+    "kind": "compare",
+    "grid": "ieee14",
+    "methods": ["sac", "pgrl"],
+    "references": ["do-nothing"],
+    "seeds": 1,
+    "steps": 150,
+    "episodes": 1,
+    "eval_max_steps": 120,
+    "danger_rho": 0.8,
+    "overrides": {"refine.every": 20, "refine.per_round": 2, "max_episode_steps": 100},
+}
+
+
+def test_plan_validates_methods_and_overrides(tmp_path):
+    with pytest.raises(MagridInputError, match="unknown method"):
+        plan(ExperimentSpec(**{**TINY, "methods": ["sarsa"]}), tmp_path)
+    trains, evals = plan(ExperimentSpec(**TINY), tmp_path)
+    assert [j.label for j in trains] == ["sac", "pgrl"]
+    assert trains[0].config["refine"]["every"] == 20 and trains[0].config["max_episode_steps"] == 100
+    assert [j.label for j in evals] == ["sac", "pgrl", "do-nothing"]
+    spec = ExperimentSpec(**{**TINY, "kind": "ablate", "methods": ["pgrl"], "param": "f", "values": [10, 40]})
+    trains, _ = plan(spec, tmp_path)
+    assert [j.config["refine"]["every"] for j in trains] == [10, 40] and trains[0].label == "pgrl-f=10"
+
+
+def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
+    local = run_experiment(ExperimentSpec(**TINY), tmp_path / "local")
+    tables = (local / "tables.md").read_text()
+    assert "| sac |" in tables and "| do-nothing |" in tables and (local / "curves.png").exists()
+    first = results(local)
+    # a finished compare recomputes nothing; an interrupted run (no done.json) resumes from its checkpoint
+    seen: list[str] = []
+    run_experiment(ExperimentSpec(**TINY), local, progress=lambda text, *_: seen.append(text))
+    assert all(text.endswith("cached") for text in seen)
+    (local / "runs" / "pgrl" / "seed-0" / "done.json").unlink()
+    shutil.rmtree(local / "eval" / "pgrl")
+    seen.clear()
+    run_experiment(ExperimentSpec(**TINY), local, progress=lambda text, *_: seen.append(text))
+    assert "pgrl seed 0: resumed" in seen
+    with pytest.raises(MagridInputError, match="another experiment"):
+        run_experiment(ExperimentSpec(**{**TINY, "steps": 99}), local)
+
+    from magrid.report import write_report
+
+    report = write_report(local).read_text()
+    sections = ("Reward and survival", "Safety (paper", "Training curves", "Daily analysis", "LLM refinement")
+    for section in sections:
+        assert section in report
+    assert "| pgrl |" in report.split("## LLM refinement")[1]  # PGRL refines through the same pipeline
+
+    pytest.importorskip("ray")
+    on_ray = run_experiment(ExperimentSpec(**TINY), tmp_path / "ray", ray_address="")
+    import ray
+
+    ray.shutdown()
+    ray_results = results(on_ray)
+    for label in ("sac", "pgrl", "do-nothing"):
+        for key, value in first[label]["mean"].items():
+            if key != "decision_ms":  # wall clock
+                assert ray_results[label]["mean"][key] == value, (label, key)
+
+
+def test_ablate_and_report(tmp_path):
+    from magrid.report import write_report
+
+    spec = ExperimentSpec(
+        **{**TINY, "kind": "ablate", "methods": ["pgrl"], "param": "r_thr", "values": [0.3, 0.9]}
+    )
+    folder = run_experiment(spec, tmp_path / "abl")
+    table = (folder / "ablation_r_thr.md").read_text()
+    assert "| 0.3 |" in table and "| 0.9 |" in table and (folder / "ablation_r_thr.png").exists()
+    report = write_report(folder)
+    text = report.read_text()
+    assert "## LLM refinement" in text and "## Daily analysis" in text
+    assert (report.parent / "ablation_r_thr.png").exists()
