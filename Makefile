@@ -19,8 +19,11 @@ $(BIN)/magrid: pyproject.toml
 
 venv: $(BIN)/magrid
 
+# every method (sac, pgrl, ace, ace-safety, ours; the LLM ones on the embedded model) and the references,
+# briefly: 3,000 grid steps, one seed, 3 held-out episodes.  A rerun reuses what is done (runs/demo).
 demo: venv
-	$(BIN)/magrid evaluate --env ieee36 --agent do-nothing,reconnect,greedy,pgrl --episodes 3 --seed 0 --workers 2 --out runs/demo
+	$(BIN)/magrid compare --env ieee36 --seeds 1 --steps 3000 --episodes 3 --danger-rho 0.85 \
+		--set refine.every=40 --set sac.learning_starts=30 --out runs/demo
 
 test: venv
 	$(BIN)/python -m pytest

@@ -38,12 +38,18 @@ _API = {
     "train": ("magrid.training", "train"),
     "TrainConfig": ("magrid.config", "TrainConfig"),
     "train_config": ("magrid.config", "train_config"),
+    "compare": ("magrid.experiments", "compare"),
+    "ExperimentSpec": ("magrid.experiments", "ExperimentSpec"),
+    "run_experiment": ("magrid.experiments", "run_experiment"),
+    "write_report": ("magrid.report", "write_report"),
+    "export_run": ("magrid.export", "export_run"),
+    "l2rpn_scores": ("magrid.scores", "l2rpn_scores"),
 }
 
 __all__ = ["__version__", *_API]
 
 
-_SUBPACKAGES = ("agents", "algos", "grid", "marl", "nn")
+_SUBPACKAGES = ("agents", "algos", "grid", "llm", "marl", "nn")
 
 
 def __getattr__(name: str) -> Any:

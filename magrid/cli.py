@@ -82,6 +82,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--out", default=None, help="folder for metrics.md, results.json and steps.csv")
     ev.add_argument("--json", action="store_true", help="print the results as JSON to stdout")
+    ev.add_argument(
+        "--score",
+        choices=["l2rpn"],
+        default=None,
+        help="also the official L2RPN score of the grid's competition (grid2op.utils; see docs/l2rpn.md)",
+    )
 
     tr = sub.add_parser("train", help="train per-substation agents on a grid with one method")
     tr.add_argument("--env", default="ieee36", help="grid name or Grid2Op dataset path")
@@ -199,6 +205,10 @@ def build_parser() -> argparse.ArgumentParser:
         )
         ex.add_argument("--out", default=None, help="experiment folder (default experiments/<kind>-<grid>)")
 
+    xp = sub.add_parser("export", help="a trained run as an L2RPN submission folder (make_agent(env, path))")
+    xp.add_argument("run", help="run folder")
+    xp.add_argument("out", help="new folder for the submission")
+
     rp = sub.add_parser("report", help="one markdown report with PNGs of an experiment folder")
     rp.add_argument("experiment", help="folder written by magrid compare / ablate")
     return parser
@@ -302,10 +312,29 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             )
 
         summary = evaluate(config, on_episode=done)
+    if args.score == "l2rpn":
+        from magrid.scores import l2rpn_scores
+
+        console.print("computing the L2RPN score (grid2op.utils: baselines first, then each agent)")
+        scores = l2rpn_scores(args.env, agents, args.episodes, args.seed)
+        summary["l2rpn_score"] = scores
+        for agent, block in summary["results"].items():
+            block["mean"]["l2rpn_score"] = scores[agent]["score"]
+        if args.out:
+            from magrid.io import atomic_write_text
+
+            atomic_write_text(Path(args.out) / "results.json", json.dumps(summary, indent=2))
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
     Console().print(_results_table(summary))
+    if "l2rpn_score" in summary:
+        for agent, block in summary["l2rpn_score"].items():
+            Console().print(
+                f"L2RPN score ({block['scorer']}) {agent}: {block['score']:.2f} "
+                f"(per scenario {', '.join(f'{s:.1f}' for s in block['per_scenario'])}; "
+                f"survived {block['survived']} of {block['total']})"
+            )
     if args.out:
         Console().print(f"written: {args.out}/metrics.md, results.json, steps.csv")
     return 0
@@ -619,6 +648,14 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from magrid.export import export_run
+
+    out = export_run(args.run, args.out)
+    print(f"submission folder: {out} (make_agent(env, path) in __init__.py; needs magrid installed)")
+    return 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from magrid.experiments import load_spec
     from magrid.report import write_report
@@ -633,6 +670,7 @@ COMMANDS = {
     "compare": cmd_experiment,
     "ablate": cmd_experiment,
     "report": cmd_report,
+    "export": cmd_export,
     "inspect": cmd_inspect,
     "evaluate": cmd_evaluate,
     "train": cmd_train,

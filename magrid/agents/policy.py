@@ -19,12 +19,14 @@ from magrid.agents.references import safe_mode_action
 from magrid.algos.sac import Learner, MultiAgentModel
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
-from magrid.grid.actions import load_action_sets
+from magrid.grid.actions import ActionSets, load_action_sets
 from magrid.grid.graph import GraphBuilder
 from magrid.grid.make import resolve_grid
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator
 from magrid.nn.heads import ActionLayout
+
+EXPORTED_ACTIONS = "actions.npz"
 
 
 def is_run_dir(name: str) -> bool:
@@ -34,13 +36,18 @@ def is_run_dir(name: str) -> bool:
 
 class PolicyAgent(BaseAgent):
     def __init__(
-        self, env: Any, config: TrainConfig, learner: Learner, danger_rho: float | None = None
+        self,
+        env: Any,
+        config: TrainConfig,
+        learner: Learner,
+        danger_rho: float | None = None,
+        action_sets: ActionSets | None = None,
     ) -> None:
         super().__init__(env.action_space)
         grid = resolve_grid(config.grid)
         self.config = config
         self.learner = learner
-        self.action_sets = load_action_sets(env, grid.action_sets or grid.name)
+        self.action_sets = action_sets or load_action_sets(env, grid.action_sets or grid.name)
         self.layout = ActionLayout.from_action_sets(self.action_sets)
         self.graphs = GraphBuilder(
             env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack
@@ -85,6 +92,12 @@ class PolicyAgent(BaseAgent):
         return self.coordinator.to_action(self.action_space, obs, resolution.executed)
 
 
+def run_action_sets(run_dir: Path, env: Any, grid: Any) -> ActionSets:
+    """The action sets a run folder carries (``actions.npz``: exported runs), else the grid's."""
+    path = run_dir / EXPORTED_ACTIONS
+    return load_action_sets(env, grid.action_sets or grid.name, path if path.exists() else None)
+
+
 def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
     """The config and learner of a run folder, weights from its last checkpoint, for ``env``'s grid."""
     from magrid.training import CHECKPOINT, load_run_config
@@ -95,7 +108,7 @@ def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
     if not path.exists():
         raise MagridInputError(f"--agent {run_dir}: run has no checkpoint yet ({path})")
     grid = resolve_grid(config.grid)
-    sets = load_action_sets(env, grid.action_sets or grid.name)
+    sets = run_action_sets(run_dir, env, grid)
     layout = ActionLayout.from_action_sets(sets)
     graphs = GraphBuilder(env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack)
     model = MultiAgentModel(
@@ -117,4 +130,5 @@ def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
 
 def load_policy_agent(run_dir: str | Path, env: Any) -> PolicyAgent:
     config, learner = load_learner(run_dir, env)
-    return PolicyAgent(env, config, learner)
+    sets = run_action_sets(Path(run_dir), env, resolve_grid(config.grid))
+    return PolicyAgent(env, config, learner, action_sets=sets)

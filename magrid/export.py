@@ -1,0 +1,60 @@
+"""``magrid export RUN DIR``: a trained run as an L2RPN-style submission folder.
+
+The folder holds ``__init__.py`` with ``make_agent(env, path)`` (the L2RPN starting-kit convention),
+``config.yaml``, the learner (``checkpoints/last.pt``, without the replay buffer) and the action sets
+(``actions.npz``), so it loads with no run folder around it and runs under ``grid2op.Runner``.  It
+needs the ``magrid`` package where it runs (the folder's ``requirements.txt`` says which version).
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import torch
+
+from magrid.agents.policy import EXPORTED_ACTIONS, is_run_dir, run_action_sets
+from magrid.errors import MagridInputError
+from magrid.grid.make import make_env, resolve_grid
+from magrid.io import atomic_path, atomic_write_text
+
+INIT = '''"""magrid submission: {method} on {grid}, exported from {run}.
+
+L2RPN convention: the evaluation calls ``make_agent(env, path)`` with this folder's path.
+"""
+
+from pathlib import Path
+
+
+def make_agent(env, path=None):
+    from magrid.agents.policy import load_policy_agent
+
+    return load_policy_agent(Path(path) if path else Path(__file__).resolve().parent, env)
+'''
+
+
+def export_run(run_dir: str | Path, out: str | Path) -> Path:
+    from magrid import __version__
+    from magrid.training import CHECKPOINT, load_run_config
+
+    run_dir, out = Path(run_dir), Path(out)
+    if not is_run_dir(str(run_dir)):
+        raise MagridInputError(f"{run_dir}: not a trained run folder (needs config.yaml and {CHECKPOINT})")
+    if out.exists() and any(out.iterdir()):
+        raise MagridInputError(f"{out}: exists and is not empty; give a new folder")
+    config = load_run_config(run_dir)
+    grid = resolve_grid(config.grid)
+    env = make_env(grid)
+    sets = run_action_sets(run_dir, env, grid)
+    env.close()
+    state = torch.load(run_dir / CHECKPOINT, map_location="cpu", weights_only=False)
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copy(run_dir / "config.yaml", out / "config.yaml")
+    with atomic_path(out / CHECKPOINT) as tmp:
+        torch.save({"learner": state["learner"]}, tmp)  # no replay buffer: a few MB at most
+    sets.save(out / EXPORTED_ACTIONS)
+    atomic_write_text(
+        out / "__init__.py", INIT.format(method=config.method, grid=config.grid, run=run_dir.name)
+    )
+    atomic_write_text(out / "requirements.txt", f"magrid=={__version__}\n")
+    return out

@@ -1,0 +1,78 @@
+"""The official L2RPN score of the competition a grid comes from, computed by grid2op itself.
+
+``magrid evaluate --score l2rpn`` runs :mod:`grid2op.utils`' score class of the dataset (L2RPN 2020
+for the 14- and 36-bus grids, WCCI 2022 for the 118-bus grid, ICAPS 2021 and IDF 2023 for theirs):
+it first plays do-nothing and the line-reconnection baseline on the same scenarios, then the agent,
+and scores each scenario against them (do-nothing scores 0 on the 2020 scale, 100 is perfect; see
+grid2op's docs for each competition's formula).  The scenarios are the dataset's time series from
+their start, ``nb_scenario`` of them, cut at the grid's episode length, with magrid's seeds: grid2op's
+protocol, not magrid's held-out windows, so the score sits beside the paper's metrics rather than on
+the same episodes.  grid2op stores the baselines' statistics inside the dataset folder.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from magrid.errors import MagridInputError
+from magrid.grid.make import chronic_names, episode_length, make_env, resolve_grid
+
+
+def score_class(dataset: str) -> Any:
+    from grid2op.utils import ScoreICAPS2021, ScoreL2RPN2020, ScoreL2RPN2022
+
+    name = dataset.lower()
+    if "wcci_2022" in name:
+        return ScoreL2RPN2022
+    if "icaps_2021" in name:
+        return ScoreICAPS2021
+    if "idf_2023" in name:
+        from grid2op.utils import ScoreL2RPN2023
+
+        return ScoreL2RPN2023
+    if "l2rpn" in name:
+        return ScoreL2RPN2020
+    raise MagridInputError(f"--score l2rpn: {dataset} is not an L2RPN competition dataset")
+
+
+def l2rpn_scores(
+    grid_name: str, agents: list[str], episodes: int, seed: int = 0
+) -> dict[str, dict[str, Any]]:
+    """Per agent: mean score, per-scenario scores, steps survived and scenario lengths."""
+    import numpy as np
+
+    from magrid.agents.policy import is_run_dir, load_policy_agent
+    from magrid.agents.references import make_reference_agent
+    from magrid.grid.actions import load_action_sets
+
+    grid = resolve_grid(grid_name)
+    env = make_env(grid)
+    scorer_cls = score_class(grid.dataset)
+    n = min(episodes, len(chronic_names(env)))
+    length = episode_length(env) if grid.episode_length is None else grid.episode_length
+    scorer = scorer_cls(
+        env,
+        env_seeds=[seed + i for i in range(n)],
+        agent_seeds=[seed + i for i in range(n)],
+        nb_scenario=n,
+        max_step=int(length),
+        verbose=0,
+    )
+    sets = load_action_sets(env, grid.action_sets or grid.name)
+    out: dict[str, dict[str, Any]] = {}
+    for name in agents:
+        agent = (
+            load_policy_agent(name, env)
+            if is_run_dir(name)
+            else make_reference_agent(name, env, sets, grid.danger_rho)
+        )
+        scores, survived, total = scorer.get(agent)
+        out[name] = {
+            "score": float(np.mean(scores)),
+            "per_scenario": [float(s) for s in scores],
+            "survived": [int(s) for s in survived],
+            "total": [int(t) for t in total],
+            "scorer": scorer_cls.__name__,
+        }
+    env.close()
+    return out
