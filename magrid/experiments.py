@@ -267,7 +267,8 @@ def run_experiment(
         nonlocal count
         count += 1
         if progress:
-            progress(f"{job.label} seed {getattr(job, 'seed', '-')}: {status}", count, total)
+            which = f"seed {job.seed}" if isinstance(job, TrainJob) else f"evaluation {Path(job.out).name}"
+            progress(f"{job.label} {which}: {status}", count, total)
 
     execute(train_jobs, run_train_job, spec.workers, ray_address, done)
     execute(eval_jobs, run_eval_job, spec.workers, ray_address, done)

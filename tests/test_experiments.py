@@ -48,7 +48,7 @@ def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
     shutil.rmtree(local / "eval" / "pgrl")
     seen.clear()
     run_experiment(ExperimentSpec(**TINY), local, progress=lambda text, *_: seen.append(text))
-    assert "pgrl seed 0: resumed" in seen
+    assert "pgrl seed 0: resumed" in seen and "pgrl evaluation seed-0: evaluated" in seen
     with pytest.raises(MagridInputError, match="another experiment"):
         run_experiment(ExperimentSpec(**{**TINY, "steps": 99}), local)
 
