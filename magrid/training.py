@@ -33,7 +33,7 @@ import numpy as np
 import torch
 import yaml
 
-from magrid.algos.replay import ReplayBuffer, Transition
+from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.algos.sac import Learner, MultiAgentModel
 from magrid.config import TrainConfig, validated
 from magrid.errors import MagridInputError
@@ -144,10 +144,6 @@ class Trainer:
         q = self._last_q
         return np.array([q[self.layout.joint_index(self._agent_index[s], i)] for s, i in proposals])
 
-    def _slot_mask(self) -> np.ndarray:
-        masks = self.env.action_masks()
-        return np.concatenate([masks[f"sub_{s}"].astype(bool) for s in self.layout.sub_ids])
-
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
         if self.counters.decisions < self.config.sac.learning_starts:
             self._last_q = None
@@ -163,7 +159,7 @@ class Trainer:
     def step_once(self) -> dict[str, float] | None:
         """One decision step, its transition, and the gradient updates due; episode stats at its end."""
         c, env = self.counters, self.env
-        slot_mask = self._slot_mask()
+        slot_mask = env.slot_mask()
         graph = env.graph
         proposals = self._propose(slot_mask)
         learned = self._last_q is not None
@@ -180,12 +176,11 @@ class Trainer:
         if executed:
             sub_id, index = next(iter(executed.items()))
             joint = self.layout.joint_index(self._agent_index[sub_id], index)
-        gamma = self.config.sac.gamma
-        reward = float(sum(gamma**t * r for t, r in enumerate(info["step_rewards"])))
+        reward = discounted_sum(info["step_rewards"], self.config.sac.gamma)
         terminated = bool(next(iter(terms.values())))
         truncated = bool(next(iter(truncs.values())))
         next_graph = env.graph
-        next_mask = self._slot_mask()
+        next_mask = env.slot_mask()
         grid_steps = int(info["grid_steps"])
         serial = self.buffer.added
         row = self.buffer.add(

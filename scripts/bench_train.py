@@ -52,7 +52,7 @@ def measure(grid: str, preset: str, decisions: int, updates: int, device: str) -
         do_nothing_step = (time.perf_counter() - t0) / 100
         trainer.env.reset(seed=0)
         graph = trainer.env.graph
-        mask = trainer._slot_mask()
+        mask = trainer.env.slot_mask()
         t0 = time.perf_counter()
         for _ in range(20):
             trainer.learner.act(graph.x, graph.edge_attr, mask, batch_rng)

@@ -19,6 +19,11 @@ import torch
 SOURCES = ("policy", "llm", "pgrl")
 
 
+def discounted_sum(step_rewards: list[float], gamma: float) -> float:
+    """A decision step's reward: ``sum_t gamma^t r_t`` over the grid steps it spans."""
+    return float(sum(gamma**t * r for t, r in enumerate(step_rewards)))
+
+
 class Batch(NamedTuple):
     x: torch.Tensor  # (B, n_sub, F)
     edge_attr: torch.Tensor  # (B, n_edges, E)

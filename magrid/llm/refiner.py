@@ -39,7 +39,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from magrid.agents.references import PGRLAgent
-from magrid.algos.replay import ReplayBuffer, Transition
+from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import RefineConfig
 from magrid.grid.actions import ActionSets
 from magrid.llm.backends import Completion, LLMBackend, Request
@@ -370,7 +370,7 @@ class Refiner:
             slot_mask=original["slot_mask"],
             proposals=proposals,
             joint=joint,
-            reward=float(sum(self.gamma**t * r for t, r in enumerate(outcome.step_rewards))),
+            reward=discounted_sum(outcome.step_rewards, self.gamma),
             cost=outcome.cost,
             cost_sum=outcome.cost * outcome.grid_steps,
             cost_voltage=outcome.cost_voltage,
@@ -425,7 +425,6 @@ def resimulate(env: SubstationParallelEnv, executed: dict[int, int]) -> Outcome:
     _, _, terms, _, infos = twin.step({f"sub_{s}": i for s, i in executed.items()})
     info = next(iter(infos.values()))
     steps = int(info["grid_steps"])
-    masks = twin.action_masks()
     return Outcome(
         step_rewards=list(info["step_rewards"]),
         cost=info["cost"] / steps,
@@ -435,7 +434,7 @@ def resimulate(env: SubstationParallelEnv, executed: dict[int, int]) -> Outcome:
         terminated=bool(next(iter(terms.values()))),
         next_x=twin.graph.x,
         next_edge_attr=twin.graph.edge_attr,
-        next_slot_mask=np.concatenate([masks[f"sub_{s}"].astype(bool) for s in twin.action_sets.sub_ids]),
+        next_slot_mask=twin.slot_mask(),
         rho_after=_rounded(twin.obs.rho),
     )
 

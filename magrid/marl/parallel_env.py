@@ -272,6 +272,11 @@ class SubstationParallelEnv(ParallelEnv):
             for a in self.agents
         }
 
+    def slot_mask(self) -> np.ndarray:
+        """Every agent's mask end to end, in agent order: the learner's slot layout (bool)."""
+        masks = self.all_masks()
+        return np.concatenate([masks[s].astype(bool) for s in self.action_sets.sub_ids])
+
     def action_masks(self) -> dict[str, np.ndarray]:
         """Every agent's current mask, also after the episode ended (for a truncated last state)."""
         masks = self.all_masks()
