@@ -209,15 +209,15 @@ def period_analysis(folder: Path, labels: list[str], period: int, name: str) -> 
     lines = [f"| {name} | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
     table: dict[int, dict[str, str]] = {}
     for label in labels:
-        paths = sorted((folder / "eval" / label).glob("**/steps.csv"))
         per: dict[int, list[tuple[int, int, int]]] = {}
-        for path in paths:
+        episodes_seen: set[tuple[str, str, str]] = set()
+        for path in sorted((folder / "eval" / label).glob("**/steps.csv")):
             for row in read_steps(path):
-                step = int(row["step"])
+                episodes_seen.add((str(path), row["scenario"], row["seed"]))
                 over = row["cost_overload"] not in ("", "0.0") and float(row["cost_overload"]) > 0
                 volt = row["cost_voltage"] not in ("", "0.0") and float(row["cost_voltage"]) > 0
-                per.setdefault((step - 1) // period, []).append((1, int(over), int(volt)))
-        episodes = max(len({(r["scenario"], r["seed"]) for p in paths for r in read_steps(p)}), 1)
+                per.setdefault((int(row["step"]) - 1) // period, []).append((1, int(over), int(volt)))
+        episodes = max(len(episodes_seen), 1)
         for index, rows in per.items():
             arr = np.array(rows)
             table.setdefault(index, {})[label] = (

@@ -85,3 +85,21 @@ def test_ablate_and_report(tmp_path):
     text = report.read_text()
     assert "## LLM refinement" in text and "## Daily analysis" in text
     assert (report.parent / "ablation_r_thr.png").exists()
+
+
+def test_daily_analysis_counts_steps_per_episode_across_seed_runs(tmp_path):
+    from magrid.report import period_analysis
+
+    header = "agent,scenario,seed,step,reward,max_rho,cost_voltage,cost_overload,cost," + (
+        "game_over,decision_ms,action,subs"
+    )
+    for seed_run, steps in (("seed-0", 300), ("seed-1", 100)):  # two training seeds, the same eval episode
+        folder = tmp_path / "eval" / "ours" / seed_run
+        folder.mkdir(parents=True)
+        rows = [
+            f"a,w0,0,{t},0.5,0.9,0.0,{0.1 if t == 1 else 0.0},0,0,1,do nothing," for t in range(1, steps + 1)
+        ]
+        (folder / "steps.csv").write_text("\n".join([header, *rows]) + "\n")
+    lines = period_analysis(tmp_path, ["ours"], 288, "day")
+    assert lines[2].startswith("| 1 | 194 st,")  # (288 + 100) / 2 episodes
+    assert lines[3].startswith("| 2 | 6 st,")  # 12 steps of day 2 in one of the two episodes
