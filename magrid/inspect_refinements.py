@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from magrid.errors import MagridInputError
-from magrid.llm.refiner import AUDIT_FILE
+from magrid.llm.refiner import AUDIT_FILE, SAME_ACTION
 
 
 def load_records(run_dir: str | Path) -> list[dict[str, Any]]:
@@ -49,6 +49,8 @@ def summary(records: list[dict[str, Any]]) -> dict[str, Any]:
         "rejected": verdicts.get("rejected", 0),
         "failed": verdicts.get("failed", 0),
         "parse_rate": (tries - verdicts.get("failed", 0)) / max(tries, 1),
+        # proposals that became a legal joint action (simulated, or equal to what the agents did)
+        "mapped": sum(1 for r in records if "reward_after" in r or r["reason"] == SAME_ACTION),
         "llm_calls": len(calls),
         "cached": sum(1 for r in records if r.get("cached")),
         "mean_latency_s": float(np.mean([r["latency_s"] for r in calls])) if calls else 0.0,

@@ -189,11 +189,10 @@ def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
         if not records:
             continue
         s = summary(records)
-        mapped = sum(1 for r in records if "reward_after" in r or r["reason"].startswith("the same action"))
         lines.append(
             f"| {label} | {s['transitions']} | {s['tries']} | {s['llm_calls']} "
             f"| {100 * s['parse_rate']:.0f} % "
-            f"| {100 * mapped / s['tries']:.0f} % | {100 * s['accepted'] / s['tries']:.0f} % "
+            f"| {100 * s['mapped'] / s['tries']:.0f} % | {100 * s['accepted'] / s['tries']:.0f} % "
             f"| {s['mean_latency_s']:.2f} s |"
         )
     return lines if len(lines) > 2 else ["(no method of this experiment refines transitions)"]

@@ -43,12 +43,11 @@ def train_timed(method: str, args: argparse.Namespace, out: Path) -> tuple[float
 
 
 def refinement_stats(run_dir: Path) -> dict[str, float]:
+    from magrid.inspect_refinements import summary
+
     records = [json.loads(x) for x in (run_dir / "refinements.jsonl").read_text().splitlines()]
     calls = [r for r in records if "latency_s" in r and not r.get("cached")]
     parsed = [r for r in records if r["verdict"] != "failed"]
-    mapped = [
-        r for r in records if "reward_after" in r or r["reason"] == "the same action the agents executed"
-    ]
     accepted = [r for r in records if r["verdict"] == "accepted"]
     rounds: dict[int, float] = {}
     for r in records:
@@ -66,7 +65,7 @@ def refinement_stats(run_dir: Path) -> dict[str, float]:
         "rounds": len(rounds),
         "round_mean_s": statistics.mean(rounds.values()) if rounds else float("nan"),
         "parse_rate": len(parsed) / max(len(records), 1),
-        "map_rate": len(mapped) / max(len(records), 1),
+        "map_rate": summary(records)["mapped"] / max(len(records), 1),
         "accept_rate_tries": len(accepted) / max(len(records), 1),
         "accept_rate_transitions": len(accepted) / max(len({r["serial"] for r in records}), 1),
         "refinement_seconds": sum(rounds.values()),

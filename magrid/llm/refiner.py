@@ -49,6 +49,7 @@ from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
 
 AUDIT_FILE = "refinements.jsonl"
+SAME_ACTION = "the same action the agents executed"
 
 
 @dataclass
@@ -323,7 +324,7 @@ class Refiner:
             return None, "rejected", "illegal now: " + "; ".join(resolution.refused.values())
         self.stats["mapped"] += 1
         if resolution.executed == snap.executed:
-            return None, "rejected", "the same action the agents executed"
+            return None, "rejected", SAME_ACTION
         outcome = resimulate(env, resolution.executed)
         record.update(
             reward_after=outcome.mean_reward,
