@@ -464,6 +464,12 @@ def cmd_train(args: argparse.Namespace) -> int:
                 ),
             )
 
+        def show_round(done: int, total: int) -> None:
+            # the step count stands still during a refinement round; say what is happening instead
+            text = f"{config.refiner} refinement: transition {done + 1}/{total}" if done < total else "refinement done"
+            progress.update(task, info=text)
+
+        trainer.refine_progress = show_round
         try:
             trainer.run(show)
         except KeyboardInterrupt:

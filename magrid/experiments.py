@@ -75,6 +75,7 @@ class EvalJob:
     seed: int
     out: str
     max_steps: int | None = None
+    reference: bool = False  # a reference agent: needs no training run, so it can start at once
 
 
 def _nested(path: str, value: Any) -> dict[str, Any]:
@@ -150,6 +151,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                     spec.eval_seed,
                     str(folder / "eval" / ref),
                     spec.eval_max_steps,
+                    reference=True,
                 )
             )
     return train_jobs, eval_jobs
@@ -197,6 +199,11 @@ def run_eval_job(job: EvalJob) -> str:
         )
     )
     return "evaluated"
+
+
+def run_job(job: TrainJob | EvalJob) -> str:
+    """One job of either kind: lets references share a pool with training (they need no run)."""
+    return run_train_job(job) if isinstance(job, TrainJob) else run_eval_job(job)
 
 
 def execute(
@@ -270,8 +277,12 @@ def run_experiment(
             which = f"seed {job.seed}" if isinstance(job, TrainJob) else f"evaluation {Path(job.out).name}"
             progress(f"{job.label} {which}: {status}", count, total)
 
-    execute(train_jobs, run_train_job, spec.workers, ray_address, done)
-    execute(eval_jobs, run_eval_job, spec.workers, ray_address, done)
+    # References need no training run: they go first, beside the training jobs (the greedy expert is
+    # the longest single job on ieee118), and the runs' evaluations follow once their runs exist.
+    references = [job for job in eval_jobs if job.reference]
+    run_evals = [job for job in eval_jobs if not job.reference]
+    execute([*references, *train_jobs], run_job, spec.workers, ray_address, done)
+    execute(run_evals, run_eval_job, spec.workers, ray_address, done)
     from magrid.report import write_ablation, write_tables
 
     if spec.kind == "compare":

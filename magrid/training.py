@@ -130,6 +130,8 @@ class Trainer:
         from magrid.llm.refiner import make_refiner
 
         self.refiner = make_refiner(config, self.env, self.layout, self.run_dir)
+        # called with (transitions done, transitions in the round) during a refinement round
+        self.refine_progress: Callable[[int, int], None] | None = None
         if resume:
             self._load_checkpoint()
         else:
@@ -223,7 +225,7 @@ class Trainer:
                     self.buffer.sample(self.config.sac.batch_size, self.rng)
                 )
         if self.refiner is not None and c.decisions % self.config.refine.every == 0:
-            self.refiner.run_round(self.buffer)
+            self.refiner.run_round(self.buffer, progress=self.refine_progress)
         if terminated or truncated:
             stats = {
                 "survival": c.episode_grid_steps,

@@ -148,9 +148,14 @@ def short_config(method: str, **llm):
 
 def test_pgrl_refines_through_the_same_pipeline(tmp_path):
     trainer = Trainer(short_config("pgrl"), tmp_path)
+    shown: list[tuple[int, int]] = []
+    trainer.refine_progress = lambda done, total: shown.append((done, total))
     trainer.run()
     records = [json.loads(line) for line in (tmp_path / "refinements.jsonl").read_text().splitlines()]
     assert records and {r["source"] for r in records} == {"pgrl"}
+    # the round reports each transition before it is refined, and its end
+    assert shown and shown[0][0] == 0 and any(done == total for done, total in shown)
+    assert len({(r["round"], r["serial"]) for r in records}) == sum(done < total for done, total in shown)
     accepted = [r for r in records if r["verdict"] == "accepted"]
     sources = trainer.buffer.data["source"][: len(trainer.buffer)]
     assert len(accepted) == int(np.sum(sources == 2)) == trainer.refiner.stats["accepted"]

@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import time
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -231,22 +232,35 @@ class Refiner:
         return True
 
     # -- one round ---------------------------------------------------------------------------------
-    def run_round(self, buffer: ReplayBuffer, round_index: int | None = None) -> list[int]:
-        """Refine up to ``per_round`` pooled transitions; returns the rows appended."""
+    def run_round(
+        self,
+        buffer: ReplayBuffer,
+        round_index: int | None = None,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> list[int]:
+        """Refine up to ``per_round`` pooled transitions; returns the rows appended.
+
+        ``progress(done, total)`` is called before each transition and at the end: a round can take a
+        minute with a slow LLM, and a training bar that stands still that long looks hung.
+        """
         for serial in [s for s, snap in self.pool.items() if not buffer.holds(snap.row, s)]:
             del self.pool[serial]  # overwritten in the ring buffer: nothing to refine any more
         todo = sorted(self.pool.values(), key=lambda s: (s.mean_reward, s.serial))[: self.config.per_round]
         self.stats["rounds"] += 1
         rnd = self.stats["rounds"] if round_index is None else round_index
         appended = []
-        for snap in todo:
+        for done, snap in enumerate(todo):
             if not self.active:
                 break
+            if progress:
+                progress(done, len(todo))
             del self.pool[snap.serial]
             self.stats["examined"] += 1
             row = self.refine(snap, buffer, rnd)
             if row is not None:
                 appended.append(row)
+        if progress:
+            progress(len(todo), len(todo))
         return appended
 
     def refine(self, snap: Snapshot, buffer: ReplayBuffer, round_index: int = 0) -> int | None:
