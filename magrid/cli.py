@@ -466,8 +466,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
         def show_round(done: int, total: int) -> None:
             # the step count stands still during a refinement round; say what is happening instead
-            text = f"{config.refiner} refinement: transition {done + 1}/{total}" if done < total else "refinement done"
-            progress.update(task, info=text)
+            text = f"{config.refiner} refinement: transition {done + 1}/{total}"
+            progress.update(task, info=text if done < total else "refinement round done")
 
         trainer.refine_progress = show_round
         try:

@@ -98,8 +98,14 @@ def run_action_sets(run_dir: Path, env: Any, grid: Any) -> ActionSets:
     return load_action_sets(env, grid.action_sets or grid.name, path if path.exists() else None)
 
 
-def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
-    """The config and learner of a run folder, weights from its last checkpoint, for ``env``'s grid."""
+def load_learner(
+    run_dir: str | Path, env: Any, sets: ActionSets | None = None
+) -> tuple[TrainConfig, Learner]:
+    """The config and learner of a run folder, weights from its last checkpoint, for ``env``'s grid.
+
+    ``sets``: the run's action sets when the caller already has them (building them costs a pass over
+    every set on ieee118).
+    """
     from magrid.training import CHECKPOINT, load_run_config
 
     run_dir = Path(run_dir)
@@ -108,7 +114,7 @@ def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
     if not path.exists():
         raise MagridInputError(f"--agent {run_dir}: run has no checkpoint yet ({path})")
     grid = resolve_grid(config.grid)
-    sets = run_action_sets(run_dir, env, grid)
+    sets = sets if sets is not None else run_action_sets(run_dir, env, grid)
     layout = ActionLayout.from_action_sets(sets)
     graphs = GraphBuilder(env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack)
     model = MultiAgentModel(
@@ -129,6 +135,8 @@ def load_learner(run_dir: str | Path, env: Any) -> tuple[TrainConfig, Learner]:
 
 
 def load_policy_agent(run_dir: str | Path, env: Any) -> PolicyAgent:
-    config, learner = load_learner(run_dir, env)
-    sets = run_action_sets(Path(run_dir), env, resolve_grid(config.grid))
+    from magrid.training import load_run_config
+
+    sets = run_action_sets(Path(run_dir), env, resolve_grid(load_run_config(Path(run_dir)).grid))
+    config, learner = load_learner(run_dir, env, sets)
     return PolicyAgent(env, config, learner, action_sets=sets)
