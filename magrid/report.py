@@ -38,6 +38,13 @@ def _order(spec: Any, res: dict[str, Any]) -> list[str]:
     return [label for label in labels if label in res]
 
 
+def _runs(spec: Any) -> str:
+    """'3 seeds x 10000 grid steps (mean ± std over seeds)': with one seed the spread is over episodes."""
+    seeds = f"{spec.seeds} seed{'s' if spec.seeds > 1 else ''}"
+    over = "seeds" if spec.seeds > 1 else "episodes"
+    return f"{seeds} x {spec.steps} grid steps (mean ± std over {over})"
+
+
 def tables_markdown(folder: Path) -> str:
     from magrid.experiments import load_spec, results
 
@@ -45,8 +52,7 @@ def tables_markdown(folder: Path) -> str:
     length = next(iter(res.values()))["mean"]["episode_length"] if res else 0
     head = (
         f"{spec.grid}: {spec.episodes} held-out episodes of {length:.0f} steps per run; trained methods "
-        f"{spec.seeds} seeds x {spec.steps} grid steps (mean ± std over seeds), references mean ± std over "
-        "episodes."
+        f"{_runs(spec)}, references mean ± std over episodes."
     )
     t1 = [f"| method | survival (steps of {length:.0f}) | reward |", "|---|---|---|"]
     t2 = ["| method | overload rate % | voltage violation rate % | SafetyCost |", "|---|---|---|---|"]
@@ -143,8 +149,7 @@ def write_ablation(folder: str | Path) -> Path:
     rows = [(v, e) for v, e in rows if e]
     lines = [
         f"Ablation of {spec.param} for {method} on {spec.grid}: "
-        f"{spec.seeds} seeds x {spec.steps} grid steps, "
-        f"{spec.episodes} held-out episodes (mean ± std over seeds)",
+        f"{_runs(spec)}, {spec.episodes} held-out episodes",
         "",
         f"| {spec.param} | survival | reward | overload % | voltage % | SafetyCost |",
         "|---|---|---|---|---|---|",
