@@ -168,6 +168,10 @@ def write_ablation(folder: str | Path) -> Path:
     ):
         xs = [v for v, _ in rows]
         ax.errorbar(xs, [e["mean"][key] for _, e in rows], yerr=[e["std"][key] for _, e in rows], marker="o")
+        if xs and min(xs) > 0 and max(xs) / min(xs) >= 8:  # f = 50 ... 800: even spacing on a log axis
+            ax.set_xscale("log")
+            ax.set_xticks(xs, [_fmt(v) for v in xs])
+            ax.minorticks_off()
         ax.set_xlabel(spec.param)
         ax.set_title(title, fontsize=9)
     fig.suptitle(f"{method} on {spec.grid}: ablation of {spec.param}", fontsize=10)
