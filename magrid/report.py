@@ -186,8 +186,8 @@ def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
     from magrid.inspect_refinements import load_records, summary
 
     lines = [
-        "| method | transitions | tries | LLM calls | parse rate | maps to agents | accepted (of tries) "
-        "| latency |",
+        "| method | transitions | tries | LLM calls (cached answers) | parse rate | maps to agents "
+        "| accepted (of tries) | latency per call |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for label in labels:
@@ -198,11 +198,12 @@ def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
         if not records:
             continue
         s = summary(records)
+        latency = f"{s['mean_latency_s']:.2f} s" if s["llm_calls"] else "-"  # every answer was cached
         lines.append(
-            f"| {label} | {s['transitions']} | {s['tries']} | {s['llm_calls']} "
+            f"| {label} | {s['transitions']} | {s['tries']} | {s['llm_calls']} ({s['cached']}) "
             f"| {100 * s['parse_rate']:.0f} % "
             f"| {100 * s['mapped'] / s['tries']:.0f} % | {100 * s['accepted'] / s['tries']:.0f} % "
-            f"| {s['mean_latency_s']:.2f} s |"
+            f"| {latency} |"
         )
     return lines if len(lines) > 2 else ["(no method of this experiment refines transitions)"]
 
