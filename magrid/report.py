@@ -33,9 +33,17 @@ def _pm(entry: dict[str, Any], key: str, fmt: str = "{:.1f}") -> str:
     return f"{fmt.format(entry['mean'][key])} ± {fmt.format(entry['std'][key])}"
 
 
+def _labels(spec: Any) -> list[str]:
+    """An experiment's labels in reading order: references then methods, or the values in spec order."""
+    from magrid.experiments import _fmt
+
+    if spec.kind == "compare":
+        return [*spec.references, *spec.methods]
+    return [f"{spec.methods[0]}-{spec.param}={_fmt(v)}" for v in spec.values]
+
+
 def _order(spec: Any, res: dict[str, Any]) -> list[str]:
-    labels = [*spec.references, *spec.methods] if spec.kind == "compare" else sorted(res)
-    return [label for label in labels if label in res]
+    return [label for label in _labels(spec) if label in res]
 
 
 def _runs(spec: Any) -> str:
@@ -277,11 +285,9 @@ def write_report(folder: str | Path) -> Path:
     out.mkdir(exist_ok=True)
     lines = [f"# magrid experiment: {folder.name}", "", "## Configuration", "", "```yaml"]
     lines += [(folder / "experiment.yaml").read_text().rstrip(), "```", ""]
-    labels: list[str] = []
     if spec.kind == "compare":
         write_tables(folder)
         shutil.copy(folder / "curves.png", out / "curves.png")
-        labels = [*spec.references, *spec.methods]
         lines += [
             "## Results",
             "",
@@ -301,8 +307,7 @@ def write_report(folder: str | Path) -> Path:
             f"![]({ablation.stem}.png)",
             "",
         ]
-    if spec.kind == "ablate":
-        labels = sorted(p.name for p in (folder / "runs").iterdir())
+    labels = _labels(spec)
     trained = [label for label in labels if (folder / "runs" / label).exists()]
     lines += ["## LLM refinement", "", *llm_statistics(folder, trained), ""]
     evaluated = [label for label in labels if (folder / "eval" / label).exists()]
