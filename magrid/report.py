@@ -282,7 +282,8 @@ def write_report(folder: str | Path) -> Path:
     folder = Path(folder)
     spec = load_spec(folder)
     out = folder / "report"
-    out.mkdir(exist_ok=True)
+    shutil.rmtree(out, ignore_errors=True)  # all of it is generated: no pictures left from an older report
+    out.mkdir()
     lines = [f"# magrid experiment: {folder.name}", "", "## Configuration", "", "```yaml"]
     lines += [(folder / "experiment.yaml").read_text().rstrip(), "```", ""]
     if spec.kind == "compare":

@@ -86,6 +86,13 @@ def test_ablate_and_report(tmp_path):
     text = report.read_text()
     assert "## LLM refinement" in text and "## Daily analysis" in text
     assert (report.parent / "ablation_r_thr.png").exists()
+    # the rows follow the values, and the LLM table says which answers came from the cache
+    assert text.index("pgrl-r_thr=0.3") < text.index("pgrl-r_thr=0.9")
+    assert "LLM calls (cached answers)" in text
+    stale = report.parent / "refinements" / "refinement_999.png"  # left by an older report
+    stale.parent.mkdir(exist_ok=True)
+    stale.write_bytes(b"")
+    assert write_report(folder) == report and not stale.exists()
 
 
 def test_daily_analysis_counts_steps_per_episode_across_seed_runs(tmp_path):
