@@ -112,7 +112,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             raise MagridInputError("ablate needs --param and --values")
         method = spec.methods[0]
         variants = [
-            (f"{method}-{spec.param}={_fmt(v)}", method, _nested(spec.param, _cast(v))) for v in spec.values
+            (ablation_label(method, spec.param, v), method, _nested(spec.param, _cast(v)))
+            for v in spec.values
         ]
     dotted: dict[str, Any] = {}
     for path, value in spec.overrides.items():
@@ -163,6 +164,11 @@ def _cast(value: float) -> float | int:
 
 def _fmt(value: float) -> str:
     return str(_cast(value))
+
+
+def ablation_label(method: str, param: str, value: float) -> str:
+    """The label (and run folder name) of one ablation value: ``ours-f=200``."""
+    return f"{method}-{param}={_fmt(value)}"
 
 
 # -- the jobs (top-level functions: they run in other processes) -------------------------------------

@@ -35,11 +35,11 @@ def _pm(entry: dict[str, Any], key: str, fmt: str = "{:.1f}") -> str:
 
 def _labels(spec: Any) -> list[str]:
     """An experiment's labels in reading order: references then methods, or the values in spec order."""
-    from magrid.experiments import _fmt
+    from magrid.experiments import ablation_label
 
     if spec.kind == "compare":
         return [*spec.references, *spec.methods]
-    return [f"{spec.methods[0]}-{spec.param}={_fmt(v)}" for v in spec.values]
+    return [ablation_label(spec.methods[0], spec.param, v) for v in spec.values]
 
 
 def _order(spec: Any, res: dict[str, Any]) -> list[str]:
@@ -153,7 +153,7 @@ def write_ablation(folder: str | Path) -> Path:
     folder = Path(folder)
     spec, res = load_spec(folder), results(folder)
     method = spec.methods[0]
-    rows = [(v, res.get(f"{method}-{spec.param}={_fmt(v)}")) for v in spec.values]
+    rows = [(v, res.get(label)) for v, label in zip(spec.values, _labels(spec), strict=True)]
     rows = [(v, e) for v, e in rows if e]
     lines = [
         f"Ablation of {spec.param} for {method} on {spec.grid}: "

@@ -16,9 +16,12 @@ import argparse
 import json
 from pathlib import Path
 
+from magrid.report import _pm  # the tables' own "mean ± std" cell
+
 # Tables 2-5 of the paper: (survival steps, reward, overload %, voltage %, SafetyCost) per method.
 PAPER = {
     "ieee36": {
+        "title": "36-bus, Tables 2-3",
         "length": 864,
         "reward_unit": "x1e4",
         "rows": {
@@ -30,6 +33,7 @@ PAPER = {
         },
     },
     "ieee118": {
+        "title": "118-bus, Tables 4-5",
         "length": 2016,
         "reward_unit": "x1e5",
         "rows": {
@@ -44,16 +48,12 @@ PAPER = {
 NAMES = {"pgrl": "PGRL", "sac": "SAC", "ace": "ACE", "ace-safety": "ACE with Safety-SAC", "ours": "Ours"}
 
 
-def _pm(entry: dict, key: str, fmt: str = "{:.1f}") -> str:
-    return f"{fmt.format(entry['mean'][key])} ± {fmt.format(entry['std'][key])}"
-
-
 def grid_tables(grid: str, folder: Path) -> str:
     paper = PAPER[grid]
     res = json.loads((folder / "results.json").read_text())
     length = next(iter(res.values()))["mean"]["episode_length"]
     lines = [
-        f"## {grid} (paper: {'36-bus, Tables 2-3' if grid == 'ieee36' else '118-bus, Tables 4-5'})",
+        f"## {grid} (paper: {paper['title']})",
         "",
         f"Episode length: paper {paper['length']} steps; magrid {length:.0f} steps "
         f"({folder.name}; trained methods mean ± std over seeds, references over episodes).",
