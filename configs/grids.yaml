@@ -1,7 +1,7 @@
 # The grids magrid knows by name.  Each is a Grid2Op dataset (the small versions shipped inside the
 # grid2op package: `grid2op.make(name, test=True)`), cut into episodes and split into training and
-# evaluation episodes.  Any Grid2Op dataset directory given as a path works too (see docs/grids.md):
-# its last fifth of time series evaluates and the rest trains.
+# evaluation episodes.  Any Grid2Op dataset directory given as a path works too (see docs/grids.md,
+# "Datasets given as paths"): its time series sorted, the last fifth evaluates and the rest trains.
 #
 # Voltage bands are per grid (PAPER-NOTES item 6): the generators' voltage setpoints differ between
 # datasets, so a textbook 0.95-1.05 pu band flags every step on some of them.  The defaults below were
@@ -14,7 +14,32 @@ safety:
   a_v: 0.9   # weight of C_v in the cost C = a_v C_v + a_l C_l (paper, implementation details)
   a_l: 0.1   # weight of C_l
 
-default_voltage_band: {low: 0.90, high: 1.10}   # for dataset paths, until calibrated
+# The fast greedy expert (magrid/grid/screening.py, docs/agents.md): in danger, rank every legal
+# configuration by its DC-estimated max loading, simulate the `top` first (`top_unsafe` while the best
+# found still overloads a line), take the lowest simulated; with `stop_rho` set, stop at the first below
+# it (Maze-RL's rule; off: it changes decisions and the budget is met without it).  `greedy-exhaustive`
+# simulates every legal configuration.
+expert:
+  top: 32
+  top_unsafe: 128
+  stop_rho: null
+
+default_voltage_band: {low: 0.90, high: 1.10}   # a dataset path's band until one is calibrated
+
+# A dataset path whose power network matches a named grid below (same substations, elements and element
+# names) gets that grid's action sets, band, danger threshold and reward settings, with its own time
+# series.  An unknown network gets, on first use, reduced action sets and a calibrated band built from
+# its training split and cached under $MAGRID_CACHE (default ~/.cache/magrid) by fingerprint
+# (docs/grids.md, "Datasets given as paths").  `magrid actions build` / `magrid calibrate` rebuild them.
+dataset_builds:
+  states: 3            # stressed training states every candidate of a large substation is simulated in
+  keep_all_below: 128  # substations with at most this many configurations keep them all
+  max_configs: 64      # what a larger substation keeps (the shipped sets' settings)
+  workers: 2           # processes simulating candidates
+  min_gap: 48          # steps between two stressed states of one time series
+  chronics: 8          # training time series played by do-nothing (evenly spaced over the sorted names)
+  seeds: 2             # seeds per time series
+  target: 3.0          # the band's do-nothing voltage-violation rate on the training split, percent
 
 grids:
   ieee14:

@@ -20,6 +20,11 @@ from magrid.errors import MagridInputError
 CONFIG_DIR = Path(os.environ.get("MAGRID_CONFIGS", Path(__file__).resolve().parents[1] / "configs"))
 
 
+# Loadings (rho) at or above grid2op's hard-overflow threshold (2.0 by default) trip a line at once, so
+# an agent woken only there could never act in time: danger thresholds live in (0, 2).
+DANGER_RHO_MAX = 2.0
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -91,9 +96,61 @@ class GridConfig(_Strict):
     episode_length: int | None = Field(None, gt=0)
     voltage_band: VoltageBand
     splits: SplitConfig | None = None
-    danger_rho: float = Field(0.95, gt=0, description="max line loading at which agents are woken")
+    danger_rho: float = Field(
+        0.95, gt=0, lt=DANGER_RHO_MAX, description="max line loading at which agents are woken"
+    )
     augment: AugmentConfig = AugmentConfig()
-    action_sets: str | None = Field(None, description="shipped action-set key (default: the grid's name)")
+    action_sets: str | None = Field(
+        None,
+        description="shipped action-set key (default: the grid's name), or the path of an action-set file "
+        "(an unknown dataset's sets built into the cache)",
+    )
+    fingerprint: str | None = Field(None, description="dataset paths: fingerprint of the power network")
+    recognised: str | None = Field(None, description="dataset paths: the named grid whose network it is")
+    split_file: str | None = Field(None, description="dataset paths: the --split file its splits came from")
+
+
+class DatasetRecord(_Strict):
+    """Which dataset a run used when its grid was a path: enough to find the same data and grid again."""
+
+    path: str
+    fingerprint: str
+    recognised: str | None = None
+    split_file: str | None = None
+
+
+class DatasetBuildConfig(_Strict):
+    """What an unknown grid given as a path gets built on first use (``dataset_builds`` in grids.yaml).
+
+    The stressed-state search and the voltage calibration share one do-nothing pass over (a sample of)
+    the training split, so a first use costs one pass plus the simulations of the large substations.
+    """
+
+    states: int = Field(3, gt=0, description="stressed states the candidates are simulated in")
+    keep_all_below: int = Field(128, gt=0, description="substations with at most this many keep them all")
+    max_configs: int = Field(64, gt=0, description="configurations a larger substation keeps")
+    workers: int = Field(2, ge=1, description="processes simulating candidates")
+    min_gap: int = Field(48, ge=0, description="steps between two stressed states of one time series")
+    chronics: int = Field(8, gt=0, description="training time series played (evenly spaced, sorted)")
+    seeds: int = Field(2, gt=0, description="seeds per training time series")
+    target: float = Field(3.0, gt=0, lt=100, description="do-nothing voltage-violation rate of the band, %")
+
+
+class ExpertConfig(_Strict):
+    """The fast greedy expert's search (``expert`` in grids.yaml; magrid/grid/screening.py).
+
+    In danger, every legal configuration is ranked by its DC-estimated max loading, the ``top`` most
+    promising are simulated one step ahead (``top_unsafe`` while none of them removes the overload),
+    and, when ``stop_rho`` is set, the search stops at the first whose simulated max loading is under
+    it.  Off by default: without it the expert keeps the exhaustive search's rule (the lowest simulated
+    max loading among those simulated), and the time budget is met anyway.
+    """
+
+    top: int = Field(32, gt=0, description="screened candidates simulated in danger")
+    top_unsafe: int = Field(128, gt=0, description="simulated while the best found still overloads a line")
+    stop_rho: float | None = Field(
+        None, gt=0, lt=2, description="stop at the first candidate whose simulated max loading is below this"
+    )
 
 
 class SafetyConfig(_Strict):
@@ -128,6 +185,15 @@ class EvalConfig(_Strict):
     out: str | None = None
     max_steps: int | None = Field(None, gt=0, description="cut every episode to at most this many steps")
     action_sets: str | None = Field(None, description="action-set file instead of the grid's shipped one")
+    save_episodes: str | None = Field(
+        None, description="folder for the episodes in grid2op's EpisodeData format (magrid.episodes)"
+    )
+    shield: int | None = Field(
+        None, ge=0, description="trained runs: the shield's K (default: the run's own, 0 for none)"
+    )
+    checkpoint: Literal["last", "best"] = Field(
+        "last", description="trained runs: the last checkpoint, or the best evaluation during training"
+    )
 
     @field_validator("agents")
     @classmethod
@@ -140,6 +206,9 @@ class EvalConfig(_Strict):
 def _one_line(error: ValidationError, what: str) -> str:
     first = error.errors()[0]
     where = ".".join(str(p) for p in first["loc"]) or "value"
+    given = first.get("input")
+    if isinstance(given, (int, float, str)) and not isinstance(given, bool) and len(str(given)) <= 40:
+        where = f"{where} = {given}"  # the value the user gave, beside the rule it breaks
     return f"{what}: {where}: {first['msg']}"
 
 
@@ -178,6 +247,16 @@ def safety_defaults() -> SafetyConfig:
     return validated(SafetyConfig, raw.get("safety", {}), "configs/grids.yaml: safety")
 
 
+def expert_defaults() -> ExpertConfig:
+    raw = load_yaml(CONFIG_DIR / "grids.yaml")
+    return validated(ExpertConfig, raw.get("expert", {}), "configs/grids.yaml: expert")
+
+
+def dataset_build_defaults() -> DatasetBuildConfig:
+    raw = load_yaml(CONFIG_DIR / "grids.yaml")
+    return validated(DatasetBuildConfig, raw.get("dataset_builds", {}), "configs/grids.yaml: dataset_builds")
+
+
 def default_voltage_band() -> VoltageBand:
     raw = load_yaml(CONFIG_DIR / "grids.yaml")
     return validated(
@@ -213,6 +292,9 @@ class SACConfig(_Strict):
     learning_starts: int = Field(200, ge=0, description="decision steps of random proposals first")
     updates_per_step: int = Field(1, ge=0)
     grad_clip: float = Field(10.0, gt=0)
+    bc_weight: float = Field(
+        0.0, ge=0, description="weight of the actor's imitation of the expert's transitions (0: the paper's)"
+    )
 
 
 class SafetySACConfig(_Strict):
@@ -240,7 +322,7 @@ class LLMConfig(_Strict):
     timeout_s: float = Field(60.0, gt=0)
     retries: int = Field(2, ge=0)
     max_new_tokens: int = Field(64, gt=0, description="answer tokens when decoding is not constrained")
-    temperature: float = Field(0.0, ge=0, description="0: greedy (deterministic)")
+    temperature: float = Field(0.0, ge=0, le=2, description="0: greedy (deterministic); OpenAI's range")
     constrained: bool = Field(True, description="embedded: restrict the answer to the format and valid lines")
     reasoning_tokens: int = Field(
         0, ge=0, description="embedded + constrained: free analysis before the answer"
@@ -259,13 +341,70 @@ class RefineConfig(_Strict):
     """The refinement of low-reward joint transitions (paper section 3.5; f, r_thr, N_LLM, K)."""
 
     every: int = Field(200, gt=0, description="f: decision steps (= gradient updates) between rounds")
-    r_thr: float = Field(0.3, description="refine transitions whose mean reward per grid step is below this")
+    r_thr: float = Field(
+        0.3,
+        ge=0,
+        le=1,
+        description="refine transitions whose mean reward per grid step is below this (reward in [0, 1])",
+    )
     n_llm: int = Field(512, ge=0, description="N_LLM: refined transitions appended, at most, in all")
     tries: int = Field(3, gt=0, description="K: proposals per transition, the failure told back each time")
     per_round: int = Field(8, gt=0, description="transitions examined per round (worst reward first)")
     pool_size: int = Field(64, gt=0, description="stored states kept for re-simulation (oldest dropped)")
     top_k: int = Field(5, gt=0, description="loaded lines listed in the prompt")
     max_changes: int = Field(4, gt=0, description="line changes one answer may propose")
+
+
+class ExploreConfig(_Strict):
+    """Where a decision's proposals come from while the policy is young (magrid/training.py).
+
+    ``uniform`` is the paper's: before ``learning_starts`` every agent draws uniformly among its legal
+    actions, afterwards agents sample their policies.  In a danger state a uniform draw over hundreds
+    of configurations mostly wrecks the grid (training survival ~150 of 864 steps for the first 3,000
+    steps on ieee36), so ``guided`` never draws uniformly over everything: before ``learning_starts`` a
+    decision proposes keep (``keep``), the fast greedy expert's choice (``expert``), or else one of
+    the DC screen's ``top`` configurations; afterwards the expert's choice with probability
+    ``expert_after`` and the policy's sample otherwise.
+    """
+
+    mode: Literal["uniform", "guided"] = Field("uniform", description="uniform: the paper's exploration")
+    keep: float = Field(0.2, ge=0, le=1, description="guided, before learning_starts: P(joint keep)")
+    expert: float = Field(0.4, ge=0, le=1, description="guided, before learning_starts: P(expert's choice)")
+    expert_after: float = Field(
+        0.1, ge=0, le=1, description="guided, after learning_starts: P(expert's choice)"
+    )
+    top: int = Field(16, gt=0, description="guided: otherwise one of the DC screen's top configurations")
+
+    @model_validator(mode="after")
+    def _probabilities(self) -> ExploreConfig:
+        if self.keep + self.expert > 1:
+            raise ValueError("keep + expert must be at most 1")
+        return self
+
+
+class TeacherConfig(_Strict):
+    """Teacher data a run starts from (``magrid teach``; magrid/teacher.py)."""
+
+    path: str | None = Field(None, description="a teacher dataset folder (magrid teach --out)")
+    pretrain_updates: int = Field(
+        500, ge=0, description="gradient updates on the teacher's transitions before the first grid step"
+    )
+
+
+class TrainingEvalConfig(_Strict):
+    """Evaluation during training (as Stable-Baselines3's EvalCallback): held-out episodes every N steps.
+
+    Each evaluation plays ``episodes`` episodes of the grid's evaluation split (episode ``i`` with
+    seed ``seed + i``, as ``magrid evaluate``) with the current policy, logs ``eval/*`` to
+    ``progress.csv``, TensorBoard and ``evaluations.csv``, and keeps the best learner in
+    ``checkpoints/best.pt``.  It draws no random number of the training run, so it changes nothing
+    the run learns.
+    """
+
+    every: int = Field(0, ge=0, description="grid steps between evaluations (0: none)")
+    episodes: int = Field(2, gt=0, description="held-out episodes per evaluation")
+    seed: int = Field(0, description="seed of the first episode")
+    max_steps: int | None = Field(None, gt=0, description="cut evaluation episodes (quick looks only)")
 
 
 Method = Literal["sac", "safety-sac", "ours", "ace", "ace-safety", "pgrl"]
@@ -297,15 +436,42 @@ class TrainConfig(_Strict):
     reward: RewardConfig = RewardConfig()
     augment: AugmentConfig | None = Field(None, description="perturb training episodes (grid's default: off)")
     skip_safe_steps: bool = True
+    shield: int = Field(
+        0,
+        ge=0,
+        description="K: in danger, simulate keep and the K best joint candidates before one runs "
+        "(magrid/marl/shield.py); 0 is the pure policy",
+    )
+    shield_act_rho: float = Field(
+        1.0,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="the shield acts when keep's forecast loads a line this much",
+    )
+    shield_screen: int = Field(
+        0, ge=0, description="of the K candidates, how many come from the DC screen instead of the critics"
+    )
     danger_rho: float | None = Field(
-        None, ge=0, description="wake the agents at this max loading (grid's default)"
+        None,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="wake the agents at this max loading (grid's default); below 2, where lines trip",
     )
     max_episode_steps: int | None = Field(None, gt=0, description="cut training episodes (grid steps)")
     log_every: int = Field(50, gt=0)
     checkpoint_every: int = Field(1000, gt=0)
-    threads: int = Field(2, gt=0, description="torch CPU threads")
+    threads: int = Field(
+        1,
+        gt=0,
+        description="torch CPU threads: part of the result (another count sums in another order), so "
+        "fixed, never derived from the machine's cores or an experiment's workers",
+    )
+    eval: TrainingEvalConfig = TrainingEvalConfig()
+    explore: ExploreConfig = ExploreConfig()
+    teacher: TeacherConfig = TeacherConfig()
     refine: RefineConfig = RefineConfig()
     llm: LLMConfig = LLMConfig()
+    dataset: DatasetRecord | None = Field(None, description="filled in when grid is a dataset path")
 
     @property
     def safe(self) -> bool:
@@ -329,6 +495,30 @@ def load_preset(name: str) -> dict[str, Any]:
 def train_config(**overrides: Any) -> TrainConfig:
     """A :class:`TrainConfig` from its preset plus ``overrides`` (CLI flags)."""
     preset = overrides.get("preset", "cpu")
-    data = {**load_preset(preset), **{k: v for k, v in overrides.items() if v is not None}}
+    data = load_preset(preset)
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        # a section of flags (``eval={"every": 500}``) updates the preset's section, not replaces it
+        both = isinstance(value, dict) and isinstance(data.get(key), dict)
+        data[key] = {**data[key], **value} if both else value
     data["preset"] = preset
+    grid = data.get("grid")
+    if isinstance(grid, str) and grid not in known_grids() and "dataset" not in data:
+        # a dataset path: record which data and which network the run used, so config.yaml says so
+        from magrid.grid.make import resolve_grid
+
+        data["dataset"] = dataset_record(resolve_grid(grid))
     return validated(TrainConfig, data, f"train config (preset {preset})")
+
+
+def dataset_record(grid: GridConfig) -> dict[str, Any] | None:
+    """The :class:`DatasetRecord` fields of a grid resolved from a path (None for a named grid)."""
+    if grid.fingerprint is None:
+        return None
+    return {
+        "path": grid.dataset,
+        "fingerprint": grid.fingerprint,
+        "recognised": grid.recognised,
+        "split_file": grid.split_file,
+    }

@@ -16,8 +16,11 @@ import csv
 import json
 import multiprocessing as mp
 import os
+import signal
+import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,13 +28,22 @@ from typing import Any
 import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS, make_reference_agent
-from magrid.config import EpisodeSpec, EvalConfig, GridConfig, RewardConfig, SafetyConfig, safety_defaults
+from magrid.config import (
+    EpisodeSpec,
+    EvalConfig,
+    GridConfig,
+    RewardConfig,
+    SafetyConfig,
+    dataset_record,
+    safety_defaults,
+)
 from magrid.errors import MagridInputError
 from magrid.grid.actions import load_action_sets
 from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode, resolve_grid
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
-from magrid.io import atomic_path, atomic_write_text
+from magrid.io import atomic_path, atomic_write_text, check_output_dir
+from magrid.provenance import provenance
 
 METRIC_KEYS = (
     "survival_steps",
@@ -41,6 +53,10 @@ METRIC_KEYS = (
     "voltage_violation_rate",
     "safety_cost",
     "decision_ms",
+    "danger_steps",
+    "decision_ms_danger",
+    "shield_k",
+    "shield_override_rate",
 )
 
 
@@ -51,22 +67,47 @@ class EpisodeResult:
     seed: int
     metrics: dict[str, float]
     steps: list[dict[str, Any]] = field(default_factory=list)
+    game_over: bool = False
+    game_over_reason: str = ""  # grid2op's exception at the game over: why the grid collapsed
 
     def record(self) -> dict[str, Any]:
-        return {"agent": self.agent, "scenario": self.scenario, "seed": self.seed, **self.metrics}
+        return {
+            "agent": self.agent,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            **self.metrics,
+            "game_over": self.game_over,
+            "game_over_reason": self.game_over_reason,
+        }
+
+
+def game_over_reason(info: dict[str, Any]) -> str:
+    """grid2op's exceptions at a game over as one line (``DivergingPowerflow: ...``), "" if none."""
+    parts = []
+    for error in info.get("exception") or []:
+        text = " ".join(str(error).split())
+        parts.append(f"{error.__class__.__name__}: {text[:160]}" if text else error.__class__.__name__)
+    return "; ".join(parts)
 
 
 def validate_agents(names: Iterable[str]) -> list[str]:
-    """Reference agent names or trained run folders (``runs/<method>-<grid>/seed-...``)."""
-    from magrid.agents.policy import is_run_dir
+    """Reference agent names or trained run folders (``runs/<method>-<grid>/seed-...``).
+
+    A name that is a folder is checked whole as a run folder (config, checkpoint), so a bad run is
+    reported for what it is (no checkpoint yet, a truncated one) rather than as an unknown agent.
+    """
+    from magrid.io import check_run_dir
 
     names = [n.strip() for n in names if n.strip()]
     for name in names:
-        if name not in REFERENCE_AGENTS and not is_run_dir(name):
-            raise MagridInputError(
-                f"--agent {name}: unknown agent; valid: {', '.join(REFERENCE_AGENTS)}, "
-                "or a trained run folder"
-            )
+        if name in REFERENCE_AGENTS:
+            continue
+        if Path(name).expanduser().exists():
+            check_run_dir(name, f"--agent {name}")
+            continue
+        raise MagridInputError(
+            f"--agent {name}: unknown agent; valid: {', '.join(REFERENCE_AGENTS)}, or a trained run folder"
+        )
     if not names:
         raise MagridInputError(f"--agent: empty; valid: {', '.join(REFERENCE_AGENTS)}")
     return names
@@ -82,8 +123,12 @@ class EpisodeRunner:
         safety: SafetyConfig | None = None,
         reward: RewardConfig | None = None,
         action_sets: str | None = None,
+        shield: int | None = None,
+        checkpoint: str = "last",
     ) -> None:
         self.grid = grid
+        self.shield = shield  # trained runs: the shield's K (None: the run's own)
+        self.checkpoint = checkpoint  # trained runs: their last or best checkpoint
         self.env = make_env(grid, backend=backend, reward_class=configured_reward_class(reward))
         self.safety = SafetyModel(self.env, grid.voltage_band, safety or safety_defaults())
         self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name, action_sets)
@@ -98,7 +143,9 @@ class EpisodeRunner:
             else:
                 from magrid.agents.policy import load_policy_agent
 
-                self._agents[name] = load_policy_agent(name, self.env)
+                self._agents[name] = load_policy_agent(
+                    name, self.env, shield=self.shield, checkpoint=self.checkpoint
+                )
         return self._agents[name]
 
     def play(
@@ -108,19 +155,43 @@ class EpisodeRunner:
         seed: int,
         max_steps: int | None = None,
         keep_steps: bool = True,
+        save_episodes: str | None = None,
     ) -> EpisodeResult:
+        """Play one episode; with ``save_episodes`` also write it in grid2op's format there."""
         agent = self.agent(agent_name)
         agent.seed(seed)
         obs = reset_episode(self.env, spec, seed, max_steps)
+        recorder = None
+        if save_episodes is not None:
+            from magrid.episodes import EpisodeRecorder, agent_folder_name, episode_folder_name
+
+            recorder = EpisodeRecorder(
+                self.env,
+                obs,
+                Path(save_episodes) / agent_folder_name(agent_name),
+                episode_folder_name(spec.chronic, spec.start, seed),
+                env_seed=seed,
+                agent_seed=seed,
+            )
         acc = MetricAccumulator(episode_length=episode_length(self.env))
         steps: list[dict[str, Any]] = []
-        reward, done = 0.0, False
+        reward, done, reason = 0.0, False, ""
+        danger_steps, danger_seconds = 0, 0.0
+        shield_before = dict(getattr(agent, "shield_log", {}))
         while not done:
+            in_danger = float(obs.rho.max()) >= self.grid.danger_rho
             t0 = time.perf_counter()
             action = agent.act(obs, reward, done)
             decision = time.perf_counter() - t0
+            if in_danger:
+                danger_steps += 1
+                danger_seconds += decision
             obs, reward, done, info = self.env.step(action)
+            if recorder is not None:
+                recorder.add(action, obs, reward, info, decision)
             game_over = done and bool(info.get("exception"))
+            if game_over:
+                reason = game_over_reason(info)
             indicators = None if game_over else self.safety.indicators(obs)
             acc.add(reward, indicators, decision)
             if keep_steps:
@@ -138,7 +209,18 @@ class EpisodeRunner:
                         "subs": _action_subs(action),
                     }
                 )
-        return EpisodeResult(agent_name, spec.label, seed, acc.summary(), steps)
+        if recorder is not None:
+            recorder.finish()
+        metrics = acc.summary()
+        metrics["danger_steps"] = danger_steps  # steps with max rho >= the grid's danger threshold
+        metrics["decision_ms_danger"] = 1000 * danger_seconds / danger_steps if danger_steps else 0.0
+        shield = getattr(agent, "shield", None)
+        metrics["shield_k"] = int(shield.k) if shield is not None else 0
+        log = getattr(agent, "shield_log", {})
+        decided = log.get("danger_decisions", 0) - shield_before.get("danger_decisions", 0)
+        overrides = log.get("overrides", 0) - shield_before.get("overrides", 0)
+        metrics["shield_override_rate"] = 100.0 * overrides / decided if decided else 0.0
+        return EpisodeResult(agent_name, spec.label, seed, metrics, steps, bool(reason), reason)
 
 
 def _action_subs(action: Any) -> str:
@@ -159,46 +241,124 @@ def _action_text(action: Any) -> str:
 
 _WORKER: dict[str, EpisodeRunner] = {}
 
+Job = tuple[str, EpisodeSpec, int, int | None, str | None]  # agent, episode, seed, max steps, save dir
 
-def _worker_init(grid: GridConfig, backend: str, action_sets: str | None) -> None:
+
+class EvaluationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`evaluate`: carries the finished episodes (written to ``out`` when given).
+
+    A ``KeyboardInterrupt`` still, so code that stops on Ctrl-C keeps doing so.
+    """
+
+    def __init__(self, summary: dict[str, Any] | None, finished: int, planned: int, written: Path | None):
+        super().__init__(f"interrupted after {finished} of {planned} episodes")
+        self.summary, self.finished, self.planned, self.written = summary, finished, planned, written
+
+
+def _worker_init(
+    grid: GridConfig,
+    backend: str,
+    action_sets: str | None,
+    shield: int | None = None,
+    checkpoint: str = "last",
+) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    _WORKER["runner"] = EpisodeRunner(grid, backend, action_sets=action_sets)
+    # Ctrl-C reaches every process of the terminal's group: workers leave it to the parent, which
+    # keeps the finished episodes and terminates them (no traceback per worker)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _WORKER["runner"] = EpisodeRunner(
+        grid, backend, action_sets=action_sets, shield=shield, checkpoint=checkpoint
+    )
 
 
-def _worker_play(job: tuple[str, EpisodeSpec, int, int | None]) -> EpisodeResult:
-    agent, spec, seed, max_steps = job
-    return _WORKER["runner"].play(agent, spec, seed, max_steps)
+def _worker_play(job: Job) -> EpisodeResult:
+    agent, spec, seed, max_steps, save = job
+    return _WORKER["runner"].play(agent, spec, seed, max_steps, save_episodes=save)
+
+
+@contextmanager
+def _sigint(handler: Any) -> Iterator[None]:
+    """SIGINT handled by ``handler`` for the block (main thread only; elsewhere a no-op).
+
+    A process started in the background by a non-interactive shell inherits SIGINT ignored, and
+    Python then never raises KeyboardInterrupt: the evaluation sets the default handler explicitly.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | None = None) -> dict[str, Any]:
-    """Run ``config``'s evaluation and return the results (see the module docstring)."""
+    """Run ``config``'s evaluation and return the results (see the module docstring).
+
+    Ctrl-C raises :class:`EvaluationInterrupted` after writing the episodes finished so far to
+    ``config.out`` (when given), marked ``"interrupted"`` in ``results.json``.
+    """
     agents = validate_agents(config.agents)
     grid = resolve_grid(config.grid)
+    for folder, flag in ((config.out, "--out"), (config.save_episodes, "--save-episodes")):
+        if folder is not None:
+            check_output_dir(folder, flag)  # before any episode runs: a bad folder loses no work
     runner = (
-        EpisodeRunner(grid, config.backend, action_sets=config.action_sets) if config.workers == 1 else None
+        EpisodeRunner(
+            grid,
+            config.backend,
+            action_sets=config.action_sets,
+            shield=config.shield,
+            checkpoint=config.checkpoint,
+        )
+        if config.workers == 1
+        else None
     )
     env = runner.env if runner else make_env(grid, backend=config.backend)
     plan = episode_plan(grid, env, config.episodes, config.seed)
-    jobs = [(agent, spec, seed, config.max_steps) for agent in agents for spec, seed in plan]
+    jobs: list[Job] = [
+        (agent, spec, seed, config.max_steps, config.save_episodes) for agent in agents for spec, seed in plan
+    ]
     results: list[EpisodeResult] = []
-    if runner is not None:
-        for job in jobs:
-            result = runner.play(*job)
-            results.append(result)
-            if on_episode:
-                on_episode(result)
-    else:
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(
-            min(config.workers, len(jobs)),
-            initializer=_worker_init,
-            initargs=(grid, config.backend, config.action_sets),
-        ) as pool:
-            for result in pool.imap(_worker_play, jobs):
-                results.append(result)
-                if on_episode:
-                    on_episode(result)
+
+    def finished(result: EpisodeResult) -> None:
+        results.append(result)
+        if on_episode:
+            on_episode(result)
+
+    try:
+        with _sigint(signal.default_int_handler):
+            if runner is not None:
+                for job in jobs:
+                    finished(runner.play(*job[:4], save_episodes=job[4]))
+            else:
+                ctx = mp.get_context("spawn")
+                # workers start with SIGINT ignored (inherited through exec), so a Ctrl-C while they
+                # import cannot print a traceback either
+                with _sigint(signal.SIG_IGN):
+                    pool = ctx.Pool(
+                        min(config.workers, len(jobs)),
+                        initializer=_worker_init,
+                        initargs=(grid, config.backend, config.action_sets, config.shield, config.checkpoint),
+                    )
+                with pool:  # leaving it terminates the workers, also on Ctrl-C
+                    for result in pool.imap(_worker_play, jobs):
+                        finished(result)
+    except KeyboardInterrupt:
+        done_agents = [a for a in agents if any(r.agent == a for r in results)]
+        summary = summarise(grid.name, done_agents, results) if results else None
+        written = None
+        if summary is not None:
+            summary["interrupted"] = {"finished_episodes": len(results), "planned_episodes": len(jobs)}
+            if config.out:
+                write_outputs(Path(config.out), summary, results)
+                written = Path(config.out)
+        raise EvaluationInterrupted(summary, len(results), len(jobs), written) from None
     summary = summarise(grid.name, agents, results)
+    record = dataset_record(grid)
+    if record is not None:  # a dataset path: which data and which network were evaluated
+        summary["dataset"] = record
     if config.out:
         write_outputs(Path(config.out), summary, results)
     return summary
@@ -230,6 +390,7 @@ def summarise(grid_name: str, agents: list[str], results: list[EpisodeResult]) -
         summary["agent"] = agents[0]
         summary["episodes"] = per_agent[agents[0]]["episodes"]
         summary["mean"] = per_agent[agents[0]]["mean"]
+    summary["provenance"] = provenance()
     return summary
 
 

@@ -6,13 +6,19 @@ An experiment folder holds everything it needs to be resumed and reported::
     runs/<label>/seed-<s>/               one training run per (method or value, seed), a normal run folder
     eval/<label>/seed-<s>/results.json   its evaluation on the grid's held-out episodes (+ steps.csv)
     eval/<reference>/results.json        the references (do-nothing, greedy, ...)
+    eval/<label>+shield<K>/seed-<s>/     the same run evaluated with the simulation shield's K (``shields``)
     tables.md, curves.png, results.json  the paper's tables and training curves (compare)
     ablation_<param>.md / .png           reward and survival against the value (ablate)
 
 A job whose output exists is never recomputed; a training run with a checkpoint but no ``done.json``
 (interrupted) is resumed.  Jobs are deterministic for their seeds, so a local pool (``workers``
 processes, the default) and a Ray cluster (``ray=ADDRESS``, "" for a local Ray instance) give the same
-numbers.  Each training job uses ``threads`` torch threads (default: cores / workers).
+numbers: the torch thread count of each training job is part of its configuration (``threads``,
+else the preset's, 1), never derived from the machine's cores or from ``workers``, so another
+``--workers`` or another machine gives the same numbers (tests/test_experiments.py).
+A compare's method may carry a variant, ``<method>+<variant>`` (``configs/variants.yaml``: e.g.
+``safety-sac+guided``), and every trained label is evaluated once per value of ``shields`` (0: the
+pure policy), so one table shows each part's effect with and without it.
 """
 
 from __future__ import annotations
@@ -29,7 +35,17 @@ import numpy as np
 import yaml
 from pydantic import Field
 
-from magrid.config import METHODS, EvalConfig, TrainConfig, _Strict, train_config, validated
+from magrid.config import (
+    CONFIG_DIR,
+    DANGER_RHO_MAX,
+    METHODS,
+    EvalConfig,
+    TrainConfig,
+    _Strict,
+    load_yaml,
+    train_config,
+    validated,
+)
 from magrid.errors import MagridInputError
 from magrid.io import atomic_write_text
 
@@ -50,12 +66,50 @@ class ExperimentSpec(_Strict):
     eval_seed: int = 0
     eval_max_steps: int | None = Field(None, gt=0, description="cut evaluation episodes (quick looks only)")
     preset: str = "cpu"
-    danger_rho: float | None = None
+    danger_rho: float | None = Field(None, gt=0, lt=DANGER_RHO_MAX)  # refused before any folder is made
     overrides: dict[str, Any] = Field(default_factory=dict, description="dotted config paths -> values")
     param: str | None = Field(None, description="ablate: dotted config path or r_thr, f, N_LLM, K")
     values: list[float] = Field(default_factory=list)
     workers: int = Field(1, gt=0)
     threads: int | None = Field(None, gt=0)
+    shields: list[int] = Field(
+        default_factory=lambda: [0], description="the shield's K each trained run is evaluated with"
+    )
+    teacher: str | None = Field(None, description="teacher data for the +teacher variants (magrid teach)")
+
+    def eval_labels(self, label: str) -> list[str]:
+        """The evaluation labels of one trained label: one per shield value."""
+        return [shield_label(label, k) for k in self.shields]
+
+
+def shield_label(label: str, k: int) -> str:
+    """``safety-sac`` (the pure policy, K = 0) or ``safety-sac+shield16``."""
+    return label if k == 0 else f"{label}+shield{k}"
+
+
+def method_variant(label: str, teacher: str | None = None) -> tuple[str, dict[str, Any]]:
+    """``<method>[+<variant>]`` -> the method and its variant's dotted overrides (configs/variants.yaml).
+
+    ``$TEACHER`` in a variant stands for the experiment's teacher data (``--teacher``).
+    """
+    method, _, variant = label.partition("+")
+    if method not in METHODS:
+        raise MagridInputError(f"--methods {label}: unknown method; valid: {', '.join(METHODS)}")
+    if not variant:
+        return method, {}
+    variants = load_yaml(CONFIG_DIR / "variants.yaml")
+    if variant not in variants:
+        valid = ", ".join(f"{method}+{v}" for v in variants)
+        raise MagridInputError(f"--methods {label}: unknown variant {variant!r}; valid: {valid}")
+    overrides = dict(variants[variant])
+    for path, value in overrides.items():
+        if value == "$TEACHER":
+            if teacher is None:
+                raise MagridInputError(
+                    f"--methods {label}: needs teacher data (--teacher DIR, from magrid teach)"
+                )
+            overrides[path] = str(Path(teacher).resolve())
+    return method, overrides
 
 
 @dataclass(frozen=True)
@@ -76,6 +130,7 @@ class EvalJob:
     out: str
     max_steps: int | None = None
     reference: bool = False  # a reference agent: needs no training run, so it can start at once
+    shield: int | None = None  # trained runs: the shield's K (None: the run's own)
 
 
 def _nested(path: str, value: Any) -> dict[str, Any]:
@@ -97,16 +152,23 @@ def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
     return merged
 
 
+def apply_overrides(config: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``config`` (a dumped config) with ``{dotted.path: value}`` overrides merged in."""
+    dotted: dict[str, Any] = {}
+    for path, value in overrides.items():
+        dotted = _merge(dotted, _nested(path, value))
+    return _merge(config, dotted)
+
+
 def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJob]]:
     """The training and evaluation jobs of ``spec`` in ``folder``, with validated configurations."""
-    for method in spec.methods:
-        if method not in METHODS:
-            raise MagridInputError(f"--methods {method}: unknown method; valid: {', '.join(METHODS)}")
-    cores = os.cpu_count() or 1
-    threads = spec.threads or max(1, cores // spec.workers)
+    for label in spec.methods:
+        method_variant(label, spec.teacher)  # a bad method or variant: one line, before any folder is made
+    # the thread count is part of each run's result: the spec's, else the preset's, never the machine's
+    threads = spec.threads
     variants: list[tuple[str, str, dict[str, Any]]] = []  # (label, method, overrides)
     if spec.kind == "compare":
-        variants = [(m, m, {}) for m in spec.methods]
+        variants = [(label, *method_variant(label, spec.teacher)) for label in spec.methods]
     else:
         if not spec.param or not spec.values:
             raise MagridInputError("ablate needs --param and --values")
@@ -115,9 +177,6 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             (ablation_label(method, spec.param, v), method, _nested(spec.param, _cast(v)))
             for v in spec.values
         ]
-    dotted: dict[str, Any] = {}
-    for path, value in spec.overrides.items():
-        dotted = _merge(dotted, _nested(path, value))
     train_jobs, eval_jobs = [], []
     for label, method, extra in variants:
         for seed in range(spec.seeds):
@@ -125,22 +184,24 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                 grid=spec.grid, method=method, steps=spec.steps, seed=seed, preset=spec.preset,
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
-            config = _merge(_merge(base, dotted), extra)
+            config = apply_overrides(apply_overrides(base, spec.overrides), extra)
             validated(TrainConfig, config, f"{label} seed {seed}")
             run_dir = folder / "runs" / label / f"seed-{seed}"
             train_jobs.append(TrainJob(label, seed, config, str(run_dir)))
-            out = folder / "eval" / label / f"seed-{seed}"
-            eval_jobs.append(
-                EvalJob(
-                    label,
-                    str(run_dir),
-                    spec.grid,
-                    spec.episodes,
-                    spec.eval_seed,
-                    str(out),
-                    spec.eval_max_steps,
+            for k in spec.shields:
+                out = folder / "eval" / shield_label(label, k) / f"seed-{seed}"
+                eval_jobs.append(
+                    EvalJob(
+                        shield_label(label, k),
+                        str(run_dir),
+                        spec.grid,
+                        spec.episodes,
+                        spec.eval_seed,
+                        str(out),
+                        spec.eval_max_steps,
+                        shield=k,
+                    )
                 )
-            )
     if spec.kind == "compare":
         for ref in spec.references:
             eval_jobs.append(
@@ -191,7 +252,9 @@ def run_train_job(job: TrainJob) -> str:
 def run_eval_job(job: EvalJob) -> str:
     from magrid.evaluation import evaluate
 
-    if (Path(job.out) / "results.json").exists():
+    done = Path(job.out) / "results.json"
+    # an evaluation stopped by Ctrl-C keeps its finished episodes, marked "interrupted": not a result
+    if done.exists() and "interrupted" not in json.loads(done.read_text()):
         return "cached"
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     evaluate(
@@ -202,6 +265,7 @@ def run_eval_job(job: EvalJob) -> str:
             seed=job.seed,
             out=job.out,
             max_steps=job.max_steps,
+            shield=job.shield,
         )
     )
     return "evaluated"
@@ -264,10 +328,8 @@ def run_experiment(
     folder = Path(folder)
     existing = folder / "experiment.yaml"
     if existing.exists():
-        previous = validated(ExperimentSpec, yaml.safe_load(existing.read_text()), str(existing))
-        if previous.model_dump(exclude={"workers", "threads"}) != spec.model_dump(
-            exclude={"workers", "threads"}
-        ):
+        previous = validated(ExperimentSpec, load_yaml(existing), str(existing))  # corrupt: one line
+        if previous.model_dump(exclude={"workers"}) != spec.model_dump(exclude={"workers"}):
             raise MagridInputError(
                 f"{folder}: holds another experiment (see its experiment.yaml); use a new --out"
             )
@@ -329,7 +391,7 @@ def load_spec(folder: str | Path) -> ExperimentSpec:
     path = Path(folder) / "experiment.yaml"
     if not path.exists():
         raise MagridInputError(f"{folder}: not an experiment folder (no experiment.yaml)")
-    return validated(ExperimentSpec, yaml.safe_load(path.read_text()), str(path))
+    return validated(ExperimentSpec, load_yaml(path), str(path))
 
 
 def results(folder: str | Path) -> dict[str, dict[str, Any]]:
@@ -342,6 +404,8 @@ def results(folder: str | Path) -> dict[str, dict[str, Any]]:
         label_dir = path.parent if not path.parent.name.startswith("seed-") else path.parent.parent
         label = label_dir.name
         summary = json.loads(path.read_text())
+        if "interrupted" in summary:
+            continue  # a Ctrl-C'd evaluation's first episodes: rerun, not a result to average
         block = next(iter(summary["results"].values()))
         entry = out.setdefault(label, {"per_seed": [], "episodes": []})
         entry["per_seed"].append(block["mean"])
@@ -349,6 +413,7 @@ def results(folder: str | Path) -> dict[str, dict[str, Any]]:
     for entry in out.values():
         rows = entry["per_seed"] if len(entry["per_seed"]) > 1 else entry["episodes"]
         entry["over"] = "seeds" if len(entry["per_seed"]) > 1 else "episodes"
-        entry["mean"] = {k: float(np.mean([r[k] for r in rows])) for k in METRIC_KEYS}
-        entry["std"] = {k: float(np.std([r[k] for r in rows])) for k in METRIC_KEYS}
+        keys = [k for k in METRIC_KEYS if all(k in r for r in rows)]  # older results lack newer metrics
+        entry["mean"] = {k: float(np.mean([r[k] for r in rows])) for k in keys}
+        entry["std"] = {k: float(np.std([r[k] for r in rows])) for k in keys}
     return out

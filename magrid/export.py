@@ -13,10 +13,10 @@ from pathlib import Path
 
 import torch
 
-from magrid.agents.policy import EXPORTED_ACTIONS, is_run_dir, run_action_sets
+from magrid.agents.policy import EXPORTED_ACTIONS, run_action_sets
 from magrid.errors import MagridInputError
 from magrid.grid.make import make_env, resolve_grid
-from magrid.io import atomic_path, atomic_write_text
+from magrid.io import atomic_path, atomic_write_text, check_output_dir, check_run_dir, load_checkpoint
 
 INIT = '''"""magrid submission: {method} on {grid}, exported from {run}.
 
@@ -33,21 +33,24 @@ def make_agent(env, path=None):
 '''
 
 
-def export_run(run_dir: str | Path, out: str | Path) -> Path:
+def export_run(run_dir: str | Path, out: str | Path, checkpoint: str = "last") -> Path:
+    """``run_dir`` as a submission folder; ``checkpoint``: its ``last`` or ``best`` learner."""
     from magrid import __version__
-    from magrid.training import CHECKPOINT, load_run_config
+    from magrid.training import CHECKPOINT, checkpoint_path, load_run_config
 
     run_dir, out = Path(run_dir), Path(out)
-    if not is_run_dir(str(run_dir)):
-        raise MagridInputError(f"{run_dir}: not a trained run folder (needs config.yaml and {CHECKPOINT})")
+    # both paths are checked before anything is built: a bad checkpoint or an output that is a file
+    # is one line, not a traceback after the grid was loaded
+    check_run_dir(run_dir, f"export {run_dir}")
+    check_output_dir(out, "export DIR")
     if out.exists() and any(out.iterdir()):
-        raise MagridInputError(f"{out}: exists and is not empty; give a new folder")
+        raise MagridInputError(f"export DIR {out}: exists and is not empty; give a new folder")
     config = load_run_config(run_dir)
     grid = resolve_grid(config.grid)
     env = make_env(grid)
     sets = run_action_sets(run_dir, env, grid)
     env.close()
-    state = torch.load(run_dir / CHECKPOINT, map_location="cpu", weights_only=False)
+    state = load_checkpoint(checkpoint_path(run_dir, checkpoint), f"export {run_dir}")
     out.mkdir(parents=True, exist_ok=True)
     shutil.copy(run_dir / "config.yaml", out / "config.yaml")
     with atomic_path(out / CHECKPOINT) as tmp:

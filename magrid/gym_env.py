@@ -6,8 +6,20 @@ central critic values), whose observation is the global state vector of
 :class:`~magrid.marl.SubstationParallelEnv` (node and edge features, flattened), whose reward is the
 normalised paper reward, and whose ``info`` carries ``cost``, ``cost_voltage``, ``cost_overload`` (the
 convention that OmniSafe, FSRL and safety-gymnasium wrappers read) and the ``action_mask`` of the
-joint actions legal now.  It is the ParallelEnv underneath, so safe steps are skipped the same way
-(``skip_safe_steps``) and a masked-out action is refused (``info["refused"]``) rather than raised.
+joint actions legal now.  A masked-out action is refused (``info["refused"]``) rather than raised.
+
+Two clocks, picked with ``decision_steps``:
+
+* ``decision_steps=False`` (the default): one ``step`` is one grid step (5 minutes of the time series),
+  as a Gymnasium or Stable-Baselines3 user expects: every observation is answered, ``reward`` is that
+  step's reward, and an episode is as many steps as the time series (575 on ieee14, 864 on ieee36).
+* ``decision_steps=True``: one ``step`` is one *decision step* of the ParallelEnv, as magrid's own
+  training uses it: after the action, the environment plays the safe stretch that follows by itself
+  (reconnecting lines, reverting to the reference topology) until the grid is in danger again (max
+  loading at or above ``danger_rho``) or the episode ends; ``reward`` and ``cost`` are summed over
+  those grid steps and ``info["grid_steps"]`` counts them.  One call may run hundreds of grid steps.
+
+``skip_safe_steps=`` (the ParallelEnv's own name) is accepted as well and wins when given.
 """
 
 from __future__ import annotations
@@ -25,7 +37,11 @@ from magrid.nn.heads import ActionLayout
 class GridGymEnv(gym.Env):
     metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
 
-    def __init__(self, grid: GridConfig | str, **parallel_kwargs: Any) -> None:
+    def __init__(
+        self, grid: GridConfig | str, *, decision_steps: bool = False, **parallel_kwargs: Any
+    ) -> None:
+        parallel_kwargs.setdefault("skip_safe_steps", decision_steps)
+        self.decision_steps = bool(parallel_kwargs["skip_safe_steps"])
         self.parallel = SubstationParallelEnv(grid, **parallel_kwargs)
         self.layout = ActionLayout.from_action_sets(self.parallel.action_sets)
         self.action_space = gym.spaces.Discrete(self.layout.n_joint)
@@ -72,6 +88,10 @@ class GridGymEnv(gym.Env):
         self.parallel.close()
 
 
-def make_gym_env(grid: GridConfig | str = "ieee36", **parallel_kwargs: Any) -> GridGymEnv:
-    """The single-agent gymnasium view of ``grid`` (see the module docstring)."""
-    return GridGymEnv(grid, **parallel_kwargs)
+def make_gym_env(
+    grid: GridConfig | str = "ieee36", *, decision_steps: bool = False, **parallel_kwargs: Any
+) -> GridGymEnv:
+    """The single-agent gymnasium view of ``grid``: one grid step per ``step`` by default, or one
+    decision step (the safe stretch after it played on its own) with ``decision_steps=True``; see the
+    module docstring."""
+    return GridGymEnv(grid, decision_steps=decision_steps, **parallel_kwargs)

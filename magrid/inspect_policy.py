@@ -50,23 +50,34 @@ def _entropy(log_p: np.ndarray) -> float:
 
 
 def collect(
-    run_dir: str | Path, episodes: int = 1, seed: int = 0, max_steps: int | None = None
+    run_dir: str | Path,
+    episodes: int = 1,
+    seed: int = 0,
+    max_steps: int | None = None,
+    checkpoint: str = "last",
+    progress: Any = None,
 ) -> tuple[Inspection, Any]:
-    """Play ``episodes`` evaluation episodes with the run and record every decision."""
+    """Play ``episodes`` evaluation episodes with the run and record every decision.
+
+    ``progress(episode, episodes, step, decisions)`` is called every 100 grid steps and at each
+    episode's end: a long episode on a large grid takes minutes.
+    """
     from magrid.training import load_run_config
 
     config = load_run_config(run_dir)
     grid = resolve_grid(config.grid)
     runner = EpisodeRunner(grid)
     env = runner.env
-    _, learner = load_learner(run_dir, env)
+    _, learner = load_learner(run_dir, env, checkpoint=checkpoint)
     agent = PolicyAgent(env, config, learner)
     layout = agent.layout
     inspection = Inspection(str(run_dir), grid.name)
-    for spec, episode_seed in episode_plan(grid, env, episodes, seed):
+    for number, (spec, episode_seed) in enumerate(episode_plan(grid, env, episodes, seed)):
         obs = reset_episode(env, spec, episode_seed, max_steps)
         done, step = False, 0
         while not done:
+            if progress is not None and step % 100 == 0 and step:
+                progress(number + 1, episodes, step, len(inspection.decisions))
             action = agent.act(obs, 0.0, False)
             if agent.last_proposals:
                 graph = agent.last_graph
@@ -91,6 +102,8 @@ def collect(
                 inspection.decisions.append(record)
             obs, _, done, _ = env.step(action)
             step += 1
+        if progress is not None:
+            progress(number + 1, episodes, step, len(inspection.decisions))
     return inspection, agent
 
 

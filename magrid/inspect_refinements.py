@@ -25,8 +25,22 @@ def load_records(run_dir: str | Path) -> list[dict[str, Any]]:
     if not (Path(run_dir) / "config.yaml").exists():
         raise MagridInputError(f"{run_dir}: not a magrid run folder (no config.yaml)")
     if not path.exists():
+        import yaml
+
+        from magrid.config import METHODS
+
+        config = yaml.safe_load((Path(run_dir) / "config.yaml").read_text()) or {}
+        method = config.get("method", "?")
+        if METHODS.get(method, {}).get("refiner") is not None:
+            decisions = _summary_field(run_dir, "decisions")
+            every = (config.get("refine") or {}).get("every", "?")
+            raise MagridInputError(
+                f"{run_dir}: no refinement round yet: a {method} run refines every {every} decision steps "
+                f"and this one made {decisions} (train longer, or a smaller --refine-every)"
+            )
         raise MagridInputError(
-            f"{run_dir}: no {AUDIT_FILE}; only ours, ace, ace-safety and pgrl runs refine transitions"
+            f"{run_dir}: no {AUDIT_FILE}; {method} does not refine transitions "
+            "(ours, ace, ace-safety and pgrl do)"
         )
     records = []
     for number, line in enumerate(path.read_text().splitlines()):
@@ -36,6 +50,15 @@ def load_records(run_dir: str | Path) -> list[dict[str, Any]]:
             continue
         records[-1]["index"] = number
     return records
+
+
+def _summary_field(run_dir: str | Path, key: str) -> Any:
+    """A field of the run's ``summary.json`` ("?" when the run has none yet)."""
+    path = Path(run_dir) / "summary.json"
+    try:
+        return json.loads(path.read_text()).get(key, "?")
+    except (OSError, json.JSONDecodeError):
+        return "?"
 
 
 def summary(records: list[dict[str, Any]]) -> dict[str, Any]:

@@ -1,4 +1,8 @@
-"""Atomic file writes: nothing half-written survives a crash or Ctrl-C."""
+"""Atomic file writes (nothing half-written survives a crash or Ctrl-C) and guarded reads.
+
+The guards check output folders, run folders and checkpoints up front, so that bad input is one
+line before any work starts rather than a traceback after it.
+"""
 
 from __future__ import annotations
 
@@ -27,3 +31,80 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def atomic_write_text(path: str | Path, text: str) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def check_output_dir(path: str | Path, flag: str) -> Path:
+    """Refuse an output folder that cannot be written, before any work starts.
+
+    A long evaluation or training run that only fails when it writes its results loses all of its
+    work, so every command checks its output folders first: an existing file where a folder is
+    expected, a file among its would-be parents, or a place this user may not write is a one-line
+    :class:`~magrid.errors.MagridInputError`.  Nothing is created here.
+    """
+    from magrid.errors import MagridInputError
+
+    path = Path(path).expanduser()
+    if path.exists() and not path.is_dir():
+        raise MagridInputError(f"{flag} {path}: is an existing file; give a folder (new or existing)")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise MagridInputError(f"{flag} {path}: {parent} is a file, so the folder cannot be made")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise MagridInputError(f"{flag} {path}: {parent} is not writable by this user")
+    return path
+
+
+def load_checkpoint(path: str | Path, what: str) -> dict:
+    """``torch.load`` of a magrid checkpoint; a truncated or corrupt file is a one-line input error.
+
+    torch raises a dozen exception types on a bad file (a zip without central directory, a broken
+    pickle, an EOF) with a long traceback; a user only needs to know which file is bad.
+    """
+    import torch
+
+    from magrid.errors import MagridInputError
+
+    path = Path(path)
+    if not path.is_file():
+        raise MagridInputError(f"{what}: no checkpoint at {path} (the run has not written one yet)")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as error:  # any failure to read means the same thing to the user
+        reason = (str(error).splitlines() or [error.__class__.__name__])[0].split(". ")[0][:100]
+        raise MagridInputError(
+            f"{what}: checkpoint {path} is truncated or corrupt ({reason}); "
+            "restore it, or resume from an earlier copy"
+        ) from None
+    if not isinstance(state, dict) or "learner" not in state:
+        raise MagridInputError(f"{what}: {path} is not a magrid checkpoint (no learner state)")
+    return state
+
+
+def check_run_dir(path: str | Path, what: str, need_checkpoint: bool = True) -> Path:
+    """A trained run folder (or exported submission), checked whole before it is used.
+
+    Catches every way a run folder can be bad with one line each: not a folder, no or corrupt
+    ``config.yaml`` (bad YAML or values out of range), no checkpoint yet, a truncated checkpoint.
+    Loading the checkpoint here costs one extra read, worth it to fail before workers start.
+    """
+    from magrid.config import TrainConfig, load_yaml, validated
+    from magrid.errors import MagridInputError
+
+    path = Path(path).expanduser()
+    if not path.is_dir():
+        raise MagridInputError(f"{what}: {path} is not a folder (a run folder runs/<method>-<grid>/seed-...)")
+    config = path / "config.yaml"
+    if not config.is_file():
+        raise MagridInputError(f"{what}: {path} is not a magrid run folder (no config.yaml)")
+    try:
+        data = load_yaml(config)  # bad YAML or no mapping: already a one-line input error
+    except UnicodeDecodeError:
+        raise MagridInputError(f"{what}: {config} is not a text file (corrupt)") from None
+    except MagridInputError as error:
+        raise MagridInputError(f"{what}: {error}") from None
+    validated(TrainConfig, data, f"{what}: {config}")
+    if need_checkpoint:
+        load_checkpoint(path / "checkpoints" / "last.pt", what)
+    return path

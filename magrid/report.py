@@ -38,7 +38,7 @@ def _labels(spec: Any) -> list[str]:
     from magrid.experiments import ablation_label
 
     if spec.kind == "compare":
-        return [*spec.references, *spec.methods]
+        return [*spec.references, *(e for m in spec.methods for e in spec.eval_labels(m))]
     return [ablation_label(spec.methods[0], spec.param, v) for v in spec.values]
 
 
@@ -64,6 +64,11 @@ def tables_markdown(folder: Path) -> str:
     )
     t1 = [f"| method | survival (steps of {length:.0f}) | reward |", "|---|---|---|"]
     t2 = ["| method | overload rate % | voltage violation rate % | SafetyCost |", "|---|---|---|---|"]
+    t3 = [
+        "| method | shield K | shield overrode the policy, % of its danger decisions "
+        "| danger steps per episode | decision ms on danger steps |",
+        "|---|---|---|---|---|",
+    ]
     for label in _order(spec, res):
         e = res[label]
         t1.append(f"| {label} | {_pm(e, 'survival_steps')} | {_pm(e, 'reward')} |")
@@ -71,9 +76,24 @@ def tables_markdown(folder: Path) -> str:
             f"| {label} | {_pm(e, 'overload_rate', '{:.2f}')} | {_pm(e, 'voltage_violation_rate', '{:.2f}')} "
             f"| {_pm(e, 'safety_cost', '{:.3f}')} |"
         )
+        if "decision_ms_danger" in e["mean"]:  # results written before these metrics have none
+            t3.append(
+                f"| {label} | {e['mean']['shield_k']:.0f} | {_pm(e, 'shield_override_rate')} "
+                f"| {_pm(e, 'danger_steps')} | {_pm(e, 'decision_ms_danger')} |"
+            )
+    decisions = (
+        [
+            "Decisions (danger: max rho at or above the grid's danger threshold; machine-dependent times)",
+            "",
+            *t3,
+            "",
+        ]
+        if len(t3) > 2
+        else []
+    )
     return "\n".join(
         [head, "", "Reward and survival (paper Tables 2 and 4)", "", *t1, "",
-         "Safety (paper Tables 3 and 5)", "", *t2, ""]
+         "Safety (paper Tables 3 and 5)", "", *t2, "", *decisions]
     )  # fmt: skip
 
 
@@ -137,7 +157,11 @@ def write_tables(folder: str | Path) -> Path:
     folder = Path(folder)
     spec = load_spec(folder)
     atomic_write_text(folder / "tables.md", tables_markdown(folder))
-    atomic_write_text(folder / "results.json", json.dumps(results(folder), indent=2))
+    from magrid.provenance import provenance
+
+    # provenance last: readers that take the first entry as a label (scripts/paper_tables.py) still do
+    summary = {**results(folder), "provenance": provenance()}
+    atomic_write_text(folder / "results.json", json.dumps(summary, indent=2))
     plot_curves(folder, spec.methods, folder / "curves.png")
     return folder / "tables.md"
 
@@ -248,8 +272,20 @@ def period_analysis(folder: Path, labels: list[str], period: int, name: str) -> 
     return lines
 
 
-def activity_map(folder: Path, label: str, path: Path) -> Path | None:
-    """Executed topology changes per substation in a label's evaluation episodes, on the grid."""
+def activity_counts(folder: Path, label: str) -> Counter[int]:
+    """Executed topology changes per substation in a label's evaluation episodes."""
+    counts: Counter[int] = Counter()
+    for steps in sorted((folder / "eval" / label).glob("**/steps.csv")):
+        for row in read_steps(steps):
+            counts.update({int(s) for s in re.findall(r"sub(\d+)", row.get("subs", "") or "")})
+    return counts
+
+
+def activity_map(folder: Path, label: str, path: Path, high: float | None = None) -> Path | None:
+    """Executed topology changes per substation in a label's evaluation episodes, on the grid.
+
+    ``high``: the top of the colour scale, shared by every map of a report so that they compare.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -259,17 +295,21 @@ def activity_map(folder: Path, label: str, path: Path) -> Path | None:
     from magrid.grid.make import make_env, resolve_grid
     from magrid.grid.render import draw_grid, save_figure
 
-    counts: Counter[int] = Counter()
-    for steps in sorted((folder / "eval" / label).glob("**/steps.csv")):
-        for row in read_steps(steps):
-            subs = {int(s) for s in re.findall(r"sub(\d+)", row.get("subs", "") or "")}
-            counts.update(subs)
+    counts = activity_counts(folder, label)
     if not counts:
         return None
     env = make_env(resolve_grid(load_spec(folder).grid))
     values = np.array([counts.get(s, 0) for s in range(type(env).n_sub)], dtype=float)
     fig, ax = plt.subplots(figsize=(6, 4.6))
-    draw_grid(type(env), env.grid_layout, ax, values, node_label="topology changes executed", cmap="magma")
+    draw_grid(
+        type(env),
+        env.grid_layout,
+        ax,
+        values,
+        node_label="topology changes executed",
+        cmap="magma",
+        value_range=(0.0, high if high is not None else float(values.max())),
+    )
     ax.set_title(f"{label}: where the agents act (evaluation)", fontsize=9)
     env.close()
     return save_figure(fig, path)
@@ -329,8 +369,12 @@ def write_report(folder: str | Path) -> Path:
             "",
         ]
     lines += ["## Where the agents act", ""]
-    for label in [lab for lab in evaluated if lab in trained or lab not in ("do-nothing", "reconnect")]:
-        picture = activity_map(folder, label, out / f"activity_{label}.png")
+    acting = [lab for lab in evaluated if lab in trained or lab not in ("do-nothing", "reconnect")]
+    high = max((max(activity_counts(folder, lab).values(), default=0) for lab in acting), default=0)
+    if acting:
+        lines += [f"One colour scale for every map: 0 to {high} executed changes at a substation.", ""]
+    for label in acting:
+        picture = activity_map(folder, label, out / f"activity_{label}.png", float(high))
         if picture:
             lines.append(f"![{label}]({picture.name})")
     lines.append("")

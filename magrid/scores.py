@@ -7,15 +7,55 @@ and scores each scenario against them (do-nothing scores 0 on the 2020 scale, 10
 grid2op's docs for each competition's formula).  The scenarios are the dataset's time series from
 their start, ``nb_scenario`` of them, cut at the grid's episode length, with magrid's seeds: grid2op's
 protocol, not magrid's held-out windows, so the score sits beside the paper's metrics rather than on
-the same episodes.  grid2op stores the baselines' statistics inside the dataset folder.
+the same episodes; every result says which episodes it scored (``episodes``, ``scenarios``) and the
+command line prints it under the table.
+
+grid2op stores the baselines' statistics (a few MB) inside the folder of the environment it scores.
+For the datasets shipped in the grid2op package that folder is inside an installed package, so the
+score runs on a mirror of the dataset under magrid's cache (``$MAGRID_CACHE/l2rpn/<grid2op
+version>/<dataset>-<hash>``, default ``~/.cache/magrid``): symbolic links to the dataset's files, and
+the statistics, computed once, beside them.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
 from typing import Any
 
 from magrid.errors import MagridInputError
 from magrid.grid.make import chronic_names, episode_length, make_env, resolve_grid
+
+
+def statistics_home(dataset_dir: Path) -> Path:
+    """The cached mirror of ``dataset_dir`` in which grid2op may write its score statistics.
+
+    Links, not copies: a full competition dataset is gigabytes.  Built in a temporary folder and
+    renamed into place, so two evaluations starting at once never see a half-made mirror.
+    """
+    import grid2op
+
+    from magrid.llm.backends import cache_dir
+
+    source = dataset_dir.resolve()
+    key = hashlib.sha1(str(source).encode()).hexdigest()[:10]
+    home = cache_dir() / "l2rpn" / grid2op.__version__ / f"{source.name}-{key}"
+    if home.is_dir():
+        return home
+    home.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{source.name}-", dir=home.parent))
+    for entry in source.iterdir():
+        if entry.name == "__pycache__" or entry.name.startswith("_statistics"):
+            continue  # grid2op's own outputs stay out of the mirror
+        (tmp / entry.name).symlink_to(entry)
+    try:
+        os.rename(tmp, home)
+    except OSError:  # another process made it first
+        shutil.rmtree(tmp, ignore_errors=True)
+    return home
 
 
 def score_class(dataset: str) -> Any:
@@ -46,9 +86,13 @@ def l2rpn_scores(
     from magrid.grid.actions import load_action_sets
 
     grid = resolve_grid(grid_name)
-    env = make_env(grid)
     scorer_cls = score_class(grid.dataset)
-    n = min(episodes, len(chronic_names(env)))
+    shipped = make_env(grid)
+    home = statistics_home(Path(shipped.get_path_env()))
+    shipped.close()
+    env = make_env(grid.model_copy(update={"dataset": str(home), "test": False}))
+    names = chronic_names(env)
+    n = min(episodes, len(names))
     length = episode_length(env) if grid.episode_length is None else grid.episode_length
     scorer = scorer_cls(
         env,
@@ -59,6 +103,10 @@ def l2rpn_scores(
         verbose=0,
     )
     sets = load_action_sets(env, grid.action_sets or grid.name)
+    described = (
+        f"grid2op's protocol, not the evaluation episodes: time series {', '.join(names[:n])} from their "
+        f"first step, {int(length)} steps each, seeds {seed}..{seed + n - 1}"
+    )
     out: dict[str, dict[str, Any]] = {}
     for name in agents:
         agent = (
@@ -73,6 +121,9 @@ def l2rpn_scores(
             "survived": [int(s) for s in survived],
             "total": [int(t) for t in total],
             "scorer": scorer_cls.__name__,
+            "episodes": described,
+            "scenarios": names[:n],
+            "statistics": str(home),
         }
     env.close()
     return out

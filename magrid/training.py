@@ -1,7 +1,9 @@
 """One method, one seed: the training loop, logging, checkpoints and resume.
 
 A run folder ``runs/<method>-<grid>/seed-<n>-<time>/`` holds ``config.yaml`` (enough to rerun it),
-``progress.csv``, TensorBoard events in ``tb/`` and ``checkpoints/last.pt``.
+``progress.csv``, TensorBoard events in ``tb/``, ``checkpoints/last.pt`` and ``summary.json`` (what
+the run did: whether it reached ``learning_starts`` and its first refinement round); with evaluation
+during training (``eval.every``) also ``evaluations.csv`` and ``checkpoints/best.pt``.
 
 ``steps`` counts grid steps (the paper's interaction steps).  The environment skips safe grid steps on
 its own (see :mod:`magrid.marl.parallel_env`), so the agents act at *decision steps*, where the grid
@@ -11,19 +13,37 @@ decision step.  Before ``learning_starts`` decisions every agent proposes unifor
 actions and the coordinator's rule picks; afterwards agents sample from their policies and the
 coordinator follows the critic.
 
+``steps`` is honoured exactly: the last decision step's safe stretch is cut at the budget (a cut is
+neither a game over nor the end of the episode, so the learner bootstraps from it).
+
 Checkpoints hold the learner (encoder, heads, critics, targets, optimisers, temperatures,
-multiplier), the replay buffer, the RNG states and the counters, written atomically.  The environment
-cannot be pickled, so a checkpoint also holds the current episode's seed and the actions executed
-since its reset: on resume the episode is replayed (Grid2Op is deterministic for a seed), which puts
-the run in exactly the state it was in.  Ctrl-C writes a checkpoint before leaving.
+multiplier), the replay buffer, every RNG state (the run's generator, torch, numpy's and Python's
+global ones) and the counters, written atomically.  The environment cannot be pickled, so a
+checkpoint also holds the current episode's place in the sequence and the actions executed since its
+reset, with the grid steps each spanned: on resume the episode is replayed (Grid2Op is deterministic
+for a seed), which puts the environment in exactly the state it was in.  The refiner's pool of stored
+states is rebuilt the same way: each entry names its episode and decision step, and the actions of
+every episode the pool still refers to are in the checkpoint.
+
+A checkpoint is only ever written *between* decision steps: Ctrl-C (or SIGTERM) sets a flag, the
+decision step under way finishes (a refinement round stops at its next transition and the rest is
+finished on resume), then the checkpoint is written and the run leaves.  A second Ctrl-C leaves at
+once without one (the last periodic checkpoint stays, and ``progress.csv`` is cut back to it on
+resume).  A crash writes none either: a state caught inside a decision step (proposals drawn, the
+grid stepped, nothing stored) cannot be resumed exactly.  So a resumed run ends in exactly the state
+of a straight one, wherever it stopped (tests/test_train.py stops runs at several points).
 """
 
 from __future__ import annotations
 
 import csv
+import io
+import json
+import logging
+import random
 import signal
+import sys
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,21 +53,57 @@ import numpy as np
 import torch
 import yaml
 
-from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
+from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_sum
 from magrid.algos.sac import Learner, MultiAgentModel
 from magrid.config import TrainConfig, validated
 from magrid.errors import MagridInputError
 from magrid.grid.make import resolve_grid
-from magrid.io import atomic_path
+from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
+from magrid.provenance import provenance
 
 CHECKPOINT = "checkpoints/last.pt"
+BEST = "checkpoints/best.pt"
+CHECKPOINTS = {"last": CHECKPOINT, "best": BEST}
+SUMMARY = "summary.json"
+EVALUATIONS = "evaluations.csv"
+# settings that change what a run writes, not what it learns: a resume may change them (evaluation
+# during training draws nothing from the run, tests/test_train.py)
+RESUMABLE_CHANGES = {"steps", "log_every", "checkpoint_every", "eval"}
+log = logging.getLogger(__name__)
+
+
+def checkpoint_path(run_dir: str | Path, which: str = "last") -> Path:
+    """``checkpoints/last.pt`` or ``checkpoints/best.pt`` of a run; a missing one is a one-line error.
+
+    ``best.pt`` exists only when the run evaluated during training (``eval.every`` > 0): it holds the
+    learner of the best evaluation so far (most survival steps, then most reward).
+    """
+    if which not in CHECKPOINTS:
+        raise MagridInputError(f"--checkpoint {which}: unknown; valid: {', '.join(CHECKPOINTS)}")
+    path = Path(run_dir) / CHECKPOINTS[which]
+    if not path.exists():
+        why = "the run evaluated nothing during training (eval.every 0, or no evaluation yet)"
+        raise MagridInputError(
+            f"--checkpoint {which}: {run_dir} has no {path.name}"
+            + (f" ({why})" if which == "best" else " (the run has not written one yet)")
+        )
+    return path
+
+
+def run_summary(run_dir: str | Path) -> dict[str, Any] | None:
+    """The run's ``summary.json`` (whether it trained, refined, finished), None for older runs."""
+    path = Path(run_dir) / SUMMARY
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def run_dir_for(config: TrainConfig, out: str | Path) -> Path:
+    # the grid's name, never config.grid itself: a dataset path would be pasted into the folder name
+    grid = resolve_grid(config.grid)
+    name = grid.name if grid.name not in ("", ".", "..") else Path(grid.dataset).name  # --env .
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    return Path(out) / f"{config.method}-{config.grid}" / f"seed-{config.seed}-{stamp}"
+    return Path(out) / f"{config.method}-{name}" / f"seed-{config.seed}-{stamp}"
 
 
 def load_run_config(run_dir: str | Path) -> TrainConfig:
@@ -74,24 +130,21 @@ class Counters:
     episode_overload_steps: int = 0
     episode_voltage_steps: int = 0
     episode_actions: list[dict[str, int]] = field(default_factory=list)
+    episode_lengths: list[int] = field(default_factory=list)  # grid steps of each of those decisions
     recent: list[dict[str, float]] = field(default_factory=list)
 
 
 def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallelEnv, Learner, ActionLayout]:
-    """The environment and the learner of a configuration (fresh weights)."""
+    """The environment and the learner of a configuration (fresh weights).
+
+    Every global RNG is seeded (as Stable-Baselines3's ``set_random_seed``), not only torch's: the
+    run draws from its own generator, but a library drawing from numpy's or Python's global one would
+    otherwise make the run depend on the process, and their states could not be checkpointed usefully.
+    """
     torch.manual_seed(config.seed)
-    grid = resolve_grid(config.grid)
-    env = SubstationParallelEnv(
-        grid,
-        split=split,
-        backend=config.backend,
-        frame_stack=config.model.frame_stack,
-        skip_safe_steps=config.skip_safe_steps,
-        max_steps=config.max_episode_steps,
-        danger_rho=config.danger_rho,
-        safety=config.safety,
-        reward=config.reward,
-    )
+    np.random.seed(config.seed)  # the global generator, which libraries may use
+    random.seed(config.seed)
+    env = build_env(config, split)
     layout = ActionLayout.from_action_sets(env.action_sets)
     model = MultiAgentModel(
         layout,
@@ -103,6 +156,21 @@ def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallel
         config,
     )
     return env, Learner(model, config), layout
+
+
+def build_env(config: TrainConfig, split: str = "train") -> SubstationParallelEnv:
+    """The environment a configuration trains in (the teacher plays in the same one)."""
+    return SubstationParallelEnv(
+        resolve_grid(config.grid),
+        split=split,
+        backend=config.backend,
+        frame_stack=config.model.frame_stack,
+        skip_safe_steps=config.skip_safe_steps,
+        max_steps=config.max_episode_steps,
+        danger_rho=config.danger_rho,
+        safety=config.safety,
+        reward=config.reward,
+    )
 
 
 class Trainer:
@@ -125,7 +193,17 @@ class Trainer:
         self.counters = Counters()
         self.last_losses: dict[str, float] = {}
         self._last_q: np.ndarray | None = None
+        self._source = "policy"  # who chose the current decision's proposal (replay.SOURCES)
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
+        # actions of finished training episodes the refiner's pool still refers to (to rebuild it)
+        self.episode_logs: dict[int, dict[str, Any]] = {}
+        self.stop_requested = False  # set by Ctrl-C / SIGTERM; the loop stops between decision steps
+        self.checkpoint_on_stop = False  # whether the last stop wrote its checkpoint (not a second Ctrl-C)
+        self.evaluations: list[dict[str, float]] = []  # evaluation during training, one row each
+        self.best_eval: dict[str, float] | None = None
+        self._eval_env: SubstationParallelEnv | None = None
+        if resume:
+            self._check_resume_config()
         self.run_dir.mkdir(parents=True, exist_ok=True)
         from magrid.llm.refiner import make_refiner
 
@@ -139,7 +217,26 @@ class Trainer:
                 yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)
             )
             self.env.reset(seed=config.seed)
+            if config.teacher.path is not None:
+                self._learn_from_teacher()
         self._writer: Any = None
+
+    def _learn_from_teacher(self) -> None:
+        """``--teacher DIR``: the expert's transitions fill the buffer, then ``pretrain_updates`` updates.
+
+        The updates are the usual ones (critics on the expert's real outcomes, the actor with its
+        behaviour-cloning term, ``sac.bc_weight``), before the first grid step; they are counted in
+        the learner's updates, not in the run's grid steps.  Part of the run's start: a resumed run
+        finds their result in its checkpoint.
+        """
+        from magrid.teacher import load_into_buffer
+
+        cfg = self.config
+        load_into_buffer(cfg.teacher.path, self.buffer, cfg)
+        if len(self.buffer) < cfg.sac.batch_size:
+            return
+        for _ in range(cfg.teacher.pretrain_updates):
+            self.last_losses = self.learner.update(self.buffer.sample(cfg.sac.batch_size, self.rng))
 
     # -- acting ------------------------------------------------------------------------------------
     def _critic_scorer(self, obs: Any, proposals: list[tuple[int, int]]) -> np.ndarray:
@@ -147,6 +244,12 @@ class Trainer:
         return np.array([q[self.layout.joint_index(self._agent_index[s], i)] for s, i in proposals])
 
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
+        self._source = "policy"
+        if self.config.explore.mode == "guided":
+            guided = self._guided_proposal(slot_mask)
+            if guided is not None:
+                self._last_q = None  # the coordinator runs it: no critic gate on a guided proposal
+                return guided
         if self.counters.decisions < self.config.sac.learning_starts:
             self._last_q = None
             proposals = np.zeros(self.layout.n_agents, dtype=np.int64)
@@ -157,6 +260,96 @@ class Trainer:
         proposals, self._last_q = self.learner.act(graph.x, graph.edge_attr, slot_mask, self.rng)
         return proposals
 
+    def _shielded(self, proposals: np.ndarray, slot_mask: np.ndarray) -> np.ndarray:
+        """``shield = K > 0``: the policy's proposals checked by the simulation shield (one changed agent).
+
+        The same rule as a shielded evaluation (magrid/marl/shield.py); a reconnection the shield would
+        choose is left to the environment's safe mode, so here it keeps.
+        """
+        from magrid.marl.shield import Shield, ranked_candidates
+
+        env, layout = self.env, self.layout
+        if getattr(self, "_shield", None) is None:
+            self._shield = Shield(env.action_sets, env.safety, self.config.shield, self.config.shield_act_rho)
+            self._joint = [
+                (layout.sub_ids[a], i) for a, size in enumerate(layout.sizes) for i in range(1, size)
+            ]
+        graph = env.graph
+        log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
+        masks = env.all_masks()
+        policy = env.coordinator.resolve(
+            env.obs,
+            {s: int(p) for s, p in zip(layout.sub_ids, proposals, strict=True)},
+            masks,
+            scorer=self._critic_scorer,
+            keep_score=float(q[0]),
+        )
+        joint_slot = layout.joint_slot
+        ranked = ranked_candidates(
+            self.learner.candidate_values(q, qc)[1:], log_pi[joint_slot], self._joint, slot_mask[joint_slot]
+        )
+        decision = self._shield.decide(env.obs, env.env.action_space, policy.executed, ranked)
+        to_run = np.zeros_like(proposals)
+        for sub_id, index in decision.executed.items():
+            to_run[self._agent_index[sub_id]] = index
+        return to_run
+
+    def _proposed_joint(self, proposals: np.ndarray) -> int:
+        """The joint action of a proposal vector with at most one change (else -1)."""
+        changed = np.flatnonzero(proposals)
+        if changed.size == 0:
+            return 0
+        if changed.size > 1:
+            return -1
+        return self.layout.joint_index(int(changed[0]), int(proposals[changed[0]]))
+
+    def _guided_proposal(self, slot_mask: np.ndarray) -> np.ndarray | None:
+        """``explore.mode = guided`` (see :class:`~magrid.config.ExploreConfig`); None: the policy's turn."""
+        cfg = self.config.explore
+        draw = float(self.rng.random())
+        proposals = np.zeros(self.layout.n_agents, dtype=np.int64)  # all keep
+        if self.counters.decisions >= self.config.sac.learning_starts:
+            return self._expert_proposal(proposals) if draw < cfg.expert_after else None
+        if draw < cfg.keep:
+            return proposals
+        if draw < cfg.keep + cfg.expert:
+            return self._expert_proposal(proposals)
+        candidates = [
+            (sub_id, int(index))
+            for sub_id, start, size in zip(
+                self.layout.sub_ids, self.layout.slot_offsets, self.layout.sizes, strict=True
+            )
+            for index in np.flatnonzero(slot_mask[start + 1 : start + size]) + 1
+        ]
+        top = self._expert().screen.rank(self.env.obs, candidates)[: cfg.top]
+        if top:
+            sub_id, index, _ = top[int(self.rng.integers(len(top)))]
+            proposals[self._agent_index[sub_id]] = index
+        return proposals
+
+    def _expert(self) -> Any:
+        if getattr(self, "_fast_expert", None) is None:
+            from magrid.agents.references import GreedyExpertAgent
+            from magrid.grid.screening import DCScreen
+
+            grid2op_env, sets = self.env.env, self.env.action_sets
+            self._fast_expert = GreedyExpertAgent(
+                grid2op_env.action_space, sets, self.env.danger_rho, DCScreen(grid2op_env, sets)
+            )
+        return self._fast_expert
+
+    def _expert_proposal(self, proposals: np.ndarray) -> np.ndarray:
+        """The fast greedy expert's configuration when its simulation beats keep's, else keep."""
+        from magrid.grid.screening import simulated_max_rho
+
+        expert, obs = self._expert(), self.env.obs
+        ranked = expert.ranked_topologies(obs)
+        if ranked and ranked[0][2] < simulated_max_rho(obs, expert.action_space({})):
+            sub_id, index, _ = ranked[0]
+            proposals[self._agent_index[sub_id]] = index
+        self._source = "expert"  # keep, when it is the expert's choice, is the expert's too
+        return proposals
+
     # -- the loop ----------------------------------------------------------------------------------
     def step_once(self) -> dict[str, float] | None:
         """One decision step, its transition, and the gradient updates due; episode stats at its end."""
@@ -165,13 +358,18 @@ class Trainer:
         graph = env.graph
         proposals = self._propose(slot_mask)
         learned = self._last_q is not None
+        to_run = proposals
+        if learned and self.config.shield > 0:  # the shield decides what runs (it ran its own gate)
+            to_run, learned = self._shielded(proposals, slot_mask), False
+            self._source = "shield"
         env.coordinator.scorer = self._critic_scorer if learned else None
         env.coordinator.keep_scorer = (lambda _obs: float(self._last_q[0])) if learned else None
-        actions = {f"sub_{s}": int(proposals[i]) for i, s in enumerate(self.layout.sub_ids)}
+        actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
         refiner = self.refiner if self.refiner is not None and self.refiner.active else None
         twin = env.fork() if refiner is not None else None  # s_t, kept if the transition turns out poor
         grid_step = env.grid_steps
-        _, rewards, terms, truncs, infos = env.step(actions)
+        # the budget cuts the last decision step's safe stretch: ``steps`` is honoured exactly
+        _, rewards, terms, truncs, infos = env.step(actions, max_grid_steps=self.config.steps - c.step)
         info = next(iter(infos.values()))
         executed = info["joint_executed"]
         joint = 0
@@ -202,6 +400,7 @@ class Trainer:
                 next_edge_attr=next_graph.edge_attr,
                 next_slot_mask=next_mask,
                 terminated=terminated,
+                source=self._source if joint == self._proposed_joint(to_run) else "policy",
                 episode=c.episodes,
                 step=c.episode_decisions,
             )
@@ -211,6 +410,7 @@ class Trainer:
                 twin, row, serial, executed, info, terminated, env, c.episodes, c.episode_decisions, grid_step
             )
         c.episode_actions.append({f"sub_{s}": i for s, i in executed.items()})
+        c.episode_lengths.append(grid_steps)
         c.step += grid_steps
         c.decisions += 1
         c.episode_return += float(next(iter(rewards.values())))
@@ -225,8 +425,12 @@ class Trainer:
                     self.buffer.sample(self.config.sac.batch_size, self.rng)
                 )
         if self.refiner is not None and c.decisions % self.config.refine.every == 0:
-            self.refiner.run_round(self.buffer, progress=self.refine_progress)
+            self.refiner.run_round(
+                self.buffer, progress=self.refine_progress, should_stop=lambda: self.stop_requested
+            )
         if terminated or truncated:
+            if self.refiner is not None:
+                self._log_episode(c.episodes, env.episode_index, env.base_seed, c)
             stats = {
                 "survival": c.episode_grid_steps,
                 "return": c.episode_return,
@@ -242,29 +446,71 @@ class Trainer:
             c.episode_grid_steps = c.episode_decisions = 0
             c.episode_overload_steps = c.episode_voltage_steps = 0
             c.episode_actions = []
+            c.episode_lengths = []
             env.reset()
             return stats
         return None
 
+    def _log_episode(self, number: int, index: int, base_seed: int, c: Counters) -> None:
+        """Keep a finished episode's actions while the refiner's pool refers to it (see _load_pool)."""
+        self.episode_logs[number] = {
+            "index": index,
+            "base_seed": base_seed,
+            "actions": list(c.episode_actions),
+            "lengths": list(c.episode_lengths),
+        }
+        self._prune_episode_logs()
+
+    def _prune_episode_logs(self) -> None:
+        wanted = {snap.episode for snap in self.refiner.pool.values()} if self.refiner is not None else set()
+        for number in [n for n in self.episode_logs if n not in wanted]:
+            del self.episode_logs[number]
+
+    def request_stop(self, signum: int | None = None, frame: Any = None) -> None:
+        """Stop at the end of the decision step under way (a second request leaves at once)."""
+        if self.stop_requested:
+            raise KeyboardInterrupt
+        self.stop_requested = True
+        if signum is not None:
+            sys.stderr.write(
+                "\nstopping after this decision step to write a checkpoint (Ctrl-C again: leave now, "
+                "without one)\n"
+            )
+
     def run(self, progress: Callable[[dict[str, float]], None] | None = None) -> dict[str, float]:
+        """Train to ``steps`` grid steps; raises KeyboardInterrupt after a checkpoint when stopped.
+
+        The checkpoint on a stop is written between decision steps only, so that it is a state the
+        straight run passes through (see the module docstring).
+        """
         cfg, c = self.config, self.counters
         from torch.utils.tensorboard import SummaryWriter
 
+        self.stop_requested = False
+        self.checkpoint_on_stop = False
+        for note in self.start_notes():
+            log.warning(note)
+        if not (self.run_dir / CHECKPOINT).exists():
+            self.save_checkpoint()  # a crash before the first periodic checkpoint still resumes
         self._writer = SummaryWriter(str(self.run_dir / "tb"), purge_step=c.step)
         csv_path = self.run_dir / "progress.csv"
-        new_csv = not csv_path.exists()
+        new_csv = not csv_path.exists() or csv_path.stat().st_size == 0  # stopped before its first row
         t0, s0 = time.time(), c.step
-        rate = deque(maxlen=20)
-        interrupted = False
         # Ctrl-C and a kill both checkpoint first.  SIGINT is set explicitly because a process started in
         # the background by a non-interactive shell inherits it ignored, and Python then never raises.
         previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
         for sig in previous:
-            signal.signal(sig, signal.default_int_handler)
+            signal.signal(sig, self.request_stop)
         try:
             with csv_path.open("a", newline="") as handle:
                 writer: csv.DictWriter | None = None
-                while c.step < cfg.steps:
+                while True:
+                    if self.refiner is not None and self.refiner.pending:  # a round stopped part-way
+                        self.refiner.finish_round(
+                            self.buffer, self.refine_progress, should_stop=lambda: self.stop_requested
+                        )
+                    if self.stop_requested or c.step >= cfg.steps:
+                        break
                     before = c.step
                     episode = self.step_once()
                     if episode is not None:
@@ -274,8 +520,10 @@ class Trainer:
                                 v,
                                 c.step,
                             )
+                    every = cfg.eval.every
+                    if every and c.step // every > before // every:
+                        self.evaluate_now()
                     if c.step // cfg.log_every > before // cfg.log_every or c.step >= cfg.steps:
-                        rate.append((time.time(), c.step))
                         row = self._row(t0, s0)
                         if writer is None:
                             writer = csv.DictWriter(handle, fieldnames=list(row))
@@ -290,14 +538,17 @@ class Trainer:
                             progress(row)
                     if c.step // cfg.checkpoint_every > before // cfg.checkpoint_every:
                         self.save_checkpoint()
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
+            # between decision steps: a state the straight run passes through
+            self.save_checkpoint()
+            self.checkpoint_on_stop = True
+            self.write_summary()
+        finally:  # a second Ctrl-C or a crash lands here mid-step: no checkpoint of that state
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
-            self.save_checkpoint()
             self._writer.close()
-        if interrupted:
+        for note in self.end_notes():
+            log.warning(note)
+        if self.stop_requested:
             raise KeyboardInterrupt
         return self._row(t0, s0)
 
@@ -329,6 +580,7 @@ class Trainer:
             "loss/actor",
             "loss/actor_safety",
             "loss/alpha",
+            "loss/bc",
             "q/reward",
             "q/safety",
             "entropy/mean",
@@ -345,49 +597,296 @@ class Trainer:
                     "refine/llm_seconds": self.refiner.stats_latency,
                 }
             )
+        if self.config.eval.every:  # the latest evaluation (NaN before the first)
+            last = self.evaluations[-1] if self.evaluations else {}
+            row.update({f"eval/{k}": last.get(k, float("nan")) for k in ("survival", "return", "cost")})
         return row
 
+    def close(self) -> None:
+        """Close the training environment and the evaluation one."""
+        self.env.close()
+        if self._eval_env is not None:
+            self._eval_env.close()
+
+    # -- evaluation during training ------------------------------------------------------------------
+    def evaluate_now(self) -> dict[str, float]:
+        """Play ``eval.episodes`` held-out episodes with the current policy, as SB3's EvalCallback does.
+
+        The decisions are those of ``magrid evaluate --agent RUN``: deterministic proposals (each
+        agent's most probable action) and the critic-gated coordinator, safe steps as in training.
+        The evaluation has its own environment (split ``eval``) and draws no random number, so it
+        leaves the training run exactly as it was: a run with evaluation learns what one without
+        learns.  A new best (most survival steps, then most reward) is written to ``best.pt``.
+        """
+        cfg = self.config
+        if self._eval_env is None:
+            self._eval_env = SubstationParallelEnv(
+                resolve_grid(cfg.grid),
+                split="eval",
+                backend=cfg.backend,
+                frame_stack=cfg.model.frame_stack,
+                skip_safe_steps=cfg.skip_safe_steps,
+                max_steps=cfg.eval.max_steps,
+                danger_rho=cfg.danger_rho,
+                safety=cfg.safety,
+                reward=cfg.reward,
+            )
+        env = self._eval_env
+        results = []
+        for i in range(cfg.eval.episodes):
+            env.reset(seed=cfg.eval.seed) if i == 0 else env.reset()
+            total, cost, done, terminated = 0.0, 0.0, False, False
+            while not done:
+                graph = env.graph
+                proposals, q = self.learner.act(graph.x, graph.edge_attr, env.slot_mask(), None, True)
+
+                def scorer(_obs: Any, props: list[tuple[int, int]], q: np.ndarray = q) -> np.ndarray:
+                    return np.array([q[self.layout.joint_index(self._agent_index[s], j)] for s, j in props])
+
+                env.coordinator.scorer = scorer
+                env.coordinator.keep_scorer = lambda _obs, q=q: float(q[0])
+                actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
+                _, rewards, terms, truncs, infos = env.step(actions)
+                total += float(next(iter(rewards.values())))
+                cost += next(iter(infos.values()))["cost"]
+                terminated = bool(next(iter(terms.values())))
+                done = terminated or bool(next(iter(truncs.values())))
+            results.append((env.grid_steps, total, cost / max(env.grid_steps, 1), float(terminated)))
+        step = self.counters.step
+        row = {
+            "step": float(step),
+            "survival": float(np.mean([r[0] for r in results])),
+            "return": float(np.mean([r[1] for r in results])),
+            "cost": float(np.mean([r[2] for r in results])),
+            "game_over": float(np.mean([r[3] for r in results])),
+        }
+        self.evaluations.append(row)
+        for k in ("survival", "return", "cost", "game_over"):
+            if self._writer is not None:
+                self._writer.add_scalar(f"eval/{k}", row[k], step)
+        rows = "".join(",".join(f"{r[k]:g}" for k in row) + "\n" for r in self.evaluations)
+        atomic_write_text(self.run_dir / EVALUATIONS, ",".join(row) + "\n" + rows)
+        best = self.best_eval
+        if best is None or (row["survival"], row["return"]) > (best["survival"], best["return"]):
+            self.best_eval = row
+            atomic_torch_save({"learner": self.learner.state_dict(), "eval": row}, self.run_dir / BEST)
+        return row
+
+    # -- what a run did --------------------------------------------------------------------------
+    def start_notes(self) -> list[str]:
+        """Warnings due before a run starts: it cannot train, or cannot refine, with its budget.
+
+        Every decision step spans at least one grid step, so ``steps`` bounds the decisions; how many
+        a run actually gets depends on how often the grid is in danger (``danger_rho``), which
+        :meth:`end_notes` reports.
+        """
+        cfg, c = self.config, self.counters
+        left = cfg.steps - c.step  # the most decision steps still possible
+        need = max(cfg.sac.learning_starts + 1, cfg.sac.batch_size)
+        notes = []
+        if self.learner.updates == 0 and (cfg.sac.updates_per_step == 0 or c.decisions + left < need):
+            notes.append(
+                f"this run will train nothing: learning starts after decision step {need} and "
+                f"{cfg.steps} grid steps give at most {c.decisions + left} decisions; "
+                "its weights stay the random initial ones"
+            )
+        elif self.learner.updates == 0:
+            notes.append(
+                f"learning starts after {need} decision steps (grid steps with max rho >= "
+                f"{self.env.danger_rho:g}); a run with fewer trains nothing"
+            )
+        refiner = self.refiner
+        if refiner is not None and refiner.stats["rounds"] == 0 and c.decisions + left < cfg.refine.every:
+            notes.append(
+                f"this run will refine nothing: the first refinement round is at decision step "
+                f"{cfg.refine.every}, beyond the {c.decisions + left} decisions of {cfg.steps} grid steps"
+            )
+        return notes
+
+    def end_notes(self) -> list[str]:
+        """Warnings about what the run did not do (also in ``summary.json``)."""
+        cfg, c = self.config, self.counters
+        notes = []
+        if self.learner.updates == 0:
+            need = max(cfg.sac.learning_starts + 1, cfg.sac.batch_size)
+            notes.append(
+                f"trained nothing: {c.decisions} decision steps in {c.step} grid steps, learning starts "
+                f"after {need}; the run's weights are the random initial ones (more --steps, or a lower "
+                "--danger-rho or sac.learning_starts)"
+            )
+        if self.refiner is not None and self.refiner.stats["rounds"] == 0:
+            notes.append(
+                f"refined nothing: {c.decisions} decision steps, the first refinement round is at "
+                f"{cfg.refine.every} (refine.every)"
+            )
+        return notes
+
+    def write_summary(self) -> Path:
+        """``summary.json``: whether the run finished, trained and refined (read by :func:`run_summary`)."""
+        c, cfg = self.counters, self.config
+        summary = {
+            "steps": c.step,
+            "target_steps": cfg.steps,
+            "finished": c.step >= cfg.steps,
+            "decisions": c.decisions,
+            "episodes": c.episodes,
+            "updates": self.learner.updates,
+            "learning_starts": cfg.sac.learning_starts,
+            "trained": self.learner.updates > 0,
+            "refinement_rounds": self.refiner.stats["rounds"] if self.refiner is not None else None,
+            "refined": self.refiner.stats["accepted"] if self.refiner is not None else None,
+            "threads": cfg.threads,
+            # transitions the fast expert chose (teacher data and guided exploration) held in the buffer
+            "expert_transitions": int(
+                (self.buffer.data["source"][: len(self.buffer)] == SOURCES.index("expert")).sum()
+            ),
+            "best_eval": self.best_eval,
+            "warnings": self.end_notes(),
+            "provenance": provenance(),
+        }
+        path = self.run_dir / SUMMARY
+        atomic_write_text(path, json.dumps(summary, indent=1) + "\n")
+        return path
+
     # -- checkpoints -------------------------------------------------------------------------------
-    def save_checkpoint(self, path: Path | None = None) -> Path:
+    def state_dict(self) -> dict[str, Any]:
+        """Everything the run's future depends on (the checkpoint); tests compare two of these."""
         c = self.counters
         env = self.env
-        state = {
+        if self.refiner is not None:
+            self._prune_episode_logs()
+        return {
             "learner": self.learner.state_dict(),
             "buffer": self.buffer.state_dict(),
             "rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
+            "numpy_rng": np.random.get_state(),
+            "python_rng": random.getstate(),
             "counters": {k: v for k, v in vars(c).items()},
-            "env": {"base_seed": env._base_seed, "episode": env._episode, "actions": list(c.episode_actions)},
+            # "episode" is the environment's counter after the reset (index + 1), as in older checkpoints
+            "env": {
+                "base_seed": env.base_seed,
+                "index": env.episode_index,
+                "episode": env.episode_index + 1,
+                "actions": list(c.episode_actions),
+                "lengths": list(c.episode_lengths),
+            },
+            "episode_logs": self.episode_logs,
             "last_losses": self.last_losses,
             "refiner": self.refiner.state_dict() if self.refiner is not None else None,
+            "evaluations": list(self.evaluations),
+            "best_eval": self.best_eval,
+            "threads": self.config.threads,
         }
+
+    def save_checkpoint(self, path: Path | None = None) -> Path:
         path = path or self.run_dir / CHECKPOINT
-        atomic_torch_save(state, path)
+        atomic_torch_save(self.state_dict(), path)
         return path
 
+    def _check_resume_config(self) -> None:
+        """A resume continues the recorded run: only ``steps`` and logging settings may change.
+
+        The thread count is checked with the rest: torch's CPU kernels split their sums by thread,
+        so another count rounds differently and the run goes elsewhere (docs/methods.md).
+        """
+        recorded = load_run_config(self.run_dir)
+        given = self.config.model_dump(exclude=RESUMABLE_CHANGES)
+        wanted = recorded.model_dump(exclude=RESUMABLE_CHANGES)
+        if given != wanted:
+            keys = sorted(k for k in wanted if given.get(k) != wanted[k])
+            if "threads" in keys:
+                raise MagridInputError(
+                    f"--resume {self.run_dir}: the run trains with {recorded.threads} torch threads, not "
+                    f"{self.config.threads} (another count gives other numbers; see docs/methods.md)"
+                )
+            raise MagridInputError(
+                f"--resume {self.run_dir}: settings differ from the run's config.yaml: {', '.join(keys)}"
+            )
+
     def _load_checkpoint(self) -> None:
+        from magrid.io import load_checkpoint
+
         path = self.run_dir / CHECKPOINT
-        if not path.exists():
-            raise MagridInputError(f"--resume {self.run_dir}: no checkpoint at {path}")
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        state = load_checkpoint(path, f"--resume {self.run_dir}")
         self.learner.load_state_dict(state["learner"])
         self.buffer.load_state_dict(state["buffer"])
         self.rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
+        if "numpy_rng" in state:
+            np.random.set_state(state["numpy_rng"])
+            random.setstate(state["python_rng"])
         for k, v in state["counters"].items():
             setattr(self.counters, k, v)
         self.last_losses = state["last_losses"]
-        if self.refiner is not None and state.get("refiner"):
-            # the stored states pending refinement are not in the checkpoint (a Grid2Op environment does
-            # not pickle); refinement goes on with the transitions that come after the resume
-            self.refiner.load_state_dict(state["refiner"])
-        # replay the current episode: same seed, same executed actions -> the same grid state
+        self.evaluations = list(state.get("evaluations", []))
+        self.best_eval = state.get("best_eval")
+        self.episode_logs = dict(state.get("episode_logs", {}))
         env_state = state["env"]
-        self.env._base_seed = env_state["base_seed"]
-        self.env._episode = env_state["episode"] - 1
-        self.env.reset()
-        for actions in env_state["actions"]:
-            self.env.step(actions)
+        current = {
+            "index": env_state.get("index", env_state["episode"] - 1),
+            "base_seed": env_state["base_seed"],
+            "actions": env_state["actions"],
+            "lengths": env_state.get("lengths"),  # older checkpoints: no cut decision steps to replay
+        }
+        if self.refiner is not None and state.get("refiner"):
+            self._load_pool(state["refiner"], current)
+        # replay the current episode: same seed, same executed actions -> the same grid state
+        self._replay(current)
+        self._truncate_progress()
+
+    def _replay(
+        self, log: dict[str, Any], fork_at: set[int] = frozenset()
+    ) -> dict[int, SubstationParallelEnv]:
+        """Reset to a logged episode and step its actions; twins forked before the decisions asked.
+
+        Grid2Op is deterministic for an episode's seed, and the safe steps between decisions are a
+        function of the observation, so the same actions (each cut at its logged number of grid
+        steps) lead through the same states.
+        """
+        env = self.env
+        env.reset(seed=log["base_seed"], options={"episode": log["index"]})
+        lengths = log.get("lengths") or [None] * len(log["actions"])
+        twins = {}
+        for d, (actions, length) in enumerate(zip(log["actions"], lengths, strict=True)):
+            if d in fork_at:
+                twins[d] = env.fork()
+            env.step(actions, max_grid_steps=length)
+        if len(log["actions"]) in fork_at:
+            twins[len(log["actions"])] = env.fork()
+        return twins
+
+    def _load_pool(self, refiner_state: dict[str, Any], current: dict[str, Any]) -> None:
+        """Restore the refiner, rebuilding each pooled state's twin by replaying its episode."""
+        wanted: dict[int, set[int]] = {}
+        for entry in refiner_state.get("pool", []):
+            wanted.setdefault(int(entry["episode"]), set()).add(int(entry["decision_step"]))
+        twins: dict[tuple[int, int], SubstationParallelEnv] = {}
+        for number, steps in wanted.items():
+            log = current if number == self.counters.episodes else self.episode_logs.get(number)
+            if log is None:  # not in the checkpoint (none is ever missing): those entries are dropped
+                continue
+            for d, twin in self._replay(log, steps).items():
+                twins[(number, d)] = twin
+        self.refiner.load_state_dict(
+            refiner_state, twin_of=lambda e: twins.get((int(e["episode"]), int(e["decision_step"])))
+        )
+
+    def _truncate_progress(self) -> None:
+        """Drop ``progress.csv`` rows past the checkpoint (written before a hard stop or a crash)."""
+        path = self.run_dir / "progress.csv"
+        if not path.exists():
+            return
+        lines = path.read_text().splitlines(keepends=True)
+        if not lines:
+            return
+        rows = list(csv.DictReader(io.StringIO("".join(lines))))
+        step = self.counters.step
+        keep = [lines[0]] + [
+            line for line, row in zip(lines[1:], rows, strict=True) if int(row["step"]) <= step
+        ]
+        if len(keep) != len(lines):
+            atomic_write_text(path, "".join(keep))
 
 
 def train(
@@ -401,5 +900,5 @@ def train(
     run_dir = Path(run_dir) if run_dir else run_dir_for(config, out)
     trainer = Trainer(config, run_dir, resume=resume)
     trainer.run(progress)
-    trainer.env.close()
+    trainer.close()
     return run_dir

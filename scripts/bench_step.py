@@ -1,32 +1,45 @@
-"""Measure the cost of a step, in one run, as ratios to the grid2op do-nothing step.
+"""Measure the cost of a step and of the experts' decisions, in one run, as ratios to the grid2op step.
 
-    python scripts/bench_step.py --env ieee36 [--steps 300] [--out runs/bench]
+    python scripts/bench_step.py --env ieee36 [--steps 300] [--states 24] [--slow-states 4] [--out runs/bench]
 
 Measured on the same machine in the same process, one after the other:
+
 * raw power flow: ``backend.runpf()`` on a copy of the backend (lightsim2grid's Newton-Raphson);
 * grid2op step: ``env.step(do_nothing)`` with grid2op's default reward;
 * magrid step: ``env.step`` with the normalised paper reward, plus the safety indicators;
 * the PettingZoo ``SubstationParallelEnv`` step (graph, masks and observations included, every agent
   proposing keep, no skipping of safe steps so that one call is one grid step);
+* one look-ahead: ``obs.simulate`` against :func:`magrid.grid.screening.simulate` (the same forecast
+  step without the copy of the simulated observation), and the DC screen of every candidate;
 * each reference agent's decision (``agent.act``): mean over the same episode prefix, and mean over
-  up to 8 do-nothing states of that episode in danger (max loading >= the grid's ``danger_rho``), where
-  the experts simulate.
-Prints a table, and saves ``step_costs_<env>.json`` and a bar chart ``step_costs_<env>.png``.
+  ``--states`` do-nothing states of the *evaluation* episodes in danger (max loading >= the grid's
+  ``danger_rho``), where the experts simulate; ``greedy-exhaustive (obs.simulate)`` is the search as it
+  was before the fast look-ahead, timed on ``--slow-states`` of those states;
+* the screen's ranking quality on the danger states: the share where the exhaustive search's best
+  configuration is in the screened top N (N = 8, 32, 128), and how often ``greedy`` and
+  ``greedy-exhaustive`` take the same action.
+
+Prints tables, and saves ``step_costs_<env>.json`` and the charts ``step_costs_<env>.png`` (cost
+ratios) and ``screen_recall_<env>.png`` (ranking quality).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 
-from magrid.agents.references import REFERENCE_AGENTS
+from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent
 from magrid.evaluation import EpisodeRunner
-from magrid.grid.make import make_env, reset_episode, resolve_grid, sized
+from magrid.grid.make import episode_plan, make_env, reset_episode, resolve_grid, sized
 from magrid.grid.safety import SafetyModel
+from magrid.grid.screening import DCScreen, simulate
+
+TOP_N = (8, 32, 128)
 
 
 def time_env_steps(env, spec, steps: int, safety: SafetyModel | None) -> float:
@@ -63,15 +76,21 @@ def time_parallel_env_steps(grid, steps: int) -> float:
     return total / n
 
 
-def stressed_observations(runner: EpisodeRunner, spec, danger_rho: float, n: int) -> list:
-    """Up to ``n`` do-nothing observations of the episode with max loading >= ``danger_rho``."""
+def danger_states(runner: EpisodeRunner, grid, n: int, gap: int = 6) -> list:
+    """Up to ``n`` do-nothing states of the evaluation episodes in danger, ``gap`` steps apart at least."""
     env = runner.env
-    obs = reset_episode(env, spec, seed=0)
-    found, done = [], False
-    while not done and len(found) < n:
-        if float(obs.rho.max()) >= danger_rho:
-            found.append(obs.copy())
-        obs, _, done, _ = env.step(env.action_space({}))
+    found: list = []
+    for spec, seed in episode_plan(grid, env, max(n, 1), seed=0, split="eval"):
+        obs = reset_episode(env, spec, seed=seed)
+        done, step, last = False, 0, -gap
+        while not done and len(found) < n:
+            if float(obs.rho.max()) >= grid.danger_rho and step - last >= gap:
+                found.append(obs.copy())
+                last = step
+            obs, _, done, _ = env.step(env.action_space({}))
+            step += 1
+        if len(found) >= n:
+            break
     return found
 
 
@@ -84,17 +103,84 @@ def time_powerflow(env, repeats: int) -> float:
     return (time.perf_counter() - t0) / repeats
 
 
+def time_lookahead(env, sets, obs, screen: DCScreen) -> dict[str, float]:
+    """Seconds per ``obs.simulate`` and per fast simulation (same candidates), and per DC screen."""
+    expert = ExhaustiveGreedyAgent(env.action_space, sets)
+    actions = [sets.to_action(env.action_space, s, i, obs) for s, i in expert.candidates(obs)[:200]]
+    t0 = time.perf_counter()
+    for action in actions:
+        obs.simulate(action)
+    slow = (time.perf_counter() - t0) / len(actions)
+    t0 = time.perf_counter()
+    for action in actions:
+        simulate(obs, action)
+    fast = (time.perf_counter() - t0) / len(actions)
+    candidates = expert.candidates(obs)
+    t0 = time.perf_counter()
+    screen.rank(obs, candidates)
+    return {"simulate": slow, "fast": fast, "screen": time.perf_counter() - t0, "candidates": len(candidates)}
+
+
+def time_decisions(agent, states: list) -> float:
+    t0 = time.perf_counter()
+    for obs in states:
+        agent.act(obs, 0.0, False)
+    return (time.perf_counter() - t0) / max(len(states), 1)
+
+
+class _SlowExhaustive(ExhaustiveGreedyAgent):
+    """The exhaustive search as it was: every candidate through ``obs.simulate`` (copy included)."""
+
+    def simulated(self, obs, candidates):
+        found = []
+        for sub_id, index in candidates:
+            sim_obs, _, done, info = obs.simulate(
+                self.action_sets.to_action(self.action_space, sub_id, index, obs)
+            )
+            bad = done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous")
+            found.append((sub_id, index, float("inf") if bad else float(sim_obs.rho.max())))
+        return found
+
+
+def ranking_quality(runner: EpisodeRunner, states: list) -> dict[str, float]:
+    """Exhaustive best in the screened top N, and same action of greedy and greedy-exhaustive."""
+    env, sets = runner.env, runner.action_sets
+    screen = DCScreen(env, sets)
+    exhaustive = ExhaustiveGreedyAgent(env.action_space, sets)
+    hits = {n: 0 for n in TOP_N}
+    ranked_states = 0
+    same_action = 0
+    fast, full = runner.agent("greedy"), runner.agent("greedy-exhaustive")
+    for obs in states:
+        order = [(s, i) for s, i, _ in screen.rank(obs, exhaustive.candidates(obs))]
+        simulated = {(s, i): rho for s, i, rho in exhaustive.simulated(obs, order)}
+        finite = {k: v for k, v in simulated.items() if np.isfinite(v)}
+        if finite:
+            ranked_states += 1
+            best = min(finite, key=finite.get)
+            for n in TOP_N:
+                hits[n] += best in order[:n]
+        same_action += fast.act(obs, 0.0, False) == full.act(obs, 0.0, False)
+    quality = {f"best in top {n}": hits[n] / max(ranked_states, 1) for n in TOP_N}
+    quality["states ranked"] = ranked_states
+    quality["same action as greedy-exhaustive"] = same_action / max(len(states), 1)
+    return quality
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="ieee36")
     parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--states", type=int, default=24, help="danger states of the evaluation episodes")
+    parser.add_argument("--slow-states", type=int, default=4, help="danger states timed with obs.simulate")
     parser.add_argument("--out", default="runs/bench")
     args = parser.parse_args()
 
     grid = resolve_grid(args.env)
-    spec = sized(grid.splits.eval[0], grid)
+    spec = sized(grid.splits.eval[0], grid) if grid.splits else None
     plain = make_env(grid)
     runner = EpisodeRunner(grid)
+    spec = spec or episode_plan(grid, runner.env, 1, seed=0)[0][0]
     figures: dict[str, float] = {}
     figures["grid2op step (do-nothing)"] = time_env_steps(plain, spec, args.steps, None)
     figures["raw power flow"] = time_powerflow(plain, args.steps)
@@ -105,41 +191,88 @@ def main() -> None:
     for name in REFERENCE_AGENTS:
         result = runner.play(name, spec.model_copy(update={"length": args.steps}), seed=0, keep_steps=False)
         figures[f"{name} decision (mean over steps)"] = result.metrics["decision_ms"] / 1000.0
-    stressed = stressed_observations(runner, spec, grid.danger_rho, n=8)
+    states = danger_states(runner, grid, args.states)
+    if states:
+        look = time_lookahead(
+            runner.env, runner.action_sets, states[0], DCScreen(runner.env, runner.action_sets)
+        )
+        figures["one obs.simulate"] = look["simulate"]
+        figures["one fast simulate (no copy)"] = look["fast"]
+        figures[f"DC screen of {look['candidates']} candidates"] = look["screen"]
     for name in REFERENCE_AGENTS:
-        agent = runner.agent(name)
-        t0 = time.perf_counter()
-        for obs in stressed:
-            agent.act(obs, 0.0, False)
-        figures[f"{name} decision (in danger)"] = (time.perf_counter() - t0) / max(len(stressed), 1)
+        figures[f"{name} decision (in danger)"] = time_decisions(runner.agent(name), states)
+    slow = _SlowExhaustive(runner.env.action_space, runner.action_sets, grid.danger_rho)
+    figures["greedy-exhaustive (obs.simulate) decision (in danger)"] = time_decisions(
+        slow, states[: args.slow_states]
+    )
+    quality = ranking_quality(runner, states) if states else {}
+
     base = figures["grid2op step (do-nothing)"]
-    print(f"{args.env}: per-step cost, ratio to the grid2op do-nothing step ({1000 * base:.3f} ms)")
+    exhaustive = figures.get("greedy-exhaustive decision (in danger)", float("nan"))
+    print(
+        f"{args.env}: per-step cost; {len(states)} danger states of the evaluation episodes "
+        f"(max rho >= {grid.danger_rho}); {os.cpu_count()} CPUs"
+    )
+    print(f"  {'what':55s} {'ms':>10s} {'x grid2op step':>15s} {'x greedy-exhaustive':>20s}")
     rows = []
     for name, seconds in figures.items():
-        rows.append({"what": name, "ms": 1000 * seconds, "ratio": seconds / base})
-        print(f"  {name:45s} {1000 * seconds:9.3f} ms   x{seconds / base:8.3f}")
+        rows.append(
+            {
+                "what": name,
+                "ms": 1000 * seconds,
+                "ratio": seconds / base,
+                "ratio_exhaustive": seconds / exhaustive,
+            }
+        )
+        print(f"  {name:55s} {1000 * seconds:10.3f} {seconds / base:15.2f} {seconds / exhaustive:20.4f}")
+    if quality:
+        print("screen ranking quality (danger states with a finite simulated best):")
+        for name, value in quality.items():
+            print(f"  {name:55s} {value:10.3f}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"step_costs_{args.env}.json").write_text(
-        json.dumps({"env": args.env, "steps": args.steps, "rows": rows}, indent=2)
+        json.dumps(
+            {
+                "env": args.env,
+                "steps": args.steps,
+                "danger_states": len(states),
+                "danger_rho": grid.danger_rho,
+                "rows": rows,
+                "ranking": quality,
+            },
+            indent=2,
+        )
     )
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 3.8))
+    fig, ax = plt.subplots(figsize=(9, 5.2))
     names = [r["what"] for r in rows]
     ratios = np.array([r["ratio"] for r in rows])
-    ax.barh(names, ratios, color=["#888" if "step" in n or "flow" in n else "#3a7" for n in names])
+    colours = [
+        "#888" if "step" in n or "flow" in n else "#c55" if "exhaustive" in n else "#3a7" for n in names
+    ]
+    ax.barh(names, ratios, color=colours)
     ax.set_xscale("log")
     ax.axvline(1.0, color="k", lw=0.8)
-    ax.set_xlabel("time per step / grid2op do-nothing step (log scale)")
-    ax.set_title(f"{args.env}: cost per step ({1000 * base:.2f} ms = 1)")
+    ax.set_xlabel("time / grid2op do-nothing step (log scale)")
+    ax.set_title(f"{args.env}: cost per step or decision ({1000 * base:.2f} ms = 1)")
     ax.invert_yaxis()
     fig.tight_layout()
     fig.savefig(out / f"step_costs_{args.env}.png", dpi=120)
-    print(f"saved {out / f'step_costs_{args.env}.png'}")
+    if quality:
+        fig, ax = plt.subplots(figsize=(4.5, 3.2))
+        ax.bar([str(n) for n in TOP_N], [quality[f"best in top {n}"] for n in TOP_N], color="#3a7")
+        ax.set_ylim(0, 1.05)
+        ax.set_xlabel("screened candidates simulated (N)")
+        ax.set_ylabel("exhaustive best in top N")
+        ax.set_title(f"{args.env}: DC screen, {quality['states ranked']} danger states")
+        fig.tight_layout()
+        fig.savefig(out / f"screen_recall_{args.env}.png", dpi=120)
+    print(f"saved {out / f'step_costs_{args.env}.png'} and {out / f'screen_recall_{args.env}.png'}")
 
 
 if __name__ == "__main__":

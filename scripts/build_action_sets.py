@@ -18,7 +18,8 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 
 from magrid.grid.action_builder import find_stressed_states, reduce_action_sets
 from magrid.grid.actions import ActionSets, shipped_path
-from magrid.grid.make import make_env, resolve_grid
+from magrid.grid.datasets import resolve_unbuilt
+from magrid.grid.make import make_env
 
 
 def main() -> None:
@@ -31,7 +32,7 @@ def main() -> None:
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
     console = Console()
-    grid = resolve_grid(args.env)
+    grid = resolve_unbuilt(args.env)  # no first-use build of a dataset path: this is the build
     env = make_env(grid)
     t0 = time.time()
     full = ActionSets.enumerate_all(env, grid.name)

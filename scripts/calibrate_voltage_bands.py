@@ -18,12 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from magrid.config import VoltageBand
-from magrid.grid.make import grid_splits, make_env, reset_episode, resolve_grid, sized
+from magrid.grid.datasets import resolve_unbuilt
+from magrid.grid.make import grid_splits, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
 
 
 def collect(env_name: str, seeds: int) -> tuple[np.ndarray, np.ndarray]:
-    grid = resolve_grid(env_name)
+    grid = resolve_unbuilt(env_name)
     env = make_env(grid)
     model = SafetyModel(env, grid.voltage_band)
     splits = grid_splits(grid, env)
@@ -59,7 +60,7 @@ def main() -> None:
     low = math.floor(float(np.quantile(v_min, half)) * 1000) / 1000
     high = math.ceil(float(np.quantile(v_max, 1 - half)) * 1000) / 1000
     proposal = VoltageBand(low=low, high=high)
-    current = resolve_grid(args.env).voltage_band
+    current = resolve_unbuilt(args.env).voltage_band
     print(f"{args.env}: {v_min.size} do-nothing steps")
     print(
         f"  current band {current.low:.3f}-{current.high:.3f} pu: "

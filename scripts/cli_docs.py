@@ -30,6 +30,16 @@ def render() -> str:
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     for name, command in sub.choices.items():
         parts += [f"## magrid {name}\n", "```text", command.format_help().rstrip(), "```\n"]
+        # nested commands (magrid actions build) get their own section: their flags are theirs
+        for inner in command._actions:
+            if isinstance(inner, argparse._SubParsersAction):
+                for inner_name, inner_command in inner.choices.items():
+                    parts += [
+                        f"## magrid {name} {inner_name}\n",
+                        "```text",
+                        inner_command.format_help().rstrip(),
+                        "```\n",
+                    ]
     return "\n".join(parts)
 
 

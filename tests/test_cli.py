@@ -115,6 +115,9 @@ def test_inspect_walks_through_a_pgrl_run(tmp_path):
     assert shown.returncode == 0, shown.stderr
     assert "tries" in shown.stdout and (run_dir / "inspect" / "refinements.md").exists()
     assert list((run_dir / "inspect").glob("refinement_*.png"))
+    assert "…" not in shown.stdout and "| try |" in shown.stdout  # piped: a markdown table, whole cells
+    as_json = json.loads(run("inspect", str(run_dir), "--json").stdout)
+    assert as_json["summary"]["tries"] == len(as_json["tries"]) > 0
     one = run("inspect", str(run_dir), "--try", "0")
     assert one.returncode == 0 and "verdict" in one.stdout
     missing = run("inspect", str(run_dir), "--try", "9999")

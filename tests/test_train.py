@@ -7,25 +7,22 @@ from grid2op.Runner import Runner
 
 from magrid.agents.policy import load_policy_agent
 from magrid.config import EvalConfig, train_config
+from magrid.errors import MagridInputError
 from magrid.evaluation import evaluate
 from magrid.grid.make import make_env
 from magrid.training import Trainer, load_run_config
 
 
 def tiny(method: str = "safety-sac", steps: int = 60, **extra):
-    config = train_config(
-        grid="ieee14",
-        method=method,
-        steps=steps,
-        seed=3,
-        preset="cpu",
-        danger_rho=0.0,
-        max_episode_steps=40,
-        log_every=10,
-        checkpoint_every=1000,
-        threads=1,
+    settings = {
+        "danger_rho": 0.01,  # every step is a decision step
+        "max_episode_steps": 40,
+        "log_every": 10,
+        "checkpoint_every": 1000,
+        "threads": 1,
         **extra,
-    )
+    }
+    config = train_config(grid="ieee14", method=method, steps=steps, seed=3, preset="cpu", **settings)
     sac = config.sac.model_copy(update={"learning_starts": 5, "batch_size": 8})
     model = config.model.model_copy(
         update={"hidden": 16, "heads": 2, "layers": 1, "head_hidden": 16, "action_dim": 8}
@@ -82,9 +79,15 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     agent = load_policy_agent(run, env)
     runner = Runner(**env.get_params_for_runner(), agentClass=None, agentInstance=agent)
     results = runner.run(nb_episode=1, max_iter=15, env_seeds=[0], agent_seeds=[0])
-    assert results[0][3] == 15
-    summary = evaluate(EvalConfig(grid="ieee14", agents=[str(run)], episodes=1, seed=0, max_steps=15))
-    assert summary["episodes"][0]["survival_steps"] == 15
+    # an agent trained for 60 steps acts at every step (danger 0.01) and may split the grid into a game
+    # over before step 15 (it did, once configurations equal to the current topology were masked):
+    # what is tested is that both runners play it, and that its evaluation repeats exactly
+    assert 1 <= results[0][3] <= 15
+    config = EvalConfig(grid="ieee14", agents=[str(run)], episodes=1, seed=0, max_steps=15)
+    first, again = evaluate(config), evaluate(config)
+    assert 1 <= first["episodes"][0]["survival_steps"] <= 15
+    assert first["episodes"][0]["survival_steps"] == again["episodes"][0]["survival_steps"]
+    assert first["episodes"][0]["reward"] == again["episodes"][0]["reward"]
 
 
 def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
@@ -114,7 +117,7 @@ def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     report = json.loads((run / "inspect" / "policy.json").read_text())
-    assert report["decisions"] == 20  # danger_rho 0: every step is a decision
+    assert 1 <= report["decisions"] <= 20  # danger 0.01: every step it survives is a decision
     assert {r["sub"] for r in report["agents"]} == set(Trainer(tiny(), tmp_path / "again").layout.sub_ids)
     assert len(report["state"]["proposals"]) == len(report["agents"])
     assert sum(p["ran"] for p in report["state"]["proposals"]) <= 1
@@ -127,7 +130,7 @@ def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
         text=True,
         timeout=600,
     )
-    assert bad.returncode == 2 and "not a trained run folder" in bad.stderr
+    assert bad.returncode == 2 and "not a magrid run folder" in bad.stderr
 
 
 def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
@@ -151,7 +154,7 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
         "--seed",
         "1",
         "--danger-rho",
-        "0",
+        "0.01",
         "--max-episode-steps",
         "50",
         "--threads",
@@ -215,3 +218,231 @@ def test_python_api_mirrors_the_cli(tmp_path):
     assert set(summary["results"]) == {"do-nothing", str(run)}
     assert isinstance(magrid.nn.load_encoder(run), magrid.nn.GridEncoder)
     assert magrid.make_gym_env("ieee14", max_steps=5).action_space.n > 1
+
+
+# -- exact resume at every stopping point ---------------------------------------------------------------
+def same(a, b, where: str = "state") -> None:
+    """Deep equality of two checkpoint states: tensors, arrays, NaN losses, RNG tuples."""
+    if isinstance(a, dict):
+        assert set(a) == set(b), f"{where}: keys {set(a) ^ set(b)}"
+        for key in a:
+            if key != "latency":  # the LLM's wall-clock seconds
+                same(a[key], b[key], f"{where}.{key}")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), f"{where}: length {len(a)} != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            same(x, y, f"{where}[{i}]")
+    elif isinstance(a, torch.Tensor):
+        assert torch.equal(a, b), f"{where} differs"
+    elif isinstance(a, np.ndarray):
+        np.testing.assert_array_equal(a, b, err_msg=where)
+    elif isinstance(a, float) and np.isnan(a):
+        assert np.isnan(b), where
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def stop_when(trainer: Trainer, target: object, name: str, when) -> None:
+    """Send this process a real SIGINT from inside ``target.name`` when ``when(trainer)`` holds.
+
+    The signal lands in the middle of a decision step (proposals drawn, the grid stepping, the
+    learner updating, an episode resetting or a refinement round running), where a real Ctrl-C does.
+    """
+    import signal
+
+    original = getattr(target, name)
+
+    def wrapped(*args, **kwargs):
+        if when(trainer):
+            signal.raise_signal(signal.SIGINT)
+        return original(*args, **kwargs)
+
+    setattr(target, name, wrapped)
+
+
+def run_in_pieces(config, folder, stops) -> Trainer:
+    """Run ``config`` stopped by each of ``stops`` (Ctrl-C), resuming after each; the last piece ends."""
+    trainer = Trainer(config, folder)
+    for attach in stops:
+        attach(trainer)
+        with pytest.raises(KeyboardInterrupt):
+            trainer.run()
+        trainer.close()
+        trainer = Trainer(load_run_config(folder), folder, resume=True)
+    trainer.run()
+    trainer.final = trainer.state_dict()  # now: the global RNGs are the process's, shared by trainers
+    return trainer
+
+
+def assert_same_run(resumed: Trainer, straight: Trainer) -> None:
+    same(resumed.final, straight.final)
+    assert resumed.counters.step == straight.config.steps  # honoured exactly
+    np.testing.assert_array_equal(resumed.env.obs.rho, straight.env.obs.rho)
+    assert resumed.env.obs.current_step == straight.env.obs.current_step
+
+    def rows(trainer):
+        text = (trainer.run_dir / "progress.csv").read_text().splitlines()
+        return [
+            ",".join(v for k, v in zip(text[0].split(","), r.split(","), strict=True) if k != "steps_per_s")
+            for r in text
+        ]
+
+    assert rows(resumed) == rows(straight)
+
+
+def test_resume_is_exact_wherever_ctrl_c_lands(tmp_path):
+    # danger 0.8 on ieee14: decision steps of one and of several grid steps, game overs and truncations
+    config = tiny(steps=120, danger_rho=0.8)
+    # dropout draws from torch's global RNG in every update: its state must be carried too
+    config = config.model_copy(update={"model": config.model.model_copy(update={"dropout": 0.1})})
+    straight = Trainer(config, tmp_path / "straight")
+    straight.run()
+    straight.final = straight.state_dict()
+    assert straight.learner.updates > 0 and straight.counters.episodes >= 2
+    need = max(config.sac.learning_starts + 1, config.sac.batch_size)
+    stops = [
+        # before learning starts, with the grid mid-step (the proposals are drawn already)
+        lambda t: stop_when(t, t.env, "step", lambda t: t.counters.decisions == 2),
+        # after learning starts, in the middle of a gradient update
+        lambda t: stop_when(t, t.learner, "update", lambda t: t.counters.decisions == need + 3),
+        # at the next episode's end, while the following one resets
+        lambda t: stop_when(t, t.env, "reset", lambda t: True),
+        # mid-episode again, later
+        lambda t: stop_when(t, t.env, "step", lambda t: t.counters.episode_decisions == 3),
+    ]
+    resumed = run_in_pieces(config, tmp_path / "pieces", stops)
+    assert_same_run(resumed, straight)
+
+
+def test_resume_is_exact_with_a_refiner_pool_and_mid_round(tmp_path):
+    # pgrl refines without an LLM; r_thr 1 pools every transition, so the pool is never empty
+    config = tiny(steps=90, method="pgrl", danger_rho=0.8)
+    refine = config.refine.model_copy(
+        update={"every": 6, "r_thr": 1.0, "per_round": 2, "tries": 1, "pool_size": 5}
+    )
+    config = config.model_copy(update={"refine": refine})
+    straight = Trainer(config, tmp_path / "straight")
+    straight.run()
+    straight.final = straight.state_dict()
+    assert straight.refiner.stats["rounds"] >= 3 and straight.refiner.stats["examined"] >= 4
+    stops = [
+        # before the first round, with states in the pool
+        lambda t: stop_when(t, t.env, "step", lambda t: t.counters.decisions == 4),
+        # during a round, after its first transition: the rest is finished on resume
+        lambda t: stop_when(t, t.refiner, "refine", lambda t: t.refiner.stats["rounds"] == 2),
+        # just after an episode's end: the pool holds states of the finished episode (replayed)
+        lambda t: stop_when(
+            t, t.env, "step", lambda t: t.counters.episodes >= 1 and t.counters.episode_decisions == 1
+        ),
+    ]
+    resumed = run_in_pieces(config, tmp_path / "pieces", stops)
+    assert_same_run(resumed, straight)
+
+    def tries(trainer):  # the audit of every try, wall-clock fields aside
+        import json
+
+        lines = (trainer.run_dir / "refinements.jsonl").read_text().splitlines()
+        return [
+            {k: v for k, v in json.loads(line).items() if k not in ("seconds", "latency_s")} for line in lines
+        ]
+
+    assert tries(resumed) == tries(straight)
+
+
+def test_steps_are_honoured_exactly_and_a_run_too_short_says_it_trained_nothing(tmp_path, caplog):
+    import json
+
+    # danger 0.8: decision steps span several grid steps, so the last one is cut at the budget
+    long = Trainer(tiny(steps=150, danger_rho=0.8, max_episode_steps=None), tmp_path / "long")
+    long.run()
+    assert long.counters.step == 150 and long.counters.decisions < 150
+    short = Trainer(tiny(steps=6, danger_rho=0.8), tmp_path / "short")
+    assert any("will train nothing" in note for note in short.start_notes())
+    with caplog.at_level("WARNING", logger="magrid.training"):
+        short.run()
+    assert short.counters.step == 6 and short.learner.updates == 0
+    assert any("trained nothing" in r.getMessage() for r in caplog.records)
+    summary = json.loads((tmp_path / "short" / "summary.json").read_text())
+    assert summary["trained"] is False and summary["updates"] == 0 and summary["finished"] is True
+    assert any("trained nothing" in w for w in summary["warnings"])
+    assert json.loads((tmp_path / "long" / "summary.json").read_text())["trained"] is True
+    pgrl = Trainer(tiny(steps=6, method="pgrl"), tmp_path / "pgrl")  # the first round is at decision 200
+    assert any("will refine nothing" in note for note in pgrl.start_notes())
+    pgrl.run()
+    assert json.loads((tmp_path / "pgrl" / "summary.json").read_text())["refinement_rounds"] == 0
+
+
+def test_evaluation_during_training_keeps_the_best_and_changes_nothing_learned(tmp_path):
+    import csv
+
+    from magrid.training import checkpoint_path
+
+    plain = Trainer(tiny(steps=60, eval={"every": 0}), tmp_path / "plain")
+    plain.run()
+    evaluated = Trainer(tiny(steps=60, eval={"every": 20, "episodes": 1, "max_steps": 12}), tmp_path / "eval")
+    evaluated.run()
+    same(evaluated.learner.state_dict(), plain.learner.state_dict())
+    same(evaluated.buffer.state_dict(), plain.buffer.state_dict())
+    assert [e["step"] for e in evaluated.evaluations] == [20, 40, 60]
+    rows = list(csv.DictReader((tmp_path / "eval" / "evaluations.csv").open()))
+    assert [float(r["step"]) for r in rows] == [20, 40, 60]
+    assert all(0 < float(r["survival"]) <= 12 for r in rows)
+    progress = list(csv.DictReader((tmp_path / "eval" / "progress.csv").open()))
+    assert float(progress[-1]["eval/survival"]) == evaluated.evaluations[-1]["survival"]
+    best = torch.load(checkpoint_path(tmp_path / "eval", "best"), weights_only=False)
+    assert (best["eval"]["survival"], best["eval"]["return"]) == max(
+        (e["survival"], e["return"]) for e in evaluated.evaluations
+    )
+    with pytest.raises(MagridInputError, match=r"no best\.pt"):
+        checkpoint_path(tmp_path / "plain", "best")
+    # a run is loaded from its best checkpoint where asked (evaluate / inspect-policy / export --checkpoint)
+    from magrid.agents.policy import load_learner
+
+    _, learner = load_learner(tmp_path / "eval", evaluated.env.env, checkpoint="best")
+    same(learner.state_dict()["model"], best["learner"]["model"])
+    with pytest.raises(MagridInputError, match=r"no best\.pt"):
+        load_learner(tmp_path / "plain", plain.env.env, checkpoint="best")
+
+
+def test_thread_count_is_recorded_and_checked_on_resume(tmp_path):
+    run = tmp_path / "run"
+    Trainer(tiny(steps=10), run).run()
+    assert load_run_config(run).threads == 1
+    with pytest.raises(MagridInputError, match="trains with 1 torch threads, not 2"):
+        Trainer(load_run_config(run).model_copy(update={"threads": 2}), run, resume=True)
+    Trainer(load_run_config(run).model_copy(update={"steps": 20}), run, resume=True)  # steps may grow
+
+
+def test_compare_gives_the_same_numbers_with_one_and_two_workers(tmp_path):
+    import json
+
+    from magrid.experiments import compare
+
+    settings = {
+        "references": [],
+        "episodes": 1,
+        "eval_max_steps": 30,
+        "danger_rho": 0.8,
+        "overrides": {"sac.learning_starts": 5, "sac.batch_size": 8, "model.hidden": 16, "model.heads": 2},
+    }
+    numbers, learners = [], []
+    for workers in (1, 2):
+        out = compare(
+            "ieee14", ["sac"], seeds=1, steps=120, out=tmp_path / f"w{workers}", workers=workers, **settings
+        )
+        result = json.loads((out / "eval" / "sac" / "seed-0" / "results.json").read_text())
+        episodes = next(iter(result["results"].values()))["episodes"]
+        keys = (
+            "survival_steps",
+            "reward",
+            "overload_rate",
+            "voltage_violation_rate",
+            "safety_cost",
+            "game_over",
+        )
+        numbers.append([{k: e[k] for k in keys} for e in episodes])  # decision times are wall clock
+        run = out / "runs" / "sac" / "seed-0"
+        assert load_run_config(run).threads == 1  # the preset's, whatever the workers
+        learners.append(torch.load(run / "checkpoints" / "last.pt", weights_only=False)["learner"])
+    assert numbers[0] == numbers[1]
+    same(learners[0], learners[1])

@@ -12,3 +12,10 @@ sac:
   lr_encoder: 3.0e-4
   learning_starts: 100
   updates_per_step: 1
+# Torch CPU threads: part of the result (another count sums in another order), so fixed here rather
+# than derived from the machine; every committed result was trained with 1.
+threads: 1
+# Evaluation during training (SB3's EvalCallback): 2 held-out episodes every 2,500 grid steps, the
+# best learner in checkpoints/best.pt.  Seeds from 1000, apart from `magrid evaluate`'s default 0, as
+# best.pt is chosen on these episodes.  It changes nothing the run learns; `every: 0` turns it off.
+eval: {every: 2500, episodes: 2, seed: 1000, max_steps: null}

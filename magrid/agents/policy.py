@@ -3,7 +3,9 @@
 ``grid2op.Runner`` and ``magrid evaluate --agent runs/<run>`` both take it.  Out of danger it does what
 the environment did in training (reconnect, revert to the reference topology); in danger every
 substation agent proposes its most probable action from its own node embedding, and the coordinator
-runs the proposal the central critic values most.
+runs the proposal the central critic values most.  With a shield (``shield = K > 0``,
+:mod:`magrid.marl.shield`) keep and the K best joint actions by the critics are simulated first and
+the safest runs; ``shield_log`` counts the danger decisions and how often the shield overrode the policy.
 """
 
 from __future__ import annotations
@@ -12,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 from grid2op.Agent import BaseAgent
 
 from magrid.agents.references import safe_mode_action
@@ -23,7 +24,10 @@ from magrid.grid.actions import ActionSets, load_action_sets
 from magrid.grid.graph import GraphBuilder
 from magrid.grid.make import resolve_grid
 from magrid.grid.safety import SafetyModel
+from magrid.grid.screening import DCScreen
+from magrid.io import load_checkpoint
 from magrid.marl.coordinator import Coordinator
+from magrid.marl.shield import Shield, interleave, ranked_candidates
 from magrid.nn.heads import ActionLayout
 
 EXPORTED_ACTIONS = "actions.npz"
@@ -42,6 +46,7 @@ class PolicyAgent(BaseAgent):
         learner: Learner,
         danger_rho: float | None = None,
         action_sets: ActionSets | None = None,
+        shield: int | None = None,
     ) -> None:
         super().__init__(env.action_space)
         grid = resolve_grid(config.grid)
@@ -49,9 +54,23 @@ class PolicyAgent(BaseAgent):
         self.learner = learner
         self.action_sets = action_sets or load_action_sets(env, grid.action_sets or grid.name)
         self.layout = ActionLayout.from_action_sets(self.action_sets)
-        self.graphs = GraphBuilder(
-            env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack
+        safety = SafetyModel(env, grid.voltage_band, config.safety)
+        self.graphs = GraphBuilder(env, safety, config.model.frame_stack)
+        self.shield = Shield(
+            self.action_sets,
+            safety,
+            config.shield if shield is None else shield,
+            config.shield_act_rho,
         )
+        self.shield_screen = min(config.shield_screen, self.shield.k)
+        self.screen = DCScreen(env, self.action_sets)
+        self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
+        # every non-keep joint action as (sub_id, index), in the critics' joint order
+        self._joint = [
+            (self.layout.sub_ids[agent], index)
+            for agent, size in enumerate(self.layout.sizes)
+            for index in range(1, size)
+        ]
         if danger_rho is None:
             danger_rho = grid.danger_rho if config.danger_rho is None else config.danger_rho
         self.danger_rho = danger_rho
@@ -80,7 +99,8 @@ class PolicyAgent(BaseAgent):
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
-        proposals, q = self.learner.act(graph.x, graph.edge_attr, slot_mask, None, deterministic=True)
+        log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
+        proposals = self.learner.proposals(log_pi, None, deterministic=True)
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 
         def critic(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
@@ -89,7 +109,22 @@ class PolicyAgent(BaseAgent):
         resolution = self.coordinator.resolve(
             obs, self.last_proposals, masks, scorer=critic, keep_score=float(q[0])
         )
-        return self.coordinator.to_action(self.action_space, obs, resolution.executed)
+        if self.shield.k == 0:
+            return self.coordinator.to_action(self.action_space, obs, resolution.executed)
+        value = self.learner.candidate_values(q, qc)[1:]
+        allowed = slot_mask[self.layout.joint_slot]
+        ranked = ranked_candidates(value, log_pi[self.layout.joint_slot], self._joint, allowed)
+        if self.shield_screen > 0:  # part of the K from the DC screen: physics beside the critics
+            legal = [c for c, ok in zip(self._joint, allowed, strict=True) if ok]
+            screened = [(s, i) for s, i, _ in self.screen.rank(obs, legal)[: self.shield_screen]]
+            ranked = interleave(screened, ranked)
+        decision = self.shield.decide(obs, self.action_space, resolution.executed, ranked)
+        self.shield_log["danger_decisions"] += 1
+        self.shield_log["overrides"] += int(decision.overridden)
+        self.shield_log["simulations"] += decision.simulations
+        if decision.action is not None:
+            return decision.action
+        return self.coordinator.to_action(self.action_space, obs, decision.executed)
 
 
 def run_action_sets(run_dir: Path, env: Any, grid: Any) -> ActionSets:
@@ -99,20 +134,18 @@ def run_action_sets(run_dir: Path, env: Any, grid: Any) -> ActionSets:
 
 
 def load_learner(
-    run_dir: str | Path, env: Any, sets: ActionSets | None = None
+    run_dir: str | Path, env: Any, sets: ActionSets | None = None, checkpoint: str = "last"
 ) -> tuple[TrainConfig, Learner]:
-    """The config and learner of a run folder, weights from its last checkpoint, for ``env``'s grid.
+    """The config and learner of a run folder, weights from its ``last`` (or ``best``) checkpoint.
 
     ``sets``: the run's action sets when the caller already has them (building them costs a pass over
-    every set on ieee118).
+    every set on ieee118).  ``best``: the learner of the best evaluation during training.
     """
-    from magrid.training import CHECKPOINT, load_run_config
+    from magrid.training import checkpoint_path, load_run_config
 
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
-    path = run_dir / CHECKPOINT
-    if not path.exists():
-        raise MagridInputError(f"--agent {run_dir}: run has no checkpoint yet ({path})")
+    path = checkpoint_path(run_dir, checkpoint)
     grid = resolve_grid(config.grid)
     sets = sets if sets is not None else run_action_sets(run_dir, env, grid)
     layout = ActionLayout.from_action_sets(sets)
@@ -122,7 +155,7 @@ def load_learner(
     )
     config = config.model_copy(update={"device": "cpu"})  # decisions run on the CPU wherever it trained
     learner = Learner(model, config)
-    state = torch.load(path, map_location="cpu", weights_only=False)
+    state = load_checkpoint(path, f"--agent {run_dir}")
     try:
         learner.load_state_dict(state["learner"])
     except (RuntimeError, KeyError) as error:
@@ -134,9 +167,12 @@ def load_learner(
     return config, learner
 
 
-def load_policy_agent(run_dir: str | Path, env: Any) -> PolicyAgent:
+def load_policy_agent(
+    run_dir: str | Path, env: Any, shield: int | None = None, checkpoint: str = "last"
+) -> PolicyAgent:
+    """A run folder as an agent; ``shield``: the shield's K (default: the run's own)."""
     from magrid.training import load_run_config
 
     sets = run_action_sets(Path(run_dir), env, resolve_grid(load_run_config(Path(run_dir)).grid))
-    config, learner = load_learner(run_dir, env, sets)
-    return PolicyAgent(env, config, learner, action_sets=sets)
+    config, learner = load_learner(run_dir, env, sets, checkpoint)
+    return PolicyAgent(env, config, learner, action_sets=sets, shield=shield)

@@ -10,8 +10,11 @@ run them unchanged.  They share two habits of the top L2RPN agents:
   (``obs.simulate``) and the one with the lowest resulting max loading is taken, provided it beats
   doing nothing and does not end the episode.
 
-The greedy expert simulates the union of all substations' action sets; PGRL (paper, Sec. baselines)
-simulates only the substations at the ends of the most loaded lines, which is its physics guidance.
+The greedy expert ranks the union of all substations' action sets with a DC screen and simulates the
+most promising (:mod:`magrid.grid.screening`); ``greedy-exhaustive`` simulates all of them.  PGRL
+(paper, Sec. baselines) simulates only the substations at the ends of the most loaded lines, which is
+its physics guidance.  Every simulation goes through :func:`magrid.grid.screening.simulate`, which gives
+``obs.simulate``'s numbers without copying the simulated observation.
 """
 
 from __future__ import annotations
@@ -22,17 +25,11 @@ from typing import Any
 import numpy as np
 from grid2op.Agent import BaseAgent
 
+from magrid.config import ExpertConfig, expert_defaults
 from magrid.grid.actions import KEEP, ActionSets
+from magrid.grid.screening import DCScreen, simulated_max_rho
 
-REFERENCE_AGENTS = ("do-nothing", "reconnect", "greedy", "pgrl")
-
-
-def simulated_max_rho(obs: Any, action: Any) -> float:
-    """Max line loading one step after ``action`` (inf if it ends the episode or is refused)."""
-    sim_obs, _, done, info = obs.simulate(action)
-    if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
-        return float("inf")
-    return float(sim_obs.rho.max())
+REFERENCE_AGENTS = ("do-nothing", "reconnect", "greedy", "greedy-exhaustive", "pgrl")
 
 
 def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
@@ -102,17 +99,29 @@ class _TopologyExpert(BaseAgent):
     def candidate_substations(self, obs: Any) -> Iterable[int]:
         raise NotImplementedError
 
+    def candidates(self, obs: Any) -> list[tuple[int, int]]:
+        """The legal ``(sub_id, index)`` changes of the candidate substations, keep excluded."""
+        return [
+            (sub_id, int(index))
+            for sub_id in self.candidate_substations(obs)
+            for index in np.flatnonzero(self.action_sets.legal_mask(obs, sub_id))
+            if index != KEEP
+        ]
+
+    def simulated(self, obs: Any, candidates: Iterable[tuple[int, int]]) -> list[tuple[int, int, float]]:
+        """``(sub_id, index, simulated max loading)`` of each candidate, in the given order."""
+        return [
+            (
+                sub_id,
+                index,
+                simulated_max_rho(obs, self.action_sets.to_action(self.action_space, sub_id, index, obs)),
+            )
+            for sub_id, index in candidates
+        ]
+
     def ranked_topologies(self, obs: Any) -> list[tuple[int, int, float]]:
-        """Every candidate ``(sub_id, index, simulated max loading)``, best (lowest) first."""
-        found: list[tuple[int, int, float]] = []
-        for sub_id in self.candidate_substations(obs):
-            mask = self.action_sets.legal_mask(obs, sub_id)
-            for index in np.flatnonzero(mask):
-                if index == KEEP:
-                    continue
-                action = self.action_sets.to_action(self.action_space, sub_id, int(index), obs)
-                found.append((sub_id, int(index), simulated_max_rho(obs, action)))
-        return sorted(found, key=lambda f: f[2])
+        """The simulated candidates ``(sub_id, index, simulated max loading)``, best (lowest) first."""
+        return sorted(self.simulated(obs, self.candidates(obs)), key=lambda f: f[2])
 
     def best_topology(self, obs: Any) -> tuple[Any, float] | None:
         """The candidate with the lowest simulated max loading, and that loading."""
@@ -135,11 +144,51 @@ class _TopologyExpert(BaseAgent):
         return action if np.isfinite(score) else do_nothing
 
 
-class GreedyExpertAgent(_TopologyExpert):
-    """In danger, simulates every action of every substation and takes the best."""
+class ExhaustiveGreedyAgent(_TopologyExpert):
+    """In danger, simulates every action of every substation and takes the best (``greedy-exhaustive``)."""
 
     def candidate_substations(self, obs: Any) -> Iterable[int]:
         return self.action_sets.sub_ids
+
+
+class GreedyExpertAgent(ExhaustiveGreedyAgent):
+    """The greedy expert at a fraction of the cost: screen every candidate, simulate the promising ones.
+
+    The DC screen (:class:`~magrid.grid.screening.DCScreen`) orders every legal configuration of every
+    substation by its estimated max loading; the ``top`` first are simulated (``top_unsafe`` while the
+    best simulated still overloads a line) and the lowest simulated max loading wins, as in the
+    exhaustive search.  With ``stop_rho`` the search ends at the first candidate below it.  Without a
+    screen (a backend other than lightsim2grid) it is the exhaustive search.
+    """
+
+    def __init__(
+        self,
+        action_space: Any,
+        action_sets: ActionSets,
+        danger_rho: float = 0.95,
+        screen: DCScreen | None = None,
+        config: ExpertConfig | None = None,
+    ) -> None:
+        super().__init__(action_space, action_sets, danger_rho)
+        self.screen = screen
+        self.config = config or expert_defaults()
+
+    def ranked_topologies(self, obs: Any) -> list[tuple[int, int, float]]:
+        if self.screen is None or not self.screen.available:
+            return super().ranked_topologies(obs)
+        order = [(sub_id, index) for sub_id, index, _ in self.screen.rank(obs, self.candidates(obs))]
+        found: list[tuple[int, int, float]] = []
+        budget = self.config.top
+        for position, (sub_id, index) in enumerate(order):
+            if position >= budget:
+                best = min((f[2] for f in found), default=np.inf)
+                if best < 1.0 or budget >= self.config.top_unsafe:
+                    break
+                budget = self.config.top_unsafe  # still overloaded: look further down the ranking
+            found.extend(self.simulated(obs, [(sub_id, index)]))
+            if self.config.stop_rho is not None and found[-1][2] < self.config.stop_rho:
+                break
+        return sorted(found, key=lambda f: f[2])
 
 
 class PGRLAgent(_TopologyExpert):
@@ -176,7 +225,9 @@ def make_reference_agent(name: str, env: Any, action_sets: ActionSets, danger_rh
     if name == "reconnect":
         return ReconnectAgent(env.action_space)
     if name == "greedy":
-        return GreedyExpertAgent(env.action_space, action_sets, danger_rho)
+        return GreedyExpertAgent(env.action_space, action_sets, danger_rho, DCScreen(env, action_sets))
+    if name == "greedy-exhaustive":
+        return ExhaustiveGreedyAgent(env.action_space, action_sets, danger_rho)
     if name == "pgrl":
         return PGRLAgent(env.action_space, action_sets, danger_rho)
     raise ValueError(f"unknown reference agent {name!r}; valid: {', '.join(REFERENCE_AGENTS)}")

@@ -3,7 +3,9 @@
 A ring buffer of numpy arrays (capacity 5,000 by default, the paper's).  ``sample`` returns a typed
 :class:`Batch` of torch tensors, as Stable-Baselines3 does.  Graph features are stored as float16 to
 halve memory (frame-stacked 118-bus states are large); everything else is exact.  ``source`` says who
-chose the executed action: the policy, the LLM refiner or the PGRL heuristic.  A refined transition is
+chose the executed action: the policy, the LLM refiner, the PGRL heuristic, the fast greedy expert
+(guided exploration and teacher data; the actor also learns to imitate those, see ``sac.bc_weight``),
+or the simulation shield (``shield = K > 0`` in training).  A refined transition is
 *appended* beside its original, never written over it.  ``state_dict`` / ``load_state_dict`` carry the
 whole buffer in checkpoints.
 """
@@ -16,7 +18,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch
 
-SOURCES = ("policy", "llm", "pgrl")
+SOURCES = ("policy", "llm", "pgrl", "expert", "shield")  # stored as the index: append, never reorder
 
 
 def discounted_sum(step_rewards: list[float], gamma: float) -> float:
@@ -38,6 +40,7 @@ class Batch(NamedTuple):
     next_slot_mask: torch.Tensor
     terminated: torch.Tensor  # (B,) 1.0 on game over (not on truncation)
     index: torch.Tensor  # (B,) buffer rows
+    expert: torch.Tensor  # (B,) 1.0 where the fast greedy expert chose the executed action
 
 
 @dataclass
@@ -141,6 +144,7 @@ class ReplayBuffer:
             next_slot_mask=torch.from_numpy(d["next_slot_mask"][index]),
             terminated=f("terminated"),
             index=torch.from_numpy(index),
+            expert=torch.from_numpy((d["source"][index] == SOURCES.index("expert")).astype(np.float32)),
         )
 
     def row(self, index: int) -> dict[str, Any]:

@@ -95,6 +95,29 @@ def entropies(log_pi: torch.Tensor, slot_agent: torch.Tensor, n_agents: int) -> 
     return -torch.zeros(log_pi.shape[0], n_agents, device=log_pi.device).scatter_add(1, idx, p_log_p)
 
 
+def behaviour_cloning(
+    log_pi: torch.Tensor,
+    joint: torch.Tensor,
+    expert: torch.Tensor,
+    layout_index: tuple[torch.Tensor, torch.Tensor, torch.Tensor],
+) -> torch.Tensor:
+    """Cross-entropy of every agent's policy towards the expert's joint action (0 without expert rows).
+
+    The expert's joint action changes one substation: that agent's target is the configuration it
+    ran, every other agent's target is keep.  ``L_bc = -mean_expert_rows mean_i log pi_i(target_i)``.
+    """
+    keep_slot, joint_agent, joint_slot = layout_index
+    batch, n_agents = joint.shape[0], keep_slot.shape[0]
+    targets = keep_slot.unsqueeze(0).expand(batch, n_agents).clone()
+    changed = joint > 0
+    which = (joint - 1).clamp_min(0)
+    rows = torch.nonzero(changed).squeeze(1)
+    targets[rows, joint_agent[which[rows]]] = joint_slot[which[rows]]
+    log_p = log_pi.gather(1, targets).clamp_min(-1e4)  # an illegal target (none expected) stays finite
+    per_row = -log_p.mean(1)
+    return (per_row * expert).sum() / expert.sum().clamp_min(1.0)
+
+
 class Learner:
     """Networks, targets, optimisers, temperatures and the multiplier; ``update`` is one gradient step."""
 
@@ -128,6 +151,12 @@ class Learner:
             ss.lambda_init if self.safe else 0.0, ss.lambda_lr, ss.signed_dual
         )
         self.slot_agent = torch.as_tensor(model.layout.slot_agent, device=self.device)
+        layout = model.layout
+        self.layout_index = (  # keep slot of each agent; agent and slot of each non-keep joint action
+            torch.as_tensor(layout.slot_offsets, device=self.device),
+            torch.as_tensor(layout.joint_agent, device=self.device),
+            torch.as_tensor(layout.joint_slot, device=self.device),
+        )
         self.updates = 0
 
     @property
@@ -197,6 +226,9 @@ class Learner:
         loss_pi_r = -((p * q_all).sum(1) + (self.alpha * h_ent).sum(1)).mean()  # eq. Lpir
         loss_pi_c = (p * safety_hinge(qc_now, cfg.safety_sac.eps_c)).sum(1).mean()  # eq. Lpic
         loss_pi = loss_pi_r + (cfg.safety_sac.beta * loss_pi_c if self.safe else 0.0)  # eq. Lpi
+        loss_bc = behaviour_cloning(log_pi, batch.joint, batch.expert, self.layout_index)
+        if cfg.sac.bc_weight > 0:  # the expert teaches: L_pi + w_bc L_bc (not in the paper)
+            loss_pi = loss_pi + cfg.sac.bc_weight * loss_bc
         self.actor_opt.zero_grad()
         loss_pi.backward()
         nn.utils.clip_grad_norm_(m.actor.parameters(), cfg.sac.grad_clip)
@@ -221,6 +253,7 @@ class Learner:
             "loss/actor": loss_pi.item(),
             "loss/actor_safety": loss_pi_c.item(),
             "loss/alpha": loss_alpha.item(),
+            "loss/bc": loss_bc.item(),
             "q/reward": float(q1.detach().mean()),
             "q/safety": mean_qc,
             "Metrics/LagrangeMultiplier": self.multiplier.value,
@@ -257,6 +290,12 @@ class Learner:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per-agent proposals (N_agents,) and the critic's values of every joint action (n_joint,)."""
         log_pi, q, _ = self.evaluate_state(x, edge_attr, slot_mask)
+        return self.proposals(log_pi, rng, deterministic), q
+
+    def proposals(
+        self, log_pi: np.ndarray, rng: np.random.Generator | None, deterministic: bool = False
+    ) -> np.ndarray:
+        """Each agent's action from its slot log-probabilities: sampled, or the most probable."""
         layout = self.model.layout
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
         for i, (start, size) in enumerate(zip(layout.slot_offsets, layout.sizes, strict=True)):
@@ -266,7 +305,12 @@ class Learner:
             else:
                 probs = np.exp(lp - lp.max())
                 proposals[i] = int(rng.choice(size, p=probs / probs.sum()))
-        return proposals, q
+        return proposals
+
+    def candidate_values(self, q: np.ndarray, qc: np.ndarray) -> np.ndarray:
+        """What joint actions are ranked by before a shield simulates them: the reward critic's value,
+        minus ``lambda_c`` times the safety critic's for Safety-SAC (the Lagrangian the actor maximises)."""
+        return q - self.multiplier.value * qc if self.safe else q
 
     # -- persistence -------------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:

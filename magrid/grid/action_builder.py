@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,6 +24,7 @@ import numpy as np
 from magrid.config import EpisodeSpec, GridConfig
 from magrid.grid.actions import ActionSets, SubstationActions
 from magrid.grid.make import grid_splits, make_env, reset_episode, sized
+from magrid.grid.screening import simulate
 
 
 @dataclass(frozen=True)
@@ -34,9 +36,18 @@ class StressedState:
 
 
 def find_stressed_states(
-    grid: GridConfig, env: Any, n_states: int, min_gap: int = 48, seeds: int = 2
+    grid: GridConfig,
+    env: Any,
+    n_states: int,
+    min_gap: int = 48,
+    seeds: int = 2,
+    observe: Callable[[Any], None] | None = None,
 ) -> list[StressedState]:
-    """The ``n_states`` most loaded do-nothing states of the training split, ``min_gap`` steps apart."""
+    """The ``n_states`` most loaded do-nothing states of the training split, ``min_gap`` steps apart.
+
+    ``observe`` sees every observation of the do-nothing pass (and ``None`` when an episode ends), so
+    that a caller can calibrate a voltage band on the same pass instead of playing the split twice.
+    """
     splits = grid_splits(grid, env)
     found: list[StressedState] = []
     for spec in (sized(s, grid) for s in splits.train):
@@ -48,6 +59,10 @@ def find_stressed_states(
                 step += 1
                 if not done:
                     found.append(StressedState(spec, seed, step, float(obs.rho.max())))
+                    if observe is not None:
+                        observe(obs)
+            if observe is not None:
+                observe(None)
     found.sort(key=lambda s: -s.max_rho)
     chosen: list[StressedState] = []
     for state in found:
@@ -74,20 +89,34 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init_worker(grid: GridConfig) -> None:
+    _WORKER.clear()
     _WORKER["env"] = make_env(grid)
+
+
+def _replayed(state: StressedState) -> Any:
+    """The observation of ``state`` in this process's environment, replayed once and then reused.
+
+    ``obs.simulate`` leaves the environment where it is, so every chunk of every substation simulated in
+    one state shares one replay; on a full dataset's long time series (thousands of do-nothing steps
+    to reach a state) replaying per chunk would cost more than the simulations themselves.
+    """
+    if _WORKER.get("state") != state:
+        _WORKER["obs"] = replay(_WORKER["env"], state)
+        _WORKER["state"] = state
+    return _WORKER["obs"]
 
 
 def _score_chunk(args: tuple[StressedState, int, int, np.ndarray]) -> np.ndarray:
     """Max line loading after each configuration of a chunk (inf on game over or divergence)."""
     state, sub_id, start, configs = args
     env = _WORKER["env"]
-    obs = replay(env, state)
+    obs = _replayed(state)
     scores = np.full(len(configs), np.inf)
     for i, config in enumerate(configs):
         vector = config.astype(np.int32).copy()
         vector[np.asarray(obs.topo_vect[start : start + len(config)]) < 0] = 0
         action = env.action_space({"set_bus": {"substations_id": [(sub_id, vector)]}})
-        sim_obs, _, done, info = obs.simulate(action)
+        sim_obs, _, done, info = simulate(obs, action)  # obs.simulate's numbers, without its copy
         if not done and not info.get("exception"):
             scores[i] = float(sim_obs.rho.max())
     return scores
@@ -125,26 +154,31 @@ def reduce_action_sets(
     if pool is None:
         _init_worker(grid)
     try:
+        # states outside, substations inside: each process replays a state once (see _replayed)
+        scores: dict[int, list[np.ndarray]] = {s: [] for s in big}
+        seconds: dict[int, float] = dict.fromkeys(big, 0.0)
+        for state in states:
+            for sub_id in big:
+                sub = full.subs[sub_id]
+                t0 = time.time()
+                chunks = np.array_split(sub.configs, max(workers * 4, 1))
+                jobs = [(state, sub_id, sub.start, c) for c in chunks if len(c)]
+                parts = pool.map(_score_chunk, jobs) if pool else [_score_chunk(j) for j in jobs]
+                scores[sub_id].append(np.concatenate(parts))
+                seconds[sub_id] += time.time() - t0
+                if progress is not None:
+                    progress(sub_id, len(sub.configs))
         for sub_id, sub in full.subs.items():
             if sub_id not in big:
                 subs[sub_id] = sub
                 continue
-            t0 = time.time()
-            chunks = np.array_split(sub.configs, max(workers * 4, 1))
-            scores = []
-            for state in states:
-                jobs = [(state, sub_id, sub.start, c) for c in chunks if len(c)]
-                parts = pool.map(_score_chunk, jobs) if pool else [_score_chunk(j) for j in jobs]
-                scores.append(np.concatenate(parts))
-                if progress is not None:
-                    progress(sub_id, len(sub.configs))
-            order = rank_configs(np.stack(scores), top=max_configs)
+            order = rank_configs(np.stack(scores[sub_id]), top=max_configs)
             keep = np.sort(order[:max_configs])
             subs[sub_id] = SubstationActions(sub_id, sub.elements, sub.configs[keep], sub.start)
             reduced_meta[str(sub_id)] = {
                 "from": len(sub.configs),
                 "to": len(keep),
-                "seconds": round(time.time() - t0, 1),
+                "seconds": round(seconds[sub_id], 1),
             }
     finally:
         if pool is not None:

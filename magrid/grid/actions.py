@@ -227,7 +227,27 @@ class ActionSets:
         busbar = int(self._stranded_busbar(sub, self._connected(obs, sub), sub.config(index)[None])[0])
         if busbar:
             return Legality(False, f"sub {sub_id}: busbar {busbar} would hold no connected line")
+        if self.unchanged_configs(obs, sub, sub.config(index)[None])[0]:
+            return Legality(False, f"sub {sub_id}: configuration {index} is the current topology (use keep)")
         return Legality(True)
+
+    @staticmethod
+    def unchanged_configs(obs: Any, sub: SubstationActions, configs: np.ndarray) -> np.ndarray:
+        """Per configuration, whether it equals the substation's current topology (up to the swap).
+
+        Such a "change" changes nothing but would spend the substation's cooldown and look like a
+        decision in the logs, so it is masked: "change" always means a change.
+        """
+        part = np.asarray(obs.topo_vect[sub.start : sub.start + len(sub.elements)])
+        free = part <= 0  # disconnected elements are left where they are
+        same = ((configs == part) | free).all(axis=1)
+        swapped = ((3 - configs == part) | free).all(axis=1)
+        return same | swapped
+
+    def unchanged_mask(self, obs: Any, sub_id: int) -> np.ndarray:
+        """Boolean mask over the substation's actions: True where the action changes nothing (keep too)."""
+        sub = self.subs[sub_id]
+        return np.concatenate([[True], self.unchanged_configs(obs, sub, sub.configs)])
 
     def legal_mask(self, obs: Any, sub_id: int) -> np.ndarray:
         """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`."""
@@ -235,7 +255,9 @@ class ActionSets:
         mask = np.zeros(sub.size, dtype=bool)
         mask[KEEP] = True
         if int(obs.time_before_cooldown_sub[sub_id]) == 0:
-            mask[1:] = self._stranded_busbar(sub, self._connected(obs, sub), sub.configs) == 0
+            mask[1:] = (
+                self._stranded_busbar(sub, self._connected(obs, sub), sub.configs) == 0
+            ) & ~self.unchanged_configs(obs, sub, sub.configs)
         return mask
 
     # -- text <-> actions --------------------------------------------------------------------------
@@ -369,15 +391,17 @@ class ActionSets:
 
 
 def shipped_path(key: str) -> Path:
+    """The file of action-set ``key``: a shipped grid's name, or a file path (a dataset's built sets)."""
+    if key.endswith(".npz"):
+        return Path(key)
     return DATA_DIR / f"actions_{key}.npz"
 
 
 def load_action_sets(env: Any, grid_name: str, path: str | Path | None = None) -> ActionSets:
     """The action sets of a grid: ``path`` if given, else the shipped file, else all configurations.
 
-    A dataset without shipped sets (a user's path) gets every configuration Grid2Op enumerates; that
-    is complete but slow for grids with large substations, so build reduced ones with
-    ``scripts/build_action_sets.py`` and pass their path.
+    A dataset path resolves to a named grid's key or to the file of sets built for it in the cache
+    (:mod:`magrid.grid.datasets`), so every configuration is the fallback only for a key with no file.
     """
     if path is not None:
         return ActionSets.load(path, env)

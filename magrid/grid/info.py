@@ -1,11 +1,11 @@
-"""Facts about the named grids, for ``magrid envs``."""
+"""Facts about the named grids and dataset paths, for ``magrid envs``."""
 
 from __future__ import annotations
 
 from typing import Any
 
 from magrid.config import GridConfig, known_grids
-from magrid.grid.actions import ActionSets, load_action_sets
+from magrid.grid.actions import ActionSets, load_action_sets, shipped_path
 from magrid.grid.make import chronic_names, grid_splits, make_env
 
 
@@ -38,6 +38,14 @@ def grid_facts(grid: GridConfig) -> dict[str, Any]:
         "all_configurations": all_configurations(sets),
         "voltage_band": f"{grid.voltage_band.low:.3f}-{grid.voltage_band.high:.3f}",
     }
+    if grid.fingerprint is not None:  # a dataset path: what it resolved to, and from where
+        facts.update(
+            fingerprint=grid.fingerprint,
+            recognised=grid.recognised or "none (sets and band built for it, cached)",
+            action_sets=str(shipped_path(grid.action_sets or grid.name)),
+            split=grid.split_file or "chronics sorted, the last fifth evaluates",
+            danger_rho=grid.danger_rho,
+        )
     env.close()
     return facts
 

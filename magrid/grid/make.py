@@ -24,7 +24,6 @@ from magrid.config import (
     EpisodeSpec,
     GridConfig,
     SplitConfig,
-    default_voltage_band,
     known_grids,
 )
 from magrid.errors import MagridInputError
@@ -34,24 +33,36 @@ def _is_dataset_dir(path: Path) -> bool:
     return path.is_dir() and (path / "config.py").is_file() and (path / "chronics").is_dir()
 
 
-def resolve_grid(name_or_path: str) -> GridConfig:
-    """A named grid, or a :class:`GridConfig` derived from a Grid2Op dataset directory."""
+def _datasets_inside(path: Path) -> list[str]:
+    """Dataset folders right inside ``path`` (NeurIPS 2020 track 2 ships ``x1`` and ``x2.5`` in one)."""
+    try:
+        return sorted(p.name for p in path.iterdir() if _is_dataset_dir(p))[:8] if path.is_dir() else []
+    except OSError:
+        return []
+
+
+def resolve_grid(name_or_path: str, split: str | None = None) -> GridConfig:
+    """A named grid, or the :class:`GridConfig` of a Grid2Op dataset directory.
+
+    A directory's power network is fingerprinted (:mod:`magrid.grid.datasets`): a named grid's network
+    brings that grid's action sets, band and danger threshold, an unknown one gets sets and a band built
+    once into the cache.  ``split`` (default ``$MAGRID_SPLIT``) is a split file for a directory.
+    """
+    from magrid.grid import datasets
+
     grids = known_grids()
     if name_or_path in grids:
         return grids[name_or_path]
     path = Path(name_or_path).expanduser()
     if path.exists():
         if not _is_dataset_dir(path):
+            inner = _datasets_inside(path)
+            hint = f"; the datasets inside it: {', '.join(inner)}" if inner else ""
             raise MagridInputError(
-                f"--env {name_or_path}: not a Grid2Op dataset (a directory with config.py and chronics/)"
+                f"--env {name_or_path}: not a Grid2Op dataset "
+                f"(a directory with config.py and chronics/){hint}"
             )
-        return GridConfig(
-            name=path.name,
-            dataset=str(path.resolve()),
-            test=False,
-            description=f"Grid2Op dataset at {path}",
-            voltage_band=default_voltage_band(),
-        )
+        return datasets.resolve_dataset(path, name_or_path, split or datasets.split_from_env())
     valid = ", ".join(grids)
     raise MagridInputError(f"--env {name_or_path}: unknown grid; valid: {valid}, or a Grid2Op dataset path")
 
@@ -93,8 +104,8 @@ def chronic_id(env: Any, chronic: str) -> int:
 
 
 def default_splits(env: Any, episode_length: int | None) -> SplitConfig:
-    """Splits for a dataset path: the last fifth of its time series evaluate, the rest train."""
-    names = chronic_names(env)
+    """Splits for a dataset path: its time series sorted by name, the last fifth evaluate, the rest train."""
+    names = sorted(chronic_names(env))
     n_eval = max(1, len(names) // 5)
     specs = [EpisodeSpec(chronic=n, length=episode_length) for n in names]
     train = specs[:-n_eval] or specs

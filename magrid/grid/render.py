@@ -28,10 +28,13 @@ def draw_grid(
     cmap: str = "viridis",
     highlight_lines: np.ndarray | None = None,
     annotate: bool = True,
+    value_range: tuple[float, float] | None = None,
 ) -> Any:
     """Draw the grid (of environment class ``cls``, positions ``layout``) on ``ax``.
 
     Nodes are coloured by ``node_values``, lines by ``line_values`` (e.g. rho), ``highlight_lines`` in red.
+    ``value_range``: the colour scale's (low, high), so that several pictures share one scale.  Node
+    labels are black on light fills and white on dark ones, so every label stays readable.
     """
     pos = substation_positions(cls, layout)
     or_sub, ex_sub = np.asarray(cls.line_or_to_subid), np.asarray(cls.line_ex_to_subid)
@@ -50,10 +53,25 @@ def draw_grid(
             zorder=1,
         )
     values = np.zeros(cls.n_sub) if node_values is None else np.asarray(node_values, dtype=float)
-    sc = ax.scatter(pos[:, 0], pos[:, 1], c=values, cmap=cmap, s=60, zorder=2, edgecolors="k", linewidths=0.5)
+    low, high = value_range if value_range is not None else (float(values.min()), float(values.max()))
+    sc = ax.scatter(
+        pos[:, 0], pos[:, 1], c=values, cmap=cmap, vmin=low, vmax=high, s=60, zorder=2, edgecolors="k",
+        linewidths=0.5,
+    )  # fmt: skip
     if annotate and cls.n_sub <= 40:
+        fills = sc.cmap(sc.norm(values))
         for s, (x, y) in enumerate(pos):
-            ax.annotate(str(s), (x, y), fontsize=6, ha="center", va="center", color="white", zorder=3)
+            red, green, blue = fills[s][:3]
+            light = 0.299 * red + 0.587 * green + 0.114 * blue > 0.5
+            ax.annotate(
+                str(s),
+                (x, y),
+                fontsize=6,
+                ha="center",
+                va="center",
+                color="black" if light else "white",
+                zorder=3,
+            )
     ax.set_xticks([])
     ax.set_yticks([])
     if node_values is not None:

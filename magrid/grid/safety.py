@@ -68,6 +68,7 @@ class SafetyModel:
         self._pos_sub = np.repeat(np.arange(self.n_sub), np.asarray(cls.sub_info))
         self._dim_topo = int(cls.dim_topo)
         self._last_obs: Any = None  # the graph builder and the indicators read the same step's voltages
+        self._last_stamp: tuple[bytes, bytes] | None = None
         self._last_voltages: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0, dtype=int))
         self._last_bus_pu = np.zeros((self.n_sub, 2))
 
@@ -76,7 +77,10 @@ class SafetyModel:
 
         Buses are indexed ``2 * sub + (busbar - 1)`` internally; only energised ones are returned.
         """
-        if obs is self._last_obs:
+        # an observation object can be reused for another state (a simulation's result is the forecast
+        # environment's own observation, overwritten by the next one), so identity alone is not enough
+        stamp = (np.asarray(obs.v_or).tobytes(), np.asarray(obs.topo_vect).tobytes())
+        if obs is self._last_obs and stamp == self._last_stamp:
             return self._last_voltages
         v_elem = np.full(self._dim_topo, np.nan)
         v_elem[self._load_pos] = obs.load_v
@@ -90,7 +94,8 @@ class SafetyModel:
         v_bus[bus] = v_elem[ok]  # elements of one bus share its voltage: any of them will do
         energised = np.flatnonzero(v_bus > 0)
         subs = energised // 2
-        self._last_obs, self._last_voltages = obs, (v_bus[energised] / self.sub_kv[subs], subs)
+        self._last_obs, self._last_stamp = obs, stamp
+        self._last_voltages = (v_bus[energised] / self.sub_kv[subs], subs)
         self._last_bus_pu = v_bus.reshape(self.n_sub, 2) / self.sub_kv[:, None]
         return self._last_voltages
 

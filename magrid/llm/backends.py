@@ -202,8 +202,14 @@ class EmbeddedBackend:
     def complete(self, request: Request) -> Completion:
         t0 = time.perf_counter()
         try:
-            self.load()
-            text, new_tokens, prompt_tokens = self._generate(request)
+            import torch
+
+            # loading may draw from torch's global RNG and generation seeds it per request: both on a
+            # forked state, so the training run's own torch RNG (dropout) is the same whether an answer
+            # came from the model or the cache, and wherever a resumed run first loads the model
+            with torch.random.fork_rng(devices=[]):
+                self.load()
+                text, new_tokens, prompt_tokens = self._generate(request)
         except Exception as error:  # a failing model never stops training
             return Completion(error=f"embedded model failed: {type(error).__name__}: {error}"[:300])
         return Completion(

@@ -182,6 +182,9 @@ class Refiner:
         self.gamma = gamma
         self.agent_index = {s: i for i, s in enumerate(layout.sub_ids)}
         self.pool: OrderedDict[int, Snapshot] = OrderedDict()  # serial -> snapshot, oldest first
+        self.pending: list[int] = []  # serials the round in progress has still to examine
+        self.pending_round = 0
+        self.pending_total = 0
         self.audit_path = Path(run_dir) / AUDIT_FILE if run_dir else None
         self.stats = {"rounds": 0, "examined": 0, "tries": 0, "accepted": 0, "parsed": 0, "mapped": 0}
         self.stats_latency = 0.0
@@ -237,30 +240,50 @@ class Refiner:
         buffer: ReplayBuffer,
         round_index: int | None = None,
         progress: Callable[[int, int], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
     ) -> list[int]:
         """Refine up to ``per_round`` pooled transitions; returns the rows appended.
 
         ``progress(done, total)`` is called before each transition and at the end: a round can take a
         minute with a slow LLM, and a training bar that stands still that long looks hung.
+        ``should_stop()`` is asked between transitions (Ctrl-C during a long round): the transitions
+        not examined yet stay in :attr:`pending` (and in checkpoints), and :meth:`finish_round` goes on
+        with them, so a stopped and resumed round examines what the whole round would have.
         """
         for serial in [s for s, snap in self.pool.items() if not buffer.holds(snap.row, s)]:
             del self.pool[serial]  # overwritten in the ring buffer: nothing to refine any more
         todo = sorted(self.pool.values(), key=lambda s: (s.mean_reward, s.serial))[: self.config.per_round]
         self.stats["rounds"] += 1
         rnd = self.stats["rounds"] if round_index is None else round_index
+        self.pending = [snap.serial for snap in todo]
+        self.pending_round = rnd
+        self.pending_total = len(todo)
+        return self.finish_round(buffer, progress, should_stop)
+
+    def finish_round(
+        self,
+        buffer: ReplayBuffer,
+        progress: Callable[[int, int], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> list[int]:
+        """Examine the transitions of the round in progress that are still :attr:`pending`."""
         appended = []
-        for done, snap in enumerate(todo):
+        total = self.pending_total
+        while self.pending:
             if not self.active:
+                self.pending = []
                 break
+            if should_stop is not None and should_stop():
+                return appended
             if progress:
-                progress(done, len(todo))
-            del self.pool[snap.serial]
+                progress(total - len(self.pending), total)
+            snap = self.pool.pop(self.pending.pop(0))
             self.stats["examined"] += 1
-            row = self.refine(snap, buffer, rnd)
+            row = self.refine(snap, buffer, self.pending_round)
             if row is not None:
                 appended.append(row)
         if progress:
-            progress(len(todo), len(todo))
+            progress(total, total)
         return appended
 
     def refine(self, snap: Snapshot, buffer: ReplayBuffer, round_index: int = 0) -> int | None:
@@ -409,11 +432,43 @@ class Refiner:
             handle.write(json.dumps(record, default=_json_default) + "\n")
 
     def state_dict(self) -> dict[str, Any]:
-        return {"stats": dict(self.stats), "latency": self.stats_latency}
+        """Counters, the round in progress and the pool *without* its twins (Grid2Op does not pickle).
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
+        Each pooled entry keeps the episode and decision step of its state, from which the trainer
+        rebuilds the twin by replaying that episode (:meth:`load_state_dict`'s ``twin_of``).
+        """
+        pool = [{k: v for k, v in vars(snap).items() if k != "env"} for snap in self.pool.values()]
+        return {
+            "stats": dict(self.stats),
+            "latency": self.stats_latency,
+            "pool": pool,
+            "pending": list(self.pending),
+            "pending_round": self.pending_round,
+            "pending_total": self.pending_total,
+        }
+
+    def load_state_dict(
+        self,
+        state: dict[str, Any],
+        twin_of: Callable[[dict[str, Any]], SubstationParallelEnv | None] | None = None,
+    ) -> None:
+        """Restore :meth:`state_dict`; ``twin_of(entry)`` rebuilds a pooled entry's environment twin.
+
+        Without ``twin_of`` (or in a checkpoint of an older magrid, which had no pool) the pool starts
+        empty and refinement goes on with the transitions that come after the resume; an entry whose
+        twin cannot be rebuilt (``twin_of`` returns None) is dropped.
+        """
         self.stats.update(state["stats"])
         self.stats_latency = float(state["latency"])
+        self.pool.clear()
+        if twin_of is not None:
+            for entry in state.get("pool", []):
+                twin = twin_of(entry)
+                if twin is not None:
+                    self.pool[int(entry["serial"])] = Snapshot(env=twin, **entry)
+        self.pending = [s for s in state.get("pending", []) if s in self.pool]
+        self.pending_round = int(state.get("pending_round", 0))
+        self.pending_total = int(state.get("pending_total", 0))
 
 
 @dataclass

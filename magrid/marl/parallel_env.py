@@ -192,7 +192,24 @@ class SubstationParallelEnv(ParallelEnv):
         infos = {a: {"grid_steps": 0, "decision_steps": 0} for a in self.agents}
         return self._observations(), infos
 
-    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+    @property
+    def base_seed(self) -> int:
+        """The seed of the episode sequence (``reset(seed=s)``): episode ``i`` plays with seed ``s + i``."""
+        return self._base_seed
+
+    @property
+    def episode_index(self) -> int:
+        """Index in the sequence of the episode being played (``reset(options={"episode": i})``)."""
+        return self._episode - 1
+
+    def step(
+        self, actions: dict[str, Any], max_grid_steps: int | None = None
+    ) -> tuple[dict, dict, dict, dict, dict]:
+        """One decision step; ``max_grid_steps`` cuts the safe stretch after it (a training budget).
+
+        A cut decision step ends in a state out of danger; it is neither a termination nor a
+        truncation (the episode goes on), so a learner bootstraps from it as from any other.
+        """
         proposals = {self.sub_of[a]: int(v) for a, v in actions.items() if a in self.sub_of}
         all_masks = self.all_masks()
         masks = {s: all_masks[s] for s in proposals}
@@ -220,6 +237,8 @@ class SubstationParallelEnv(ParallelEnv):
             overload_steps += indicators.any_overload
             voltage_steps += indicators.any_voltage_violation
             if done or not self.skip_safe_steps or indicators.max_rho >= self.danger_rho:
+                break
+            if max_grid_steps is not None and grid_steps >= max_grid_steps:
                 break
             self.graphs.push(obs)  # keep the frame stack in grid time
             action = safe_mode_action(

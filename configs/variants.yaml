@@ -1,0 +1,19 @@
+# Method variants: `magrid compare --methods safety-sac,safety-sac+guided` trains `<method>+<variant>` as
+# `<method>` with these config overrides (dotted paths as in --set).  Without a variant a method is
+# the paper's, unchanged.
+#
+# guided: exploration that does not wreck the grid and an expert that teaches (docs/methods.md):
+#   before learning_starts a decision proposes keep, the fast greedy expert's choice, or one of the DC
+#   screen's top configurations (never a uniform draw over everything); afterwards the expert's choice
+#   now and then; the actor also imitates the expert's transitions (behaviour cloning, weight 1).
+guided:
+  explore.mode: guided
+  sac.bc_weight: 1.0
+
+# teacher: guided, and the run starts from the compare's teacher data (`magrid compare --teacher DIR`,
+#   made by `magrid teach`): the buffer pre-filled with the expert's transitions and
+#   teacher.pretrain_updates gradient updates on them before the first grid step.
+teacher:
+  explore.mode: guided
+  sac.bc_weight: 1.0
+  teacher.path: $TEACHER

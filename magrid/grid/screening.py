@@ -1,0 +1,312 @@
+"""Cheap look-ahead for topology search: a faster ``obs.simulate`` and a DC screen of bus splits.
+
+Where the time of a one-step look-ahead goes (``scripts/bench_step.py``): on these CPUs
+``obs.simulate`` spends about 70 % of its time deep-copying the simulated observation it returns,
+and only the rest in grid2op's forecast step and lightsim2grid's power flow.  :func:`simulate` runs
+the same forecast step on the observation's own forecast environment and returns that environment's
+observation without the copy, so searches that read a few numbers per candidate pay for physics,
+not for copies.  The numbers are the ones ``obs.simulate`` gives (``tests/test_screening.py``).
+
+:class:`DCScreen` ranks candidate bus configurations *before* any simulation, from the linearised
+(DC) network: splitting a substation node ``s`` by moving the branch set ``M`` and the injection
+``P_m`` to a second busbar is, in the DC model, the opening of a zero-impedance coupler between the
+two busbars, whose pre-opening flow is ``f_c = sum_{k in M} f_k - P_m``.  With ``X`` the inverse of the
+reduced susceptance Laplacian of the current (merged) network and ``g = sum_{k in M} b_k (e_s - e_j(k))``,
+the Sherman-Morrison identity for the rank-two change of the Laplacian gives the new flows in closed
+form (what the literature calls bus-split distribution factors)::
+
+    D      = g' X g - sum_{k in M} b_k
+    df_l   = -b_l ((X g)_p(l) - (X g)_q(l)) f_c / D          for every branch l = (p, q)
+    df_k  += b_k f_c / D                                      for the moved branches (s -> j)
+
+so every configuration of every substation costs a few vector operations.  The estimated loading of a
+line is its observed AC flow plus the DC change, over its thermal rating at the observed voltage.
+``D = 0`` means the split islands the second busbar; such configurations rank last.  A substation that
+is already split is first merged (its own DC base state), then split again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+from threadpoolctl import threadpool_limits
+
+from magrid.grid.actions import KEEP, ActionSets
+
+_ISLAND = 1e-9  # |D| below this (relative to sum b_k): the moved busbar is cut off from the grid
+
+
+def simulate(obs: Any, action: Any) -> tuple[Any, float, bool, dict[str, Any]]:
+    """``obs.simulate(action)`` (one step ahead) without the deep copy of the returned observation.
+
+    The returned observation belongs to the forecast environment and is overwritten by the next
+    simulation: read what you need from it before simulating again.  Falls back to
+    ``obs.simulate`` when the observation lacks grid2op's forecast internals (another grid2op
+    version, an observation loaded from disk).
+    """
+    forecast_env = getattr(obs, "_obs_env", None)
+    injections = getattr(obs, "_forecasted_inj", None)
+    cache = getattr(obs, "_forecasted_grid_act", None)
+    if forecast_env is None or not injections or cache is None or len(injections) < 2:
+        return obs.simulate(action)
+    if 1 not in cache:
+        timestamp, forecast = injections[1]
+        cache[1] = {"timestamp": timestamp, "inj_action": obs.action_helper(forecast)}
+    forecast_env.init(cache[1]["inj_action"], time_stamp=cache[1]["timestamp"], obs=obs, time_step=1)
+    return forecast_env.simulate(action)
+
+
+def simulated_max_rho(obs: Any, action: Any) -> float:
+    """Max line loading one step after ``action`` (inf if it ends the episode or is refused)."""
+    sim_obs, _, done, info = simulate(obs, action)
+    if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
+        return float("inf")
+    return float(sim_obs.rho.max())
+
+
+def branch_susceptances(env: Any) -> np.ndarray | None:
+    """DC susceptance of every grid2op line (lines then transformers, as lightsim2grid orders them).
+
+    ``None`` when the backend is not lightsim2grid: the screen is then unavailable and searches
+    simulate every candidate.
+    """
+    model = getattr(getattr(env, "backend", None), "_grid", None)
+    if model is None or not hasattr(model, "get_lines"):
+        return None
+    lines, trafos = model.get_lines(), model.get_trafos()
+    values = [lines[i].ydc_12 for i in range(len(lines))] + [trafos[i].ydc_12 for i in range(len(trafos))]
+    susceptance = -np.real(np.asarray(values, dtype=complex))
+    if susceptance.shape != (int(env.n_line),):
+        return None
+    return np.where(np.abs(susceptance) > 0, np.abs(susceptance), 1e-6)
+
+
+@dataclass(frozen=True)
+class _DCState:
+    """The DC network of one topology: node of each line end, ``X`` and the flows it gives."""
+
+    node_or: np.ndarray  # (n_line,) node index of each origin end, -1 when the line is out
+    node_ex: np.ndarray
+    x_matrix: np.ndarray  # (n_node, n_node) inverse reduced Laplacian (slack row/column zero)
+    flow: np.ndarray  # (n_line,) DC flow origin -> extremity (0 for lines out)
+
+
+class DCScreen:
+    """Estimated max loading of every candidate configuration, from the linearised network."""
+
+    def __init__(self, env: Any, action_sets: ActionSets, susceptance: np.ndarray | None = None) -> None:
+        cls = type(env)
+        self.sets = action_sets
+        self.n_sub = int(cls.n_sub)
+        self.susceptance = branch_susceptances(env) if susceptance is None else susceptance
+        self.load_pos = np.asarray(cls.load_pos_topo_vect)
+        self.gen_pos = np.asarray(cls.gen_pos_topo_vect)
+        self.storage_pos = np.asarray(cls.storage_pos_topo_vect)
+        self.load_sub = np.asarray(cls.load_to_subid)
+        self.gen_sub = np.asarray(cls.gen_to_subid)
+        self.storage_sub = np.asarray(cls.storage_to_subid)
+        self.line_or_pos = np.asarray(cls.line_or_pos_topo_vect)
+        self.line_ex_pos = np.asarray(cls.line_ex_pos_topo_vect)
+        self.line_or_sub = np.asarray(cls.line_or_to_subid)
+        self.line_ex_sub = np.asarray(cls.line_ex_to_subid)
+
+    @property
+    def available(self) -> bool:
+        return self.susceptance is not None
+
+    # -- the DC network of a topology vector ---------------------------------------------------------
+    def _node(self, sub: np.ndarray, bus: np.ndarray) -> np.ndarray:
+        return np.where(bus > 0, sub + (bus - 1) * self.n_sub, -1)
+
+    @staticmethod
+    def _element_powers(obs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Injections of generators, loads and storage units (MW), balanced.
+
+        The AC losses are spread over the generators in proportion to their output, so the DC
+        network needs no slack node and its flows do not depend on which node would have been one.
+        """
+        gen = np.asarray(obs.gen_p, dtype=float)
+        load = -np.asarray(obs.load_p, dtype=float)
+        storage = -np.asarray(obs.storage_power, dtype=float)
+        produced = gen.clip(min=0).sum()
+        if produced > 0:
+            gen = gen - (gen.sum() + load.sum() + storage.sum()) * gen.clip(min=0) / produced
+        return gen, load, storage
+
+    def _injections(self, obs: Any, topo: np.ndarray, n_node: int) -> np.ndarray:
+        injection = np.zeros(n_node)
+        for pos, sub, power in zip(
+            (self.gen_pos, self.load_pos, self.storage_pos),
+            (self.gen_sub, self.load_sub, self.storage_sub),
+            self._element_powers(obs),
+            strict=True,
+        ):
+            if len(pos) == 0:
+                continue
+            node = self._node(sub, topo[pos])
+            on = node >= 0
+            np.add.at(injection, node[on], power[on])
+        return injection
+
+    def dc_state(self, obs: Any, topo: np.ndarray) -> _DCState:
+        """X and the DC flows of ``topo`` (a topology vector) with the injections of ``obs``."""
+        n_node = 2 * self.n_sub
+        node_or = self._node(self.line_or_sub, topo[self.line_or_pos])
+        node_ex = self._node(self.line_ex_sub, topo[self.line_ex_pos])
+        on = (node_or >= 0) & (node_ex >= 0)
+        node_or, node_ex = np.where(on, node_or, -1), np.where(on, node_ex, -1)
+        b = self.susceptance
+        laplacian = np.zeros((n_node, n_node))
+        np.add.at(laplacian, (node_or[on], node_or[on]), b[on])
+        np.add.at(laplacian, (node_ex[on], node_ex[on]), b[on])
+        np.add.at(laplacian, (node_or[on], node_ex[on]), -b[on])
+        np.add.at(laplacian, (node_ex[on], node_or[on]), -b[on])
+        injection = self._injections(obs, topo, n_node)
+        component = self._main_component(laplacian)
+        slack = component[int(np.argmax(np.diag(laplacian)[component]))]
+        keep = component[component != slack]
+        x_matrix = np.zeros((n_node, n_node))
+        if keep.size:
+            x_matrix[np.ix_(keep, keep)] = np.linalg.inv(laplacian[np.ix_(keep, keep)])
+        inside = np.zeros(n_node, dtype=bool)
+        inside[component] = True
+        injection[~inside] = 0.0
+        injection[slack] -= injection.sum()  # only an island's injections are left to balance
+        theta = x_matrix @ injection
+        live = on & inside[np.maximum(node_or, 0)] & inside[np.maximum(node_ex, 0)]
+        flow = np.where(live, b * (theta[np.maximum(node_or, 0)] - theta[np.maximum(node_ex, 0)]), 0.0)
+        node_or, node_ex = np.where(live, node_or, -1), np.where(live, node_ex, -1)
+        return _DCState(node_or, node_ex, x_matrix, flow)
+
+    @staticmethod
+    def _main_component(laplacian: np.ndarray) -> np.ndarray:
+        """Nodes of the largest connected component (by node count)."""
+        adjacent = (laplacian != 0) & ~np.eye(len(laplacian), dtype=bool)
+        _, label = connected_components(csr_matrix(adjacent), directed=False)
+        used = adjacent.any(axis=1)
+        sizes = np.bincount(label[used], minlength=label.max() + 1)
+        return np.flatnonzero(used & (label == int(np.argmax(sizes))))
+
+    # -- flows after each configuration of one substation --------------------------------------------
+    def split_flows(
+        self, obs: Any, sub_id: int, configs: np.ndarray, state: _DCState | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """DC flows ``(n_configs, n_line)`` after each configuration of ``sub_id``, and the no-op rows.
+
+        ``configs`` are busbar vectors (1 or 2 per element, grid2op order); disconnected elements are
+        left where they are.  A row is a no-op when the configuration equals the current topology
+        of the substation up to the busbar swap.
+        """
+        sub = self.sets.subs[sub_id]
+        topo = np.asarray(obs.topo_vect).copy()
+        part = topo[sub.start : sub.start + len(sub.elements)]
+        connected = part > 0
+        moved = (configs == 2) & connected
+        current = part == 2
+        no_op = ActionSets.unchanged_configs(obs, sub, configs)
+        # the merged substation: the state every configuration starts from
+        merged = state if state is not None and not current.any() else None
+        if merged is None:
+            topo[sub.start : sub.start + len(sub.elements)] = np.where(connected, 1, part)
+            merged = self.dc_state(obs, topo)
+        s = sub_id  # node of busbar 1
+        lines = [(i, e) for i, e in enumerate(sub.elements) if e.is_line]
+        flows = np.repeat(merged.flow[None], len(configs), axis=0)
+        if not lines:
+            return flows, no_op
+        slot = np.array([i for i, _ in lines])
+        line_id = np.array([e.index for _, e in lines])
+        sign = np.array([1.0 if e.kind == "line_or" else -1.0 for _, e in lines])
+        far = np.where(sign > 0, merged.node_ex[line_id], merged.node_or[line_id])
+        alive = far >= 0
+        b = self.susceptance[line_id] * alive
+        x = merged.x_matrix
+        weights = b[:, None] * (x[s][None, :] - x[np.maximum(far, 0)])  # (n_lines_at_s, n_node)
+        moved_lines = moved[:, slot] & alive[None, :]
+        xg = moved_lines.astype(float) @ weights  # (n_cfg, n_node)
+        g_x_g = (moved_lines * b[None, :] * (xg[:, [s]] - xg[:, np.maximum(far, 0)])).sum(axis=1)
+        beta = (moved_lines * b[None, :]).sum(axis=1)
+        out_flow = sign * merged.flow[line_id]  # from s towards the far end
+        injection = self._sub_injections(obs, sub)
+        moved_injections = (moved & ~_line_mask(sub)).astype(float)
+        coupler = (moved_lines * out_flow[None, :]).sum(axis=1) - moved_injections @ injection
+        denominator = g_x_g - beta
+        islanded = np.abs(denominator) <= _ISLAND * np.maximum(beta, 1e-12)
+        factor = np.where(islanded, 0.0, coupler / np.where(islanded, 1.0, denominator))
+        node_or, node_ex = np.maximum(merged.node_or, 0), np.maximum(merged.node_ex, 0)
+        live = (merged.node_or >= 0).astype(float)
+        delta = -(xg[:, node_or] - xg[:, node_ex]) * (self.susceptance * live)[None, :] * factor[:, None]
+        delta[:, line_id] += moved_lines * (sign * b)[None, :] * factor[:, None]
+        flows = flows + delta
+        flows[islanded & ~no_op] = np.inf
+        return flows, no_op
+
+    def _sub_injections(self, obs: Any, sub: Any) -> np.ndarray:
+        """Power injected into the node by each element of ``sub`` (0 for lines), MW, balanced."""
+        powers = dict(zip(("gen", "load", "storage"), self._element_powers(obs), strict=True))
+        values = np.zeros(len(sub.elements))
+        for i, element in enumerate(sub.elements):
+            if element.kind in powers:
+                values[i] = float(powers[element.kind][element.index])
+        return values
+
+    # -- ranking ---------------------------------------------------------------------------------------
+    def estimated_max_rho(self, obs: Any, candidates: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+        """Estimated max loading after each ``(sub_id, index)`` candidate (inf: islands a busbar), and
+        whether each equals the current topology.
+
+        BLAS is held to one thread: these are small matrices, and on a busy machine multi-threaded
+        OpenBLAS turned a 0.8 ms inverse into 120 ms.
+        """
+        with threadpool_limits(1, "blas"):
+            return self._estimate(obs, candidates)
+
+    def _estimate(self, obs: Any, candidates: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+        estimate = np.full(len(candidates), np.inf)
+        unchanged = np.zeros(len(candidates), dtype=bool)
+        if not candidates:
+            return estimate, unchanged
+        topo = np.asarray(obs.topo_vect)
+        current = self.dc_state(obs, topo)
+        p_or, q_or = np.asarray(obs.p_or, dtype=float), np.asarray(obs.q_or, dtype=float)
+        rating = np.sqrt(3.0) * np.asarray(obs.v_or, dtype=float) * np.asarray(obs.thermal_limit) / 1000.0
+        rho = np.asarray(obs.rho, dtype=float)
+        on = rating > 0
+        by_sub: dict[int, list[tuple[int, int]]] = {}
+        for position, (sub_id, index) in enumerate(candidates):
+            by_sub.setdefault(sub_id, []).append((position, index))
+        for sub_id, rows in by_sub.items():
+            positions = [p for p, _ in rows]
+            indices = [i for _, i in rows]
+            configs = np.stack([self.sets.subs[sub_id].config(i) for i in indices])
+            flows, no_op = self.split_flows(obs, sub_id, configs, current)
+            change = flows - current.flow[None, :]
+            loading = np.sqrt((p_or[None, :] + change) ** 2 + q_or[None, :] ** 2)
+            est = np.where(on[None, :], loading / np.where(on, rating, 1.0)[None, :], rho[None, :])
+            best = np.max(np.where(np.isfinite(est), est, np.inf), axis=1)
+            best[no_op] = float(rho.max())
+            estimate[positions] = best
+            unchanged[positions] = no_op
+        return estimate, unchanged
+
+    def rank(self, obs: Any, candidates: list[tuple[int, int]]) -> list[tuple[int, int, float]]:
+        """``candidates`` as ``(sub_id, index, estimated max rho)``, most promising first.
+
+        Configurations equal to the current topology are dropped (they change nothing).  Ties keep
+        the candidates' order, so the ranking is deterministic.
+        """
+        estimate, unchanged = self.estimated_max_rho(obs, candidates)
+        ranked = []
+        for i in np.argsort(estimate, kind="stable"):
+            sub_id, index = candidates[int(i)]
+            if index != KEEP and not unchanged[i]:
+                ranked.append((sub_id, index, float(estimate[i])))
+        return ranked
+
+
+def _line_mask(sub: Any) -> np.ndarray:
+    return np.array([e.is_line for e in sub.elements])

@@ -1,0 +1,131 @@
+"""A simulation shield at execution: the policy's few best candidates are simulated before one runs.
+
+The L2RPN winners that learned a policy did not run its first choice blindly: PARL simulated its
+top-k, binbinchen / CurriculumAgent simulated the senior's best actions.  The shield does that for the
+per-substation agents, and first of all does no harm:
+
+1. keep (change nothing) is simulated one step ahead; when its forecast is safe -- no game over and
+   every line loaded below ``act_rho`` (1.0 by default: no line at or over its limit) -- keep runs,
+   whatever the policy proposed; a lower ``act_rho`` lets the shield act before an overload, as the
+   greedy expert does in danger;
+2. otherwise the ``k`` best joint candidates (ranked by the caller: the central critics, ties by the
+   actors; the policy's own choice first) are simulated, and the one with the lowest simulated max
+   loading runs, among those that neither end the game nor raise the safety cost over keep's;
+3. when none qualifies, the best reconnection of a disconnected line runs if it beats keep, else keep.
+
+``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
+whether it overrode the policy, so evaluations can report how often the shield stepped in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from magrid.agents.references import best_reconnection
+from magrid.grid.actions import ActionSets
+from magrid.grid.safety import SafetyModel
+from magrid.grid.screening import simulate
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One simulated step: did it end the game, its max loading and safety cost."""
+
+    game_over: bool
+    max_rho: float
+    cost: float
+
+    def safe(self, act_rho: float = 1.0) -> bool:
+        """No game over, and every line loaded below ``act_rho``."""
+        return not self.game_over and self.max_rho < act_rho
+
+
+@dataclass(frozen=True)
+class ShieldDecision:
+    executed: dict[int, int]  # sub_id -> action index to run ({} = keep)
+    action: Any | None = None  # a grid2op action to run instead (a reconnection), else None
+    overridden: bool = False  # what runs differs from the policy's choice
+    simulations: int = 0
+    reason: str = ""
+    outcomes: dict[str, Outcome] = field(default_factory=dict)
+
+
+class Shield:
+    """Simulates keep and the ``k`` best candidates, runs the safest (see the module docstring)."""
+
+    def __init__(self, action_sets: ActionSets, safety: SafetyModel, k: int, act_rho: float = 1.0) -> None:
+        if k < 0:
+            raise ValueError("the shield's k must be >= 0")
+        self.sets, self.safety, self.k, self.act_rho = action_sets, safety, k, act_rho
+
+    def outcome(self, obs: Any, action: Any) -> Outcome:
+        sim_obs, _, done, info = simulate(obs, action)
+        if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
+            return Outcome(True, float("inf"), float("inf"))
+        indicators = self.safety.indicators(sim_obs)
+        return Outcome(False, indicators.max_rho, indicators.cost)
+
+    def decide(
+        self,
+        obs: Any,
+        action_space: Any,
+        policy_choice: Mapping[int, int],
+        ranked: Sequence[tuple[int, int]],
+    ) -> ShieldDecision:
+        """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and ``ranked``."""
+        choice = dict(policy_choice)
+        if self.k == 0:
+            return ShieldDecision(choice, reason="pure policy")
+        keep = self.outcome(obs, action_space({}))
+        if keep.safe(self.act_rho):
+            return ShieldDecision({}, overridden=bool(choice), simulations=1, reason="keep is safe")
+        candidates: list[dict[int, int]] = [choice] if choice else []
+        for sub_id, index in ranked:
+            if len(candidates) >= self.k:
+                break
+            if {sub_id: index} != choice:
+                candidates.append({sub_id: index})
+        best: tuple[float, int, dict[int, int]] | None = None
+        for position, executed in enumerate(candidates):
+            ((sub_id, index),) = executed.items()
+            result = self.outcome(obs, self.sets.to_action(action_space, sub_id, index, obs))
+            if result.game_over or result.cost > keep.cost:
+                continue
+            if best is None or (result.max_rho, position) < best[:2]:
+                best = (result.max_rho, position, executed)
+        simulations = 1 + len(candidates)
+        if best is not None and best[0] < keep.max_rho:
+            return ShieldDecision(
+                best[2], overridden=best[2] != choice, simulations=simulations, reason="safest candidate"
+            )
+        found = best_reconnection(obs, action_space)
+        if found is not None and found[1] < keep.max_rho:
+            return ShieldDecision(
+                {}, action=found[0], overridden=True, simulations=simulations, reason="reconnection"
+            )
+        return ShieldDecision({}, overridden=bool(choice), simulations=simulations, reason="keep")
+
+
+def ranked_candidates(
+    score: np.ndarray, tie_break: np.ndarray, joint: Sequence[tuple[int, int]], allowed: np.ndarray
+) -> list[tuple[int, int]]:
+    """The allowed joint candidates ``(sub_id, index)``, best ``score`` first, ties by ``tie_break``."""
+    order = np.lexsort((-tie_break, -score))
+    return [joint[i] for i in order if allowed[i]]
+
+
+def interleave(first: Sequence[tuple[int, int]], second: Sequence[tuple[int, int]]) -> list[tuple[int, int]]:
+    """``first[0], second[0], first[1], ...`` without repeats: two rankings shared fairly."""
+    merged: list[tuple[int, int]] = []
+    for pair in zip(first, second, strict=False):
+        for candidate in pair:
+            if candidate not in merged:
+                merged.append(candidate)
+    for candidate in [*first[len(second) :], *second[len(first) :]]:
+        if candidate not in merged:
+            merged.append(candidate)
+    return merged

@@ -1,0 +1,283 @@
+"""Teacher data: the fast greedy expert plays training episodes; its decisions teach a run.
+
+``magrid teach --env G --episodes N --out DIR`` plays N training episodes (augmentation as the run's
+configuration says) in the very environment a run trains in (the same decision steps, graph state,
+frame stack and masks), with the fast greedy expert (``docs/agents.md``) deciding every danger step:
+its best simulated configuration when that beats keep's simulation, else keep.  Each decision step is
+stored as a replay transition, ``source = expert``, beside what the expert saw: keep's simulated max
+loading and its chosen candidate's.
+
+``magrid train --teacher DIR`` then pre-fills the replay buffer with those transitions and runs
+``teacher.pretrain_updates`` gradient updates on them before the first grid step: behaviour cloning of
+the shared actor head (``sac.bc_weight``: the changed agent's configuration, keep for the others) and
+the critics' regression on the expert's real outcomes (a warm start).  SAC / Safety-SAC and the
+refiners then run as usual; the report counts the expert's transitions apart (``source``).
+
+On disk (``DIR``)::
+
+    card.yaml                     the dataset card: grid, network fingerprint when a path, danger
+                                  threshold, frame stack, expert settings, episodes, transitions,
+                                  decisions that changed the topology, wall time, magrid version
+    episodes/episode-<i>.npz      episode i's transitions: the ReplayBuffer fields (x, edge_attr,
+                                  slot_mask, proposals, joint, reward, cost, cost_sum, cost_voltage,
+                                  cost_overload, grid_steps, next_x, next_edge_attr, next_slot_mask,
+                                  terminated) plus keep_max_rho and expert_max_rho (simulated)
+
+Episode ``i`` is the training split's episode ``i`` of the sequence seeded by ``--seed`` (the
+environment's ``reset(options={"episode": i})``), so an interrupted ``teach`` resumes at the first
+missing episode, and ``--workers W`` splits the episodes between processes with the same result.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import signal
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
+from magrid.config import TrainConfig, expert_defaults
+from magrid.errors import MagridInputError
+from magrid.io import atomic_path, atomic_write_text
+
+CARD = "card.yaml"
+EPISODES = "episodes"
+FORMAT = 1
+FIELDS = (
+    "x",
+    "edge_attr",
+    "slot_mask",
+    "proposals",
+    "joint",
+    "reward",
+    "cost",
+    "cost_sum",
+    "cost_voltage",
+    "cost_overload",
+    "grid_steps",
+    "next_x",
+    "next_edge_attr",
+    "next_slot_mask",
+    "terminated",
+)
+
+
+def episode_path(folder: Path, index: int) -> Path:
+    return folder / EPISODES / f"episode-{index:05d}.npz"
+
+
+def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) -> dict[str, np.ndarray]:
+    """Episode ``index`` of the training sequence seeded by ``seed``, played by the fast expert."""
+    from magrid.agents.references import GreedyExpertAgent
+    from magrid.grid.screening import DCScreen, simulated_max_rho
+    from magrid.nn.heads import ActionLayout
+    from magrid.training import build_env
+
+    env = env or build_env(config)
+    layout = ActionLayout.from_action_sets(env.action_sets)
+    agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
+    expert = GreedyExpertAgent(
+        env.env.action_space, env.action_sets, env.danger_rho, DCScreen(env.env, env.action_sets)
+    )
+    env.reset(seed=seed, options={"episode": index})
+    rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, "keep_max_rho", "expert_max_rho")}
+    while env.agents:
+        obs, graph, slot_mask = env.obs, env.graph, env.slot_mask()
+        keep_rho = simulated_max_rho(obs, env.env.action_space({}))
+        ranked = expert.ranked_topologies(obs)
+        proposals = np.zeros(layout.n_agents, dtype=np.int64)
+        joint, chosen_rho = 0, keep_rho
+        if ranked and ranked[0][2] < keep_rho:
+            sub_id, action, chosen_rho = ranked[0]
+            proposals[agent_of[sub_id]] = action
+            joint = layout.joint_index(agent_of[sub_id], action)
+        _, _, terms, _, infos = env.step(
+            {f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)}
+        )
+        info = next(iter(infos.values()))
+        executed = info["joint_executed"]
+        if (joint == 0) != (not executed):  # the coordinator refused it: record what ran
+            joint = 0
+        steps = int(info["grid_steps"])
+        values = {
+            "x": graph.x,
+            "edge_attr": graph.edge_attr,
+            "slot_mask": slot_mask,
+            "proposals": proposals,
+            "joint": joint,
+            "reward": discounted_sum(info["step_rewards"], config.sac.gamma),
+            "cost": info["cost"] / steps,
+            "cost_sum": info["cost"],
+            "cost_voltage": info["cost_voltage"] / steps,
+            "cost_overload": info["cost_overload"] / steps,
+            "grid_steps": steps,
+            "next_x": env.graph.x,
+            "next_edge_attr": env.graph.edge_attr,
+            "next_slot_mask": env.slot_mask(),
+            "terminated": bool(next(iter(terms.values()))),
+            "keep_max_rho": keep_rho,
+            "expert_max_rho": chosen_rho,
+        }
+        for key, value in values.items():
+            rows[key].append(value)
+    out = {k: np.asarray(v) for k, v in rows.items()}
+    for key in ("x", "edge_attr", "next_x", "next_edge_attr"):
+        out[key] = out[key].astype(np.float16)  # as the replay buffer stores them
+    out["survival"] = np.asarray(env.grid_steps)
+    return out
+
+
+def _save_episode(folder: Path, index: int, data: dict[str, np.ndarray]) -> None:
+    with atomic_path(episode_path(folder, index)) as tmp:
+        np.savez_compressed(tmp, **data)
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_init(config: TrainConfig) -> None:
+    from magrid.training import build_env
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
+    _WORKER["env"], _WORKER["config"] = build_env(config), config
+
+
+def _worker_play(job: tuple[int, int, str]) -> int:
+    index, seed, folder = job
+    _save_episode(Path(folder), index, play_episode(_WORKER["config"], index, seed, _WORKER["env"]))
+    return index
+
+
+def teach(
+    config: TrainConfig,
+    out: str | Path,
+    episodes: int,
+    seed: int,
+    workers: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable."""
+    folder = Path(out)
+    card_path = folder / CARD
+    if card_path.exists():
+        card = load_card(folder)
+        if (
+            card["grid"] != config.grid
+            or card["seed"] != seed
+            or card["frame_stack"] != config.model.frame_stack
+        ):
+            raise MagridInputError(
+                f"--out {folder}: holds teacher data of another grid, seed or frame stack ({card['grid']}, "
+                f"seed {card['seed']}, frame stack {card['frame_stack']}); give another folder"
+            )
+    folder.mkdir(parents=True, exist_ok=True)
+    todo = [i for i in range(episodes) if not episode_path(folder, i).exists()]
+    t0 = time.perf_counter()
+    done = episodes - len(todo)
+    if progress:
+        progress(done, episodes)
+    if workers == 1 or len(todo) <= 1:
+        env = None
+        for index in todo:
+            from magrid.training import build_env
+
+            env = env or build_env(config)
+            _save_episode(folder, index, play_episode(config, index, seed, env))
+            done += 1
+            if progress:
+                progress(done, episodes)
+    else:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(config,)) as pool:
+            for _ in pool.imap_unordered(_worker_play, [(i, seed, str(folder)) for i in todo]):
+                done += 1
+                if progress:
+                    progress(done, episodes)
+    write_card(folder, config, episodes, seed, time.perf_counter() - t0)
+    return folder
+
+
+def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float) -> None:
+    from magrid import __version__
+
+    data = [np.load(episode_path(folder, i)) for i in range(episodes)]
+    previous = load_card(folder) if (folder / CARD).exists() else {}
+    card = {
+        "format": FORMAT,
+        "grid": config.grid,
+        "dataset": config.dataset.model_dump() if config.dataset else None,
+        "seed": seed,
+        "episodes": episodes,
+        "transitions": int(sum(len(d["joint"]) for d in data)),
+        "topology_changes": int(sum(int((d["joint"] > 0).sum()) for d in data)),
+        "mean_survival": float(np.mean([int(d["survival"]) for d in data])),
+        "danger_rho": config.danger_rho,
+        "frame_stack": config.model.frame_stack,
+        "max_episode_steps": config.max_episode_steps,
+        "expert": {"name": "greedy", **expert_defaults().model_dump()},
+        "wall_seconds": round(float(previous.get("wall_seconds", 0.0)) + seconds, 1),
+        "magrid": __version__,
+    }
+    atomic_write_text(folder / CARD, yaml.safe_dump(card, sort_keys=False))
+
+
+def load_card(folder: str | Path) -> dict[str, Any]:
+    path = Path(folder) / CARD
+    try:
+        card = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise MagridInputError(
+            f"--teacher {folder}: no teacher data ({CARD} missing; make it with magrid teach)"
+        ) from None
+    except yaml.YAMLError:
+        raise MagridInputError(f"--teacher {folder}: {CARD} is corrupt (rerun magrid teach)") from None
+    if not isinstance(card, dict) or card.get("format") != FORMAT:
+        raise MagridInputError(f"--teacher {folder}: {CARD} is not a magrid teacher card (format {FORMAT})")
+    return card
+
+
+def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConfig) -> int:
+    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many."""
+    folder = Path(folder)
+    card = load_card(folder)
+    if card["grid"] != config.grid or card["frame_stack"] != config.model.frame_stack:
+        raise MagridInputError(
+            f"--teacher {folder}: made for {card['grid']} with frame stack {card['frame_stack']}, "
+            f"not {config.grid} with {config.model.frame_stack}"
+        )
+    added = 0
+    for index in range(int(card["episodes"])):
+        try:
+            with np.load(episode_path(folder, index)) as data:
+                arrays = {k: data[k] for k in FIELDS}
+        except (OSError, KeyError, ValueError, EOFError) as error:
+            raise MagridInputError(
+                f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); rerun magrid teach"
+            ) from None
+        if (
+            arrays["x"].shape[1:] != buffer.data["x"].shape[1:]
+            or arrays["slot_mask"].shape[1] != buffer.data["slot_mask"].shape[1]
+        ):
+            raise MagridInputError(f"--teacher {folder}: its states do not fit this run's grid and model")
+        for row in range(len(arrays["joint"])):
+            buffer.add(
+                Transition(
+                    **{k: arrays[k][row] for k in FIELDS},
+                    source="expert",
+                    episode=-1 - index,  # not a training episode: never re-simulated by a refiner
+                    step=row,
+                )
+            )
+            added += 1
+    return added
+
+
+def card_line(folder: str | Path) -> str:
+    card = load_card(folder)
+    return json.dumps({k: card[k] for k in ("grid", "episodes", "transitions", "topology_changes")})

@@ -1,0 +1,190 @@
+"""Datasets given as paths: a named grid's network is recognised, an unknown one is built once and cached.
+
+Real Grid2Op data shipped inside the grid2op package: a copy of ``l2rpn_wcci_2022_dev`` (the data behind
+``ieee118``) at another path, and ``rte_case14_realistic`` (a 14-bus network magrid does not name).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import grid2op
+import pytest
+
+from magrid.cli import main
+from magrid.config import DatasetBuildConfig, known_grids, train_config
+from magrid.grid import datasets
+from magrid.grid.actions import ActionSets, load_action_sets
+from magrid.grid.make import make_env, resolve_grid
+
+DATA = Path(grid2op.__file__).parent / "data"
+SMALL_BUILD = DatasetBuildConfig(
+    states=2, keep_all_below=8, max_configs=4, workers=1, min_gap=10, chronics=1, seeds=1, target=3.0
+)
+
+
+@pytest.fixture(autouse=True)
+def fresh_cache(tmp_path, monkeypatch):
+    """Each test its own magrid cache and no split file inherited from another test."""
+    monkeypatch.setenv("MAGRID_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv(datasets.SPLIT_ENV, "")
+    datasets.forget()
+    yield
+    datasets.forget()
+
+
+@pytest.fixture
+def wcci_copy(tmp_path) -> Path:
+    """The ieee118 dataset under another name and path (time series linked, not copied: quick)."""
+    source = DATA / "l2rpn_wcci_2022_dev"
+    copy = tmp_path / "my_wcci_2022"
+    shutil.copytree(source, copy, ignore=shutil.ignore_patterns("__pycache__", "chronics"))
+    (copy / "chronics").symlink_to(source / "chronics", target_is_directory=True)
+    return copy
+
+
+def split_file(tmp_path: Path) -> Path:
+    path = tmp_path / "split.yaml"
+    path.write_text("train:\n  - {chronic: '000', length: 150}\neval:\n  - {chronic: '001', length: 40}\n")
+    return path
+
+
+def test_a_copy_of_the_ieee118_dataset_gets_ieee118s_sets_band_and_danger(wcci_copy, capsys):
+    named = known_grids()["ieee118"]
+    grid = resolve_grid(str(wcci_copy))
+    assert grid.recognised == "ieee118"
+    assert grid.fingerprint == datasets.named_fingerprints()["ieee118"]
+    assert grid.voltage_band == named.voltage_band
+    assert grid.danger_rho == named.danger_rho == 0.99
+    assert grid.dataset == str(wcci_copy.resolve()) and grid.test is False
+    env = make_env(grid)
+    sets = load_action_sets(env, grid.action_sets or grid.name)
+    shipped = load_action_sets(env, "ieee118")
+    assert sets.total_configs == shipped.total_configs == 2220
+    assert sets.sub_ids == shipped.sub_ids
+    env.close()
+    assert "recognised the network of ieee118" in capsys.readouterr().err
+    # a run on the path records the data and the network in its config.yaml (the dump of TrainConfig)
+    config = train_config(grid=str(wcci_copy), method="sac", steps=10)
+    assert config.model_dump(mode="json")["dataset"] == {
+        "path": str(wcci_copy.resolve()),
+        "fingerprint": grid.fingerprint,
+        "recognised": "ieee118",
+        "split_file": None,
+    }
+
+
+def test_evaluate_on_the_copy_equals_evaluate_on_ieee118(wcci_copy, capsys):
+    results, summaries = {}, {}
+    for env in ("ieee118", str(wcci_copy)):
+        argv = ["evaluate", "--env", env, "--agent", "do-nothing,pgrl", "--episodes", "1", "--seed", "2"]
+        assert main([*argv, "--max-steps", "40", "--json"]) == 0
+        summaries[env] = json.loads(capsys.readouterr().out)
+        results[env] = summaries[env]["results"]
+    # the path's results say which data and which network they come from; the named grid's need not
+    assert "dataset" not in summaries["ieee118"]
+    record = summaries[str(wcci_copy)]["dataset"]
+    assert record["recognised"] == "ieee118" and record["fingerprint"]
+    for agent in ("do-nothing", "pgrl"):
+        named, path = (results[e][agent]["episodes"][0] for e in results)
+        for key in named:
+            if not {"ms", "s", "seconds"} & set(key.split("_")):  # every metric but the timings
+                assert named[key] == path[key], (agent, key)
+        assert named["episode_length"] == 40
+
+
+def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(datasets, "dataset_build_defaults", lambda: SMALL_BUILD)
+    path, split = DATA / "rte_case14_realistic", split_file(tmp_path)
+    assert main(["envs", "--env", str(path), "--split", str(split), "--json"]) == 0
+    captured = capsys.readouterr()
+    facts = json.loads(captured.out)
+    assert "first use: building" in captured.err
+    assert facts["recognised"].startswith("none")
+    assert facts["actions"] < facts["all_configurations"]  # large substations reduced to 4
+    assert (facts["train_episodes"], facts["eval_episodes"]) == (1, 1)
+    folder = datasets.dataset_cache(facts["fingerprint"])
+    assert facts["action_sets"] == str(folder / datasets.ACTIONS_FILE)
+    band = datasets.read_band(folder)
+    assert facts["voltage_band"] == f"{band.low:.3f}-{band.high:.3f}"
+    meta = ActionSets.load(folder / datasets.ACTIONS_FILE, make_env(resolve_grid(str(path)))).meta
+    assert meta["max_configs"] == 4 and len(meta["states"]) == 2
+    assert all(r["to"] == 4 for r in meta["reduced"].values())
+
+    # a second process (here: a fresh memo) reads the cache and builds nothing
+    datasets.forget()
+
+    def no_build(*_args, **_kwargs):
+        raise AssertionError("rebuilt although cached")
+
+    monkeypatch.setattr(datasets, "build_assets", no_build)
+    monkeypatch.setattr(datasets, "build_action_sets", no_build)
+    monkeypatch.setattr(datasets, "calibrate", no_build)
+    again = resolve_grid(str(path), split=str(split))
+    assert again.voltage_band == band and again.action_sets == facts["action_sets"]
+    assert "cached" in capsys.readouterr().err
+
+
+def test_actions_build_and_calibrate_rebuild_an_unknown_networks_cache(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(datasets, "dataset_build_defaults", lambda: SMALL_BUILD)
+    path, split = str(DATA / "rte_case14_realistic"), str(split_file(tmp_path))
+    small = ["--states", "1", "--keep-all-below", "8", "--max-configs", "3", "--workers", "1"]
+    assert main(["actions", "build", "--env", path, "--split", split, *small]) == 0
+    out = capsys.readouterr().out
+    assert "built in" in out and "-> 3" in out
+    assert main(["calibrate", "--env", path, "--split", split, "--target", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "calibrated in" in out and "voltage_band.yaml" in out
+    grid = resolve_grid(path, split=split)  # both files are there now: no first-use build
+    assert "cached" in capsys.readouterr().err
+    env = make_env(grid)
+    sets = load_action_sets(env, grid.action_sets or grid.name)
+    assert sets.meta["max_configs"] == 3
+    env.close()
+    # a named grid's network has shipped sets: a build needs an explicit --out
+    assert main(["actions", "build", "--env", "ieee14"]) == 2
+    assert "--out FILE" in capsys.readouterr().err
+
+
+def test_bad_datasets_and_split_files_are_one_line_and_exit_2(tmp_path, wcci_copy, capsys):
+    broken = tmp_path / "broken"
+    (broken / "chronics").mkdir(parents=True)
+    (broken / "config.py").write_text("config = {'backend': NoSuchBackend}\n")
+    assert main(["envs", "--env", str(broken)]) == 2
+    err = capsys.readouterr().err
+    assert "cannot load this dataset" in err and err.count("\n") == 1
+    bad_split = tmp_path / "bad.yaml"
+    bad_split.write_text("eval: [no_such_chronic]\n")
+    assert main(["envs", "--env", str(wcci_copy), "--split", str(bad_split)]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_chronic" in err and "2050-02-14_0" in err and err.count("\n") == 1
+    assert main(["envs", "--env", "ieee14", "--split", str(bad_split)]) == 2
+    assert "only for a dataset path" in capsys.readouterr().err
+    assert main(["envs", "--env", str(DATA / "l2rpn_neurips_2020_track2")]) == 2
+    assert "x1, x2.5" in capsys.readouterr().err
+
+
+def test_the_builders_replay_cache_changes_no_result(tmp_path, monkeypatch):
+    """One replay per state and process (instead of one per chunk of candidates) keeps every score."""
+    from magrid.grid import action_builder
+
+    grid = datasets.resolve_unbuilt(str(DATA / "rte_case14_realistic"), split=str(split_file(tmp_path)))
+    env = make_env(grid)
+    full = ActionSets.enumerate_all(env, grid.name)
+    states = action_builder.find_stressed_states(grid, env, 2, min_gap=10, seeds=1)
+    cached = action_builder.reduce_action_sets(grid, full, states, keep_all_below=8, max_configs=4)
+    replay_each_time = lambda state: action_builder.replay(_worker_env(), state)  # noqa: E731
+    monkeypatch.setattr(action_builder, "_replayed", replay_each_time)
+    fresh = action_builder.reduce_action_sets(grid, full, states, keep_all_below=8, max_configs=4)
+    assert cached.meta["reduced"].keys() == fresh.meta["reduced"].keys()
+    for sub_id in cached.sub_ids:
+        assert (cached.subs[sub_id].configs == fresh.subs[sub_id].configs).all()
+    env.close()
+
+
+def _worker_env():
+    from magrid.grid.action_builder import _WORKER
+
+    return _WORKER["env"]

@@ -1,0 +1,86 @@
+"""Guided exploration and the expert's teaching: imitation loss, expert transitions, method variants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from magrid.algos.replay import SOURCES
+from magrid.algos.sac import behaviour_cloning
+from magrid.errors import MagridInputError
+from magrid.experiments import ExperimentSpec, method_variant, plan
+from magrid.nn.heads import ActionLayout, ActorHead
+
+
+@pytest.fixture()
+def layout():
+    return ActionLayout(sub_ids=[3, 5, 8], sizes=[3, 2, 4])
+
+
+def _index(layout):
+    return (
+        torch.as_tensor(layout.slot_offsets),
+        torch.as_tensor(layout.joint_agent),
+        torch.as_tensor(layout.joint_slot),
+    )
+
+
+def test_behaviour_cloning_targets_the_changed_agent_and_keep_elsewhere(layout):
+    log_pi = torch.log(torch.full((2, layout.n_slots), 0.5))
+    # row 0: agent 2 runs its action 3 (joint index 1 + 2 + 1 + 2 = 6); row 1: keep
+    joint = torch.tensor([layout.joint_index(2, 3), 0])
+    assert joint[0] == 6
+    log_pi[0, layout.slot_offsets[2] + 3] = np.log(0.9)
+    expert = torch.tensor([1.0, 0.0])
+    loss = behaviour_cloning(log_pi, joint, expert, _index(layout))
+    # row 0 only: agents 0 and 1 target keep (log 0.5), agent 2 its slot (log 0.9)
+    assert loss.item() == pytest.approx(-(2 * np.log(0.5) + np.log(0.9)) / 3, rel=1e-6)
+    assert behaviour_cloning(log_pi, joint, torch.zeros(2), _index(layout)).item() == 0.0
+
+
+def test_behaviour_cloning_teaches_the_actor_the_experts_choice(layout):
+    torch.manual_seed(0)
+    head = ActorHead(layout, node_dim=4)
+    h = torch.randn(1, layout.n_agents, 4)
+    mask = torch.ones(1, layout.n_slots, dtype=torch.bool)
+    joint = torch.tensor([layout.joint_index(1, 1)])
+    optimiser = torch.optim.Adam(head.parameters(), lr=0.05)
+    for _ in range(200):
+        loss = behaviour_cloning(head.log_probs(head.logits(h, mask)), joint, torch.ones(1), _index(layout))
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+    log_pi = head.log_probs(head.logits(h, mask))[0].detach().numpy()
+    most_probable = [
+        int(np.argmax(log_pi[start : start + size]))
+        for start, size in zip(layout.slot_offsets, layout.sizes, strict=True)
+    ]
+    assert most_probable == [0, 1, 0]
+
+
+def test_expert_is_a_stored_source_appended_after_the_old_ones():
+    assert SOURCES[:3] == ("policy", "llm", "pgrl") and "expert" in SOURCES
+
+
+def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
+    assert method_variant("safety-sac") == ("safety-sac", {})
+    method, overrides = method_variant("safety-sac+guided")
+    assert method == "safety-sac" and overrides["explore.mode"] == "guided"
+    with pytest.raises(MagridInputError, match="unknown variant"):
+        method_variant("safety-sac+nope")
+    spec = ExperimentSpec(
+        grid="ieee14", methods=["safety-sac", "safety-sac+guided"], references=["do-nothing"], seeds=1,
+        steps=100, episodes=1, shields=[0, 16],
+    )  # fmt: skip
+    train_jobs, eval_jobs = plan(spec, tmp_path)
+    configs = {job.label: job.config for job in train_jobs}
+    assert (
+        configs["safety-sac"]["explore"]["mode"] == "uniform"
+        and configs["safety-sac"]["sac"]["bc_weight"] == 0
+    )
+    assert configs["safety-sac+guided"]["explore"]["mode"] == "guided"
+    assert configs["safety-sac+guided"]["sac"]["bc_weight"] == 1.0
+    assert configs["safety-sac+guided"]["method"] == "safety-sac"
+    labels = {(job.label, job.shield) for job in eval_jobs}
+    assert {("safety-sac", 0), ("safety-sac+shield16", 16), ("safety-sac+guided+shield16", 16)} <= labels

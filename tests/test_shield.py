@@ -1,0 +1,125 @@
+"""The simulation shield does no harm, and configurations equal to the current topology never run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from magrid.grid.actions import KEEP, load_action_sets
+from magrid.grid.make import make_env, reset_episode
+from magrid.grid.safety import SafetyModel
+from magrid.marl.coordinator import Coordinator
+from magrid.marl.shield import Shield, ranked_candidates
+
+
+@pytest.fixture(scope="module")
+def tight14(grid14):
+    """ieee14 with thermal limits cut to 60 %: keep's forecast overloads lines, so the shield acts."""
+    env = make_env(grid14)
+    env.set_thermal_limit(0.6 * np.asarray(env.get_thermal_limit()))
+    sets = load_action_sets(env, "ieee14")
+    yield env, sets, SafetyModel(env, grid14.voltage_band)
+    env.close()
+
+
+def _unsafe_states(env, grid, n=4):
+    states = []
+    obs = reset_episode(env, grid.splits.train[0], seed=0)
+    done = False
+    while not done and len(states) < n:
+        if float(obs.rho.max()) > 1.0:
+            states.append(obs.copy())
+        obs, _, done, _ = env.step(env.action_space({}))
+    return states
+
+
+def _legal(sets, obs):
+    return [(s, int(i)) for s in sets.sub_ids for i in np.flatnonzero(sets.legal_mask(obs, s)) if i != KEEP]
+
+
+def test_shield_never_runs_what_ends_the_game_or_raises_the_cost_when_keep_does_not(tight14, grid14):
+    env, sets, safety = tight14
+    shield = Shield(sets, safety, k=8)
+    states = _unsafe_states(env, grid14)
+    assert states, "the tightened grid has overloaded states"
+    for obs in states:
+        keep = shield.outcome(obs, env.action_space({}))
+        assert not keep.safe()
+        candidates = _legal(sets, obs)
+        outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        # the policy's worst choice first, the rest in reverse physical order: the shield must not follow it
+        worst = max(candidates, key=lambda c: outcomes[c].max_rho)
+        ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)
+        decision = shield.decide(obs, env.action_space, {worst[0]: worst[1]}, ranked)
+        if decision.executed:
+            ran = outcomes[next(iter(decision.executed.items()))]
+            if not keep.game_over:
+                assert not ran.game_over
+            assert ran.cost <= keep.cost
+            assert ran.max_rho < keep.max_rho
+        assert decision.simulations == 1 + min(8, len(candidates))
+        if np.isfinite(outcomes[worst].max_rho) and outcomes[worst].max_rho >= keep.max_rho:
+            assert decision.overridden
+
+
+def test_shield_keeps_when_keep_is_safe_and_pure_policy_at_k0(env14, grid14):
+    sets = load_action_sets(env14, "ieee14")
+    safety = SafetyModel(env14, grid14.voltage_band)
+    obs = reset_episode(env14, grid14.splits.train[0], seed=0)
+    assert float(obs.rho.max()) < 1.0
+    choice = {_legal(sets, obs)[0][0]: _legal(sets, obs)[0][1]}
+    decision = Shield(sets, safety, k=4).decide(obs, env14.action_space, choice, _legal(sets, obs))
+    assert decision.executed == {} and decision.overridden and decision.simulations == 1
+    assert Shield(sets, safety, k=0).decide(obs, env14.action_space, choice, []).executed == choice
+
+
+def test_ranked_candidates_order_by_value_then_actor_and_drop_disallowed():
+    joint = [(1, 1), (1, 2), (2, 1), (2, 2)]
+    value = np.array([0.5, 0.9, 0.9, 0.1])
+    actor = np.array([0.0, -2.0, -1.0, 0.0])
+    allowed = np.array([True, True, True, False])
+    assert ranked_candidates(value, actor, joint, allowed) == [(2, 1), (1, 2), (1, 1)]
+
+
+def test_configuration_equal_to_the_current_topology_is_masked_and_never_reaches_grid2op(env14, grid14):
+    sets = load_action_sets(env14, "ieee14")
+    obs = reset_episode(env14, grid14.splits.train[0], seed=0)
+    sub_id = next(s for s in sets.sub_ids if sets.legal_mask(obs, s)[1:].any())
+    # the merged (reference) configuration is the current topology at the start: masked, refused
+    merged = next(i for i in range(1, sets.size(sub_id)) if (sets.subs[sub_id].config(i) == 1).all())
+    mask = sets.legal_mask(obs, sub_id)
+    assert not mask[merged]
+    assert "current topology" in sets.legality(obs, sub_id, merged).reason
+    coordinator = Coordinator(sets)
+    masks = {s: sets.legal_mask(obs, s) for s in sets.sub_ids}
+    resolution = coordinator.resolve(obs, {sub_id: merged}, masks)
+    assert resolution.executed == {} and sub_id in resolution.refused
+    # after a split, the split configuration itself is the no-op and the merged one a real change
+    split = next(i for i in np.flatnonzero(mask) if i != KEEP)
+    obs, _, done, _ = env14.step(sets.to_action(env14.action_space, sub_id, int(split), obs))
+    assert not done
+    for _ in range(int(obs.time_before_cooldown_sub[sub_id])):
+        obs, _, done, _ = env14.step(env14.action_space({}))
+    mask = sets.legal_mask(obs, sub_id)
+    assert not mask[split] and mask[merged]
+
+
+def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_starts(tmp_path):
+    from magrid.algos.replay import SOURCES
+    from magrid.config import train_config
+    from magrid.training import Trainer
+
+    config = train_config(
+        grid="ieee14", method="safety-sac", steps=60, seed=3, danger_rho=0.3, max_episode_steps=40, shield=4,
+        sac={"learning_starts": 5, "batch_size": 8},
+        model={"hidden": 16, "heads": 2, "layers": 1, "head_hidden": 16, "action_dim": 8},
+    )  # fmt: skip
+    trainer = Trainer(config, tmp_path / "run")
+    trainer.run()
+    n = len(trainer.buffer)
+    sources = [SOURCES[int(s)] for s in trainer.buffer.data["source"][:n]]
+    steps = trainer.buffer.data["step"][:n]
+    assert n > 10 and trainer.learner.updates > 0
+    # before learning_starts the paper's exploration, afterwards only the shield's choices run
+    assert sources[:5] == ["policy"] * 5 and set(sources[6:]) == {"shield"}, (sources, steps)
+    trainer.close()

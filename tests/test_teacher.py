@@ -1,0 +1,61 @@
+"""Teacher data: the fast expert's episodes on disk, resumed, loaded as expert transitions, taught."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from magrid.algos.replay import SOURCES
+from magrid.config import train_config
+from magrid.errors import MagridInputError
+from magrid.teacher import episode_path, load_card, teach
+from magrid.training import Trainer
+
+
+@pytest.fixture(scope="module")
+def config():
+    # a low danger threshold and short episodes: the expert decides often, the test stays quick
+    return train_config(grid="ieee14", danger_rho=0.6, max_episode_steps=120, sac={"batch_size": 8})
+
+
+@pytest.fixture(scope="module")
+def teacher(config, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("teacher")
+    teach(config, folder, episodes=2, seed=1000)
+    return folder
+
+
+def test_teacher_dataset_has_a_card_and_episodes_of_expert_decisions(teacher):
+    card = load_card(teacher)
+    assert card["grid"] == "ieee14" and card["episodes"] == 2 and card["danger_rho"] == 0.6
+    with np.load(episode_path(teacher, 0)) as data:
+        assert len(data["joint"]) > 0 and data["x"].dtype == np.float16
+        # the expert changes the topology only where its simulation beats keep's
+        changed = data["joint"] > 0
+        assert (data["expert_max_rho"][changed] < data["keep_max_rho"][changed]).all()
+    assert card["transitions"] == sum(len(np.load(episode_path(teacher, i))["joint"]) for i in range(2))
+
+
+def test_teach_resumes_without_replaying_finished_episodes(config, teacher):
+    before = episode_path(teacher, 0).stat().st_mtime_ns
+    teach(config, teacher, episodes=3, seed=1000)
+    assert episode_path(teacher, 0).stat().st_mtime_ns == before
+    assert load_card(teacher)["episodes"] == 3
+    with pytest.raises(MagridInputError, match="another grid, seed"):
+        teach(config, teacher, episodes=3, seed=7)
+
+
+def test_teacher_fills_the_buffer_with_expert_transitions_and_pretrains(config, teacher, tmp_path):
+    taught = config.model_copy(
+        update={
+            "steps": 50,
+            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 5}),
+            "sac": config.sac.model_copy(update={"bc_weight": 1.0}),
+        }
+    )
+    trainer = Trainer(taught, tmp_path / "run")
+    n = load_card(teacher)["transitions"]
+    sources = trainer.buffer.data["source"][: len(trainer.buffer)]
+    assert len(trainer.buffer) == n and (sources == SOURCES.index("expert")).all()
+    assert trainer.learner.updates == 5 and np.isfinite(trainer.last_losses["loss/bc"])
+    trainer.close()
