@@ -1,0 +1,24 @@
+kind: compare
+grid: ieee118
+methods:
+- safety-sac
+- safety-sac+guided
+references:
+- do-nothing
+- greedy
+seeds: 3
+steps: 10000
+episodes: 9
+eval_seed: 0
+eval_max_steps: null
+preset: cpu
+danger_rho: null
+overrides: {}
+param: null
+values: []
+workers: 2
+threads: null
+shields:
+- 0
+- 16
+teacher: null
