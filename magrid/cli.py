@@ -893,6 +893,10 @@ def cmd_train(args: argparse.Namespace) -> int:
             config = validated(
                 TrainConfig, apply_overrides(config.model_dump(mode="json"), _overrides(args.set)), "--set"
             )
+        if config.teacher.path is not None:
+            from magrid.teacher import check_teacher
+
+            check_teacher(config.teacher.path, config)  # a bad folder is one line, before the run folder
         if config.refiner == "llm" and config.llm.backend == "embedded":
             from magrid.llm.backends import resolve_model_path
 
@@ -950,8 +954,9 @@ def cmd_train(args: argparse.Namespace) -> int:
                 _say(f"interrupted: checkpoint written; continue with magrid train --resume {run_dir}")
             else:  # a second Ctrl-C: the last periodic checkpoint is the one to resume from
                 _say(f"interrupted at once: resume from the last periodic checkpoint with --resume {run_dir}")
+            trainer.close()
             return 130
-    trainer.env.close()
+    trainer.close()
     print(f"run folder: {run_dir}")
     return 0
 
@@ -1115,7 +1120,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     if args.command == "compare":
         data["methods"] = [m for m in args.methods.split(",") if m]
         data["references"] = [r for r in args.references.split(",") if r]
-        data["shields"] = [int(k) for k in _values("--shields", args.shields)]
+        data["shields"] = [_nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = args.teacher
     else:
         data.update(methods=[args.method], param=args.param, values=_values("--values", args.values))

@@ -449,7 +449,9 @@ class TrainConfig(_Strict):
         description="the shield acts when keep's forecast loads a line this much",
     )
     shield_screen: int = Field(
-        0, ge=0, description="of the K candidates, how many come from the DC screen instead of the critics"
+        0,
+        ge=0,
+        description="evaluation: of the K candidates, how many come from the DC screen, not the critics",
     )
     danger_rho: float | None = Field(
         None,

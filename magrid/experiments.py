@@ -29,7 +29,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
@@ -72,7 +72,7 @@ class ExperimentSpec(_Strict):
     values: list[float] = Field(default_factory=list)
     workers: int = Field(1, gt=0)
     threads: int | None = Field(None, gt=0)
-    shields: list[int] = Field(
+    shields: list[Annotated[int, Field(ge=0)]] = Field(
         default_factory=lambda: [0], description="the shield's K each trained run is evaluated with"
     )
     teacher: str | None = Field(None, description="teacher data for the +teacher variants (magrid teach)")
@@ -243,8 +243,10 @@ def run_train_job(job: TrainJob) -> str:
     config = TrainConfig.model_validate(job.config)
     resume = (run_dir / CHECKPOINT).exists()
     trainer = Trainer(config, run_dir, resume=resume)
-    row = trainer.run()
-    trainer.env.close()
+    try:
+        row = trainer.run()
+    finally:
+        trainer.close()  # the training and the evaluation-during-training environments
     atomic_write_text(run_dir / DONE, json.dumps(row, default=float))
     return "resumed" if resume else "trained"
 

@@ -57,6 +57,15 @@ def command_line(argv: list[str] | None = None) -> str:
     return shlex.join([head, *argv[1:]])
 
 
+def _version(package: str) -> str | None:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return None
+
+
 def provenance() -> dict[str, Any]:
     """The provenance block of a results file (see the module docstring)."""
     import grid2op
@@ -71,5 +80,8 @@ def provenance() -> dict[str, Any]:
         "command": command_line(),
         "python": platform.python_version(),
         "grid2op_version": grid2op.__version__,
+        "lightsim2grid_version": _version("lightsim2grid"),
+        "torch_version": _version("torch"),
+        "numpy_version": _version("numpy"),
         "written_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }

@@ -167,14 +167,17 @@ def teach(
     card_path = folder / CARD
     if card_path.exists():
         card = load_card(folder)
-        if (
-            card["grid"] != config.grid
-            or card["seed"] != seed
-            or card["frame_stack"] != config.model.frame_stack
-        ):
+        mine = {
+            "grid": config.grid,
+            "seed": seed,
+            "frame_stack": config.model.frame_stack,
+            "danger_rho": config.danger_rho,
+            "max_episode_steps": config.max_episode_steps,
+        }
+        other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
+        if other:
             raise MagridInputError(
-                f"--out {folder}: holds teacher data of another grid, seed or frame stack ({card['grid']}, "
-                f"seed {card['seed']}, frame stack {card['frame_stack']}); give another folder"
+                f"--out {folder}: holds teacher data made with other settings ({other}); give another folder"
             )
     folder.mkdir(parents=True, exist_ok=True)
     todo = [i for i in range(episodes) if not episode_path(folder, i).exists()]
@@ -194,7 +197,12 @@ def teach(
                 progress(done, episodes)
     else:
         ctx = mp.get_context("spawn")
-        with ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(config,)) as pool:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # workers start deaf to Ctrl-C: no tracebacks
+        try:
+            pool = ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(config,))
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        with pool:
             for _ in pool.imap_unordered(_worker_play, [(i, seed, str(folder)) for i in todo]):
                 done += 1
                 if progress:
@@ -206,7 +214,12 @@ def teach(
 def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float) -> None:
     from magrid import __version__
 
-    data = [np.load(episode_path(folder, i)) for i in range(episodes)]
+    lengths, changes, survival = [], [], []
+    for index in range(episodes):
+        with np.load(episode_path(folder, index)) as data:
+            lengths.append(len(data["joint"]))
+            changes.append(int((data["joint"] > 0).sum()))
+            survival.append(int(data["survival"]))
     previous = load_card(folder) if (folder / CARD).exists() else {}
     card = {
         "format": FORMAT,
@@ -214,9 +227,9 @@ def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seco
         "dataset": config.dataset.model_dump() if config.dataset else None,
         "seed": seed,
         "episodes": episodes,
-        "transitions": int(sum(len(d["joint"]) for d in data)),
-        "topology_changes": int(sum(int((d["joint"] > 0).sum()) for d in data)),
-        "mean_survival": float(np.mean([int(d["survival"]) for d in data])),
+        "transitions": int(sum(lengths)),
+        "topology_changes": int(sum(changes)),
+        "mean_survival": float(np.mean(survival)),
         "danger_rho": config.danger_rho,
         "frame_stack": config.model.frame_stack,
         "max_episode_steps": config.max_episode_steps,
@@ -242,15 +255,21 @@ def load_card(folder: str | Path) -> dict[str, Any]:
     return card
 
 
-def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConfig) -> int:
-    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many."""
-    folder = Path(folder)
+def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
+    """The card of teacher data that fits ``config``'s grid and model, else a one-line input error."""
     card = load_card(folder)
     if card["grid"] != config.grid or card["frame_stack"] != config.model.frame_stack:
         raise MagridInputError(
             f"--teacher {folder}: made for {card['grid']} with frame stack {card['frame_stack']}, "
             f"not {config.grid} with {config.model.frame_stack}"
         )
+    return card
+
+
+def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConfig) -> int:
+    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many."""
+    folder = Path(folder)
+    card = check_teacher(folder, config)
     added = 0
     for index in range(int(card["episodes"])):
         try:

@@ -234,6 +234,12 @@ class Trainer:
         cfg = self.config
         load_into_buffer(cfg.teacher.path, self.buffer, cfg)
         if len(self.buffer) < cfg.sac.batch_size:
+            log.warning(
+                "teacher %s: %d transitions, fewer than a batch (%d): no pre-training updates",
+                cfg.teacher.path,
+                len(self.buffer),
+                cfg.sac.batch_size,
+            )
             return
         for _ in range(cfg.teacher.pretrain_updates):
             self.last_losses = self.learner.update(self.buffer.sample(cfg.sac.batch_size, self.rng))
@@ -321,7 +327,10 @@ class Trainer:
             )
             for index in np.flatnonzero(slot_mask[start + 1 : start + size]) + 1
         ]
-        top = self._expert().screen.rank(self.env.obs, candidates)[: cfg.top]
+        screen = self._expert().screen
+        if not screen.available:  # a backend without DC data (pandapower): the expert's choice instead
+            return self._expert_proposal(proposals)
+        top = screen.rank(self.env.obs, candidates)[: cfg.top]
         if top:
             sub_id, index, _ = top[int(self.rng.integers(len(top)))]
             proposals[self._agent_index[sub_id]] = index

@@ -42,9 +42,26 @@ def test_simulate_gives_the_numbers_of_obs_simulate(state14):
     assert checked > 10
 
 
-def test_split_formula_equals_a_direct_dc_solve_of_the_split_network(state14):
-    """The closed-form bus-split flows equal the DC power flow of the split topology, solved anew."""
+@pytest.mark.parametrize("start", ["merged", "split"])
+def test_split_formula_equals_a_direct_dc_solve_of_the_split_network(state14, grid14, start):
+    """The closed-form bus-split flows equal the DC power flow of the split topology, solved anew,
+    from the merged grid and from one where a substation is already split (merging it is a change)."""
     env, sets, obs = state14
+    if start == "split":
+        obs = reset_episode(env, grid14.splits.train[0], seed=0)
+        sub_id = next(s for s in sets.sub_ids if sets.legal_mask(obs, s)[1:].any())
+        index = next(
+            int(i)
+            for i in np.flatnonzero(sets.legal_mask(obs, sub_id))
+            if i != KEEP and not (sets.subs[sub_id].config(int(i)) == 1).all()
+        )
+        obs, _, done, _ = env.step(sets.to_action(env.action_space, sub_id, index, obs))
+        for _ in range(int(obs.time_before_cooldown_sub[sub_id])):
+            obs, _, done, _ = env.step(env.action_space({}))
+        assert not done and (np.asarray(obs.topo_vect) == 2).any()
+        merge = next(i for i in range(1, sets.size(sub_id)) if (sets.subs[sub_id].config(i) == 1).all())
+        flows, no_op = DCScreen(env, sets).split_flows(obs, sub_id, sets.subs[sub_id].config(merge)[None])
+        assert np.isfinite(flows).all() and not no_op[0]  # merging back is a real change, not an island
     screen = DCScreen(env, sets)
     assert screen.available
     topo = np.asarray(obs.topo_vect)

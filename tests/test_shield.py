@@ -9,7 +9,7 @@ from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator
-from magrid.marl.shield import Shield, ranked_candidates
+from magrid.marl.shield import Shield, interleave, ranked_candidates
 
 
 @pytest.fixture(scope="module")
@@ -79,6 +79,13 @@ def test_ranked_candidates_order_by_value_then_actor_and_drop_disallowed():
     actor = np.array([0.0, -2.0, -1.0, 0.0])
     allowed = np.array([True, True, True, False])
     assert ranked_candidates(value, actor, joint, allowed) == [(2, 1), (1, 2), (1, 1)]
+
+
+def test_interleave_shares_two_rankings_without_repeats():
+    screen = [(1, 1), (2, 2), (3, 3)]
+    critic = [(2, 2), (4, 4), (5, 5), (6, 6)]
+    assert interleave(screen, critic) == [(1, 1), (2, 2), (4, 4), (3, 3), (5, 5), (6, 6)]
+    assert interleave([], critic) == critic
 
 
 def test_configuration_equal_to_the_current_topology_is_masked_and_never_reaches_grid2op(env14, grid14):

@@ -41,7 +41,7 @@ def test_teach_resumes_without_replaying_finished_episodes(config, teacher):
     teach(config, teacher, episodes=3, seed=1000)
     assert episode_path(teacher, 0).stat().st_mtime_ns == before
     assert load_card(teacher)["episodes"] == 3
-    with pytest.raises(MagridInputError, match="another grid, seed"):
+    with pytest.raises(MagridInputError, match="other settings"):
         teach(config, teacher, episodes=3, seed=7)
 
 

@@ -114,7 +114,7 @@ class PolicyAgent(BaseAgent):
         value = self.learner.candidate_values(q, qc)[1:]
         allowed = slot_mask[self.layout.joint_slot]
         ranked = ranked_candidates(value, log_pi[self.layout.joint_slot], self._joint, allowed)
-        if self.shield_screen > 0:  # part of the K from the DC screen: physics beside the critics
+        if self.shield_screen > 0 and self.screen.available:  # part of K from the DC screen: physics too
             legal = [c for c, ok in zip(self._joint, allowed, strict=True) if ok]
             screened = [(s, i) for s, i, _ in self.screen.rank(obs, legal)[: self.shield_screen]]
             ranked = interleave(screened, ranked)

@@ -244,11 +244,6 @@ class ActionSets:
         swapped = ((3 - configs == part) | free).all(axis=1)
         return same | swapped
 
-    def unchanged_mask(self, obs: Any, sub_id: int) -> np.ndarray:
-        """Boolean mask over the substation's actions: True where the action changes nothing (keep too)."""
-        sub = self.subs[sub_id]
-        return np.concatenate([[True], self.unchanged_configs(obs, sub, sub.configs)])
-
     def legal_mask(self, obs: Any, sub_id: int) -> np.ndarray:
         """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`."""
         sub = self.subs[sub_id]

@@ -235,8 +235,11 @@ class DCScreen:
         moved_injections = (moved & ~_line_mask(sub)).astype(float)
         coupler = (moved_lines * out_flow[None, :]).sum(axis=1) - moved_injections @ injection
         denominator = g_x_g - beta
-        islanded = np.abs(denominator) <= _ISLAND * np.maximum(beta, 1e-12)
-        factor = np.where(islanded, 0.0, coupler / np.where(islanded, 1.0, denominator))
+        # nothing moved to busbar 2, or everything (the swap): the merged substation itself, no split
+        merged_rows = ~moved.any(axis=1) | (moved == connected[None, :]).all(axis=1)
+        islanded = (np.abs(denominator) <= _ISLAND * np.maximum(beta, 1e-12)) & ~merged_rows
+        unsplit = islanded | merged_rows
+        factor = np.where(unsplit, 0.0, coupler / np.where(unsplit, 1.0, denominator))
         node_or, node_ex = np.maximum(merged.node_or, 0), np.maximum(merged.node_ex, 0)
         live = (merged.node_or >= 0).astype(float)
         delta = -(xg[:, node_or] - xg[:, node_ex]) * (self.susceptance * live)[None, :] * factor[:, None]

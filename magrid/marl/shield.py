@@ -10,7 +10,8 @@ per-substation agents, and first of all does no harm:
    greedy expert does in danger;
 2. otherwise the ``k`` best joint candidates (ranked by the caller: the central critics, ties by the
    actors; the policy's own choice first) are simulated, and the one with the lowest simulated max
-   loading runs, among those that neither end the game nor raise the safety cost over keep's;
+   loading runs, among those that neither end the game nor raise the safety cost over keep's and
+   that beat keep's max loading;
 3. when none qualifies, the best reconnection of a disconnected line runs if it beats keep, else keep.
 
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
@@ -20,7 +21,7 @@ whether it overrode the policy, so evaluations can report how often the shield s
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -49,9 +50,8 @@ class ShieldDecision:
     executed: dict[int, int]  # sub_id -> action index to run ({} = keep)
     action: Any | None = None  # a grid2op action to run instead (a reconnection), else None
     overridden: bool = False  # what runs differs from the policy's choice
-    simulations: int = 0
+    simulations: int = 0  # keep's and the candidates' (a reconnection search simulates on its own)
     reason: str = ""
-    outcomes: dict[str, Outcome] = field(default_factory=dict)
 
 
 class Shield:
