@@ -37,6 +37,16 @@ def _positive_int(name: str):
     return parse
 
 
+def _checkpoint_flag(parser: argparse.ArgumentParser) -> None:
+    """``--checkpoint last|best``: which of a trained run's checkpoints is loaded (training.CHECKPOINTS)."""
+    parser.add_argument(
+        "--checkpoint",
+        choices=["last", "best"],
+        default="last",
+        help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training)",
+    )
+
+
 def _nonnegative_int(name: str):
     def parse(text: str) -> int:
         try:
@@ -161,12 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="also save every episode in grid2op's format (EpisodeData: DIR/<agent>/<episode>)",
     )
-    ev.add_argument(
-        "--checkpoint",
-        choices=["last", "best"],
-        default="last",
-        help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training)",
-    )
+    _checkpoint_flag(ev)
     ev.add_argument(
         "--shield",
         type=_nonnegative_int("--shield"),
@@ -293,12 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="index of one decision state: every agent's proposal and the coordinator's choice",
     )
-    ip.add_argument(
-        "--checkpoint",
-        choices=["last", "best"],
-        default="last",
-        help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training)",
-    )
+    _checkpoint_flag(ip)
     ip.add_argument("--out", default=None, help="folder for policy.json and PNGs (default RUN/inspect)")
     ip.add_argument("--json", action="store_true", help="print the report (policy.json) instead of tables")
 
@@ -395,12 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     xp = sub.add_parser("export", help="a trained run as an L2RPN submission folder (make_agent(env, path))")
     xp.add_argument("run", help="run folder")
-    xp.add_argument(
-        "--checkpoint",
-        choices=["last", "best"],
-        default="last",
-        help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training)",
-    )
+    _checkpoint_flag(xp)
     xp.add_argument("out", help="new folder for the submission")
 
     rp = sub.add_parser("report", help="one markdown report with PNGs of an experiment folder")

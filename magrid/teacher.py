@@ -74,27 +74,23 @@ def episode_path(folder: Path, index: int) -> Path:
 
 def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) -> dict[str, np.ndarray]:
     """Episode ``index`` of the training sequence seeded by ``seed``, played by the fast expert."""
-    from magrid.agents.references import GreedyExpertAgent
-    from magrid.grid.screening import DCScreen, simulated_max_rho
+    from magrid.agents.references import make_reference_agent
     from magrid.nn.heads import ActionLayout
     from magrid.training import build_env
 
     env = env or build_env(config)
     layout = ActionLayout.from_action_sets(env.action_sets)
     agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
-    expert = GreedyExpertAgent(
-        env.env.action_space, env.action_sets, env.danger_rho, DCScreen(env.env, env.action_sets)
-    )
+    expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
     env.reset(seed=seed, options={"episode": index})
     rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, "keep_max_rho", "expert_max_rho")}
     while env.agents:
         obs, graph, slot_mask = env.obs, env.graph, env.slot_mask()
-        keep_rho = simulated_max_rho(obs, env.env.action_space({}))
-        ranked = expert.ranked_topologies(obs)
+        choice, chosen_rho, keep_rho = expert.topology_choice(obs)
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
-        joint, chosen_rho = 0, keep_rho
-        if ranked and ranked[0][2] < keep_rho:
-            sub_id, action, chosen_rho = ranked[0]
+        joint = 0
+        if choice is not None:
+            sub_id, action = choice
             proposals[agent_of[sub_id]] = action
             joint = layout.joint_index(agent_of[sub_id], action)
         _, _, terms, _, infos = env.step(

@@ -158,15 +158,18 @@ def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallel
     return env, Learner(model, config), layout
 
 
-def build_env(config: TrainConfig, split: str = "train") -> SubstationParallelEnv:
-    """The environment a configuration trains in (the teacher plays in the same one)."""
+def build_env(
+    config: TrainConfig, split: str = "train", max_steps: int | None = None
+) -> SubstationParallelEnv:
+    """The environment a configuration trains in (the teacher plays in the same one); ``split="eval"``
+    with ``max_steps`` is the one its evaluation during training plays."""
     return SubstationParallelEnv(
         resolve_grid(config.grid),
         split=split,
         backend=config.backend,
         frame_stack=config.model.frame_stack,
         skip_safe_steps=config.skip_safe_steps,
-        max_steps=config.max_episode_steps,
+        max_steps=config.max_episode_steps if split == "train" else max_steps,
         danger_rho=config.danger_rho,
         safety=config.safety,
         reward=config.reward,
@@ -338,23 +341,17 @@ class Trainer:
 
     def _expert(self) -> Any:
         if getattr(self, "_fast_expert", None) is None:
-            from magrid.agents.references import GreedyExpertAgent
-            from magrid.grid.screening import DCScreen
+            from magrid.agents.references import make_reference_agent
 
-            grid2op_env, sets = self.env.env, self.env.action_sets
-            self._fast_expert = GreedyExpertAgent(
-                grid2op_env.action_space, sets, self.env.danger_rho, DCScreen(grid2op_env, sets)
-            )
+            env = self.env
+            self._fast_expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
         return self._fast_expert
 
     def _expert_proposal(self, proposals: np.ndarray) -> np.ndarray:
         """The fast greedy expert's configuration when its simulation beats keep's, else keep."""
-        from magrid.grid.screening import simulated_max_rho
-
-        expert, obs = self._expert(), self.env.obs
-        ranked = expert.ranked_topologies(obs)
-        if ranked and ranked[0][2] < simulated_max_rho(obs, expert.action_space({})):
-            sub_id, index, _ = ranked[0]
+        choice, _, _ = self._expert().topology_choice(self.env.obs)
+        if choice is not None:
+            sub_id, index = choice
             proposals[self._agent_index[sub_id]] = index
         self._source = "expert"  # keep, when it is the expert's choice, is the expert's too
         return proposals
@@ -629,17 +626,7 @@ class Trainer:
         """
         cfg = self.config
         if self._eval_env is None:
-            self._eval_env = SubstationParallelEnv(
-                resolve_grid(cfg.grid),
-                split="eval",
-                backend=cfg.backend,
-                frame_stack=cfg.model.frame_stack,
-                skip_safe_steps=cfg.skip_safe_steps,
-                max_steps=cfg.eval.max_steps,
-                danger_rho=cfg.danger_rho,
-                safety=cfg.safety,
-                reward=cfg.reward,
-            )
+            self._eval_env = build_env(cfg, "eval", cfg.eval.max_steps)
         env = self._eval_env
         results = []
         for i in range(cfg.eval.episodes):

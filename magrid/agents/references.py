@@ -123,6 +123,16 @@ class _TopologyExpert(BaseAgent):
         """The simulated candidates ``(sub_id, index, simulated max loading)``, best (lowest) first."""
         return sorted(self.simulated(obs, self.candidates(obs)), key=lambda f: f[2])
 
+    def topology_choice(self, obs: Any) -> tuple[tuple[int, int] | None, float, float]:
+        """The best simulated configuration if it beats keep's simulation, else None; its simulated max
+        loading (keep's when None) and keep's.  The expert's decision as teacher data records it."""
+        keep = simulated_max_rho(obs, self.action_space({}))
+        ranked = self.ranked_topologies(obs)
+        if ranked and ranked[0][2] < keep:
+            sub_id, index, rho = ranked[0]
+            return (sub_id, index), rho, keep
+        return None, keep, keep
+
     def best_topology(self, obs: Any) -> tuple[Any, float] | None:
         """The candidate with the lowest simulated max loading, and that loading."""
         ranked = self.ranked_topologies(obs)
