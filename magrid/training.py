@@ -280,9 +280,7 @@ class Trainer:
         env, layout = self.env, self.layout
         if getattr(self, "_shield", None) is None:
             self._shield = Shield(env.action_sets, env.safety, self.config.shield, self.config.shield_act_rho)
-            self._joint = [
-                (layout.sub_ids[a], i) for a, size in enumerate(layout.sizes) for i in range(1, size)
-            ]
+            self._joint = layout.joint_actions
         graph = env.graph
         log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
         masks = env.all_masks()

@@ -19,6 +19,10 @@ def test_layout_indices_round_trip(layout):
     for agent, size in enumerate(layout.sizes):
         for index in range(1, size):
             assert layout.joint_to_agent_action(layout.joint_index(agent, index)) == (agent, index)
+            assert layout.joint_actions[layout.joint_index(agent, index) - 1] == (
+                layout.sub_ids[agent],
+                index,
+            )
     assert layout.joint_index(1, 0) == 0 and layout.joint_to_agent_action(0) is None
 
 

@@ -63,14 +63,9 @@ class PolicyAgent(BaseAgent):
             config.shield_act_rho,
         )
         self.shield_screen = min(config.shield_screen, self.shield.k)
-        self.screen = DCScreen(env, self.action_sets)
+        self.screen = DCScreen(env, self.action_sets) if self.shield_screen > 0 else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
-        # every non-keep joint action as (sub_id, index), in the critics' joint order
-        self._joint = [
-            (self.layout.sub_ids[agent], index)
-            for agent, size in enumerate(self.layout.sizes)
-            for index in range(1, size)
-        ]
+        self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
         if danger_rho is None:
             danger_rho = grid.danger_rho if config.danger_rho is None else config.danger_rho
         self.danger_rho = danger_rho
@@ -114,7 +109,7 @@ class PolicyAgent(BaseAgent):
         value = self.learner.candidate_values(q, qc)[1:]
         allowed = slot_mask[self.layout.joint_slot]
         ranked = ranked_candidates(value, log_pi[self.layout.joint_slot], self._joint, allowed)
-        if self.shield_screen > 0 and self.screen.available:  # part of K from the DC screen: physics too
+        if self.screen is not None and self.screen.available:  # part of K from the DC screen: physics too
             legal = [c for c, ok in zip(self._joint, allowed, strict=True) if ok]
             screened = [(s, i) for s, i, _ in self.screen.rank(obs, legal)[: self.shield_screen]]
             ranked = interleave(screened, ranked)

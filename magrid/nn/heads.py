@@ -71,6 +71,13 @@ class ActionLayout:
             np.int64
         )
 
+    @property
+    def joint_actions(self) -> list[tuple[int, int]]:
+        """Every non-keep joint action as ``(sub_id, index)``, in joint order (joint index 1, 2, ...)."""
+        return [
+            (self.sub_ids[agent], index) for agent, size in enumerate(self.sizes) for index in range(1, size)
+        ]
+
     def joint_index(self, agent: int, index: int) -> int:
         """Joint index of ``index`` of agent ``agent`` (0 for keep)."""
         if index == 0:
