@@ -17,3 +17,11 @@ teacher:
   explore.mode: guided
   sac.bc_weight: 1.0
   teacher.path: $TEACHER
+
+# hard: harder training episodes (curriculum.*): half start a few steps before doing nothing reaches
+#   the danger threshold, and a third of the episodes after a failure replay a failed one (SMAAC's
+#   chronic priority), so more of the budget is decisions.
+hard:
+  curriculum.danger_starts: 0.5
+  curriculum.lead: 6
+  curriculum.priority: 0.3

@@ -1,7 +1,7 @@
 """Atomic file writes (nothing half-written survives a crash or Ctrl-C) and guarded reads.
 
-The guards check output folders, run folders and checkpoints up front, so that bad input is one
-line before any work starts rather than a traceback after it.
+The guards check output folders and checkpoints up front (run folders: :mod:`magrid.runs.rundir`),
+so that bad input is one line before any work starts rather than a traceback after it.
 """
 
 from __future__ import annotations
@@ -10,6 +10,8 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+from magrid.errors import MagridInputError
 
 
 @contextmanager
@@ -41,8 +43,6 @@ def check_output_dir(path: str | Path, flag: str) -> Path:
     expected, a file among its would-be parents, or a place this user may not write is a one-line
     :class:`~magrid.errors.MagridInputError`.  Nothing is created here.
     """
-    from magrid.errors import MagridInputError
-
     path = Path(path).expanduser()
     if path.exists() and not path.is_dir():
         raise MagridInputError(f"{flag} {path}: is an existing file; give a folder (new or existing)")
@@ -62,9 +62,7 @@ def load_checkpoint(path: str | Path, what: str) -> dict:
     torch raises a dozen exception types on a bad file (a zip without central directory, a broken
     pickle, an EOF) with a long traceback; a user only needs to know which file is bad.
     """
-    import torch
-
-    from magrid.errors import MagridInputError
+    import torch  # here, not at the top: most commands never read a checkpoint
 
     path = Path(path)
     if not path.is_file():
@@ -80,31 +78,3 @@ def load_checkpoint(path: str | Path, what: str) -> dict:
     if not isinstance(state, dict) or "learner" not in state:
         raise MagridInputError(f"{what}: {path} is not a magrid checkpoint (no learner state)")
     return state
-
-
-def check_run_dir(path: str | Path, what: str, need_checkpoint: bool = True) -> Path:
-    """A trained run folder (or exported submission), checked whole before it is used.
-
-    Catches every way a run folder can be bad with one line each: not a folder, no or corrupt
-    ``config.yaml`` (bad YAML or values out of range), no checkpoint yet, a truncated checkpoint.
-    Loading the checkpoint here costs one extra read, worth it to fail before workers start.
-    """
-    from magrid.config import TrainConfig, load_yaml, validated
-    from magrid.errors import MagridInputError
-
-    path = Path(path).expanduser()
-    if not path.is_dir():
-        raise MagridInputError(f"{what}: {path} is not a folder (a run folder runs/<method>-<grid>/seed-...)")
-    config = path / "config.yaml"
-    if not config.is_file():
-        raise MagridInputError(f"{what}: {path} is not a magrid run folder (no config.yaml)")
-    try:
-        data = load_yaml(config)  # bad YAML or no mapping: already a one-line input error
-    except UnicodeDecodeError:
-        raise MagridInputError(f"{what}: {config} is not a text file (corrupt)") from None
-    except MagridInputError as error:
-        raise MagridInputError(f"{what}: {error}") from None
-    validated(TrainConfig, data, f"{what}: {config}")
-    if need_checkpoint:
-        load_checkpoint(path / "checkpoints" / "last.pt", what)
-    return path

@@ -17,6 +17,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from magrid.version import __version__
+
 SOURCE_ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -69,8 +71,6 @@ def _version(package: str) -> str | None:
 def provenance() -> dict[str, Any]:
     """The provenance block of a results file (see the module docstring)."""
     import grid2op
-
-    from magrid import __version__
 
     commit, dirty = git_state()
     return {

@@ -22,7 +22,8 @@ import numpy as np
 from magrid.agents.references import make_reference_agent, simulated_max_rho
 from magrid.grid.action_builder import find_stressed_states, replay
 from magrid.grid.actions import KEEP, ActionSets, load_action_sets
-from magrid.grid.make import make_env, resolve_grid
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import make_env
 from magrid.io import atomic_write_text
 
 

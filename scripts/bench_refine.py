@@ -29,12 +29,13 @@ import magrid  # noqa: F401  (quiet grid2op import first)
 
 def train_timed(method: str, args: argparse.Namespace, out: Path) -> tuple[float, Path]:
     from magrid.config import train_config
-    from magrid.training import Trainer, run_dir_for
+    from magrid.runs.rundir import RunDir
+    from magrid.runs.trainer import Trainer
 
     config = train_config(
         grid=args.env, method=method, steps=args.steps, seed=args.seed, danger_rho=args.danger_rho
     )
-    run_dir = run_dir_for(config, out)
+    run_dir = RunDir.new(config, out).path
     t0 = time.perf_counter()
     trainer = Trainer(config, run_dir)
     trainer.run()
@@ -43,7 +44,7 @@ def train_timed(method: str, args: argparse.Namespace, out: Path) -> tuple[float
 
 
 def refinement_stats(run_dir: Path) -> dict[str, float]:
-    from magrid.inspect_refinements import summary
+    from magrid.inspect.refinements import summary
 
     records = [json.loads(x) for x in (run_dir / "refinements.jsonl").read_text().splitlines()]
     calls = [r for r in records if "latency_s" in r and not r.get("cached")]

@@ -34,8 +34,9 @@ from pathlib import Path
 import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent
-from magrid.evaluation import EpisodeRunner
-from magrid.grid.make import episode_plan, make_env, reset_episode, resolve_grid, sized
+from magrid.evaluation.runner import EpisodeRunner
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import episode_plan, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import DCScreen, simulate
 

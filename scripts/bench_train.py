@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from magrid.config import train_config
-from magrid.training import Trainer
+from magrid.runs.trainer import Trainer
 
 
 def measure(grid: str, preset: str, decisions: int, updates: int, device: str) -> dict[str, float]:

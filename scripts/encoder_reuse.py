@@ -29,10 +29,12 @@ import numpy as np
 import torch
 from torch import nn
 
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.graph import GraphBuilder
-from magrid.grid.make import grid_splits, make_env, reset_episode, resolve_grid
+from magrid.grid.make import grid_splits, make_env, reset_episode
 from magrid.grid.safety import SafetyModel
-from magrid.nn import GridEncoder, load_encoder
+from magrid.nn import GridEncoder
+from magrid.runs.rundir import load_encoder
 
 
 def trajectories(grid_name: str, split: str, horizon: int, max_steps: int) -> dict[str, np.ndarray]:

@@ -16,7 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
-from magrid.report import _pm  # the tables' own "mean ± std" cell
+from magrid.experiments.report import _pm  # the tables' own "mean ± std" cell
 
 # Tables 2-5 of the paper: (survival steps, reward, overload %, voltage %, SafetyCost) per method.
 PAPER = {

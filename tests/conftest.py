@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 import magrid  # noqa: F401  (quiet grid2op import first)
-from magrid.grid.make import make_env, resolve_grid
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import make_env
 
 
 @pytest.fixture(scope="session")

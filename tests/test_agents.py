@@ -4,9 +4,9 @@ import pytest
 from grid2op.Runner import Runner
 
 from magrid.agents.references import REFERENCE_AGENTS, make_reference_agent
-from magrid.evaluation import EpisodeRunner
+from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.actions import load_action_sets
-from magrid.grid.make import resolve_grid
+from magrid.grid.datasets import resolve_grid
 
 
 @pytest.mark.parametrize("name", REFERENCE_AGENTS)

@@ -5,7 +5,8 @@ import pytest
 
 from magrid.config import EpisodeSpec, VoltageBand, known_grids
 from magrid.errors import MagridInputError
-from magrid.grid.make import chronic_id, episode_plan, reset_options, resolve_grid
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import chronic_id, episode_plan, reset_options
 
 
 def test_named_grids_load_with_splits_and_bands():
@@ -65,3 +66,43 @@ def test_reset_options_cut_by_offset(env14):
     assert reset_options(env14, spec, max_steps=5)["max step"] == 5
     with pytest.raises(MagridInputError, match="not in this dataset"):
         chronic_id(env14, "nope")
+
+
+def test_typed_defaults_are_the_cpu_preset():
+    """One source of defaults: a ``TrainConfig()`` built in Python trains as ``magrid train`` does."""
+    from magrid.config import TrainConfig, train_config
+
+    assert TrainConfig() == train_config()
+    assert train_config(preset="cpu") == train_config()
+
+
+def test_every_preset_is_complete():
+    """A preset sets every section it is about in full, so a later change of a typed default never
+    changes what a committed preset trains."""
+    from magrid.config import CONFIG_DIR, ModelConfig, SACConfig, load_yaml, train_config
+
+    for path in sorted((CONFIG_DIR / "presets").glob("*.yaml")):
+        raw = load_yaml(path)
+        assert set(raw["model"]) == set(ModelConfig.model_fields), path.name
+        missing = {"gamma", "tau", "batch_size", "buffer_size", "lr_actor", "lr_critic", "lr_encoder",
+                   "learning_starts", "updates_per_step"} - set(raw["sac"])  # fmt: skip
+        assert not missing and set(raw["sac"]) <= set(SACConfig.model_fields), path.name
+        assert {"threads", "eval"} <= set(raw), path.name
+        assert train_config(preset=path.stem).preset == path.stem
+
+
+def test_train_set_overrides_any_field(tmp_path, capsys):
+    """``magrid train --set a.b=v`` reaches the run's config.yaml; a bad path is one line, exit 2."""
+    from magrid.cli import main
+    from magrid.runs.rundir import RunDir
+
+    argv = ["train", "--env", "ieee14", "--method", "sac", "--steps", "6", "--out", str(tmp_path)]
+    code = main(
+        [*argv, "--set", "sac.learning_starts=3", "--set", "model.hidden=16", "--set", "eval.every=0"]
+    )
+    assert code == 0
+    run = RunDir(next(tmp_path.glob("sac-ieee14/seed-0-*")))
+    config = run.config()
+    assert (config.sac.learning_starts, config.model.hidden, config.eval.every) == (3, 16, 0)
+    assert main([*argv, "--set", "sac.no_such_field=1"]) == 2
+    assert "no_such_field" in capsys.readouterr().err

@@ -17,7 +17,8 @@ from magrid.cli import main
 from magrid.config import DatasetBuildConfig, known_grids, train_config
 from magrid.grid import datasets
 from magrid.grid.actions import ActionSets, load_action_sets
-from magrid.grid.make import make_env, resolve_grid
+from magrid.grid.datasets import resolve_grid, with_dataset
+from magrid.grid.make import make_env
 
 DATA = Path(grid2op.__file__).parent / "data"
 SMALL_BUILD = DatasetBuildConfig(
@@ -67,7 +68,7 @@ def test_a_copy_of_the_ieee118_dataset_gets_ieee118s_sets_band_and_danger(wcci_c
     env.close()
     assert "recognised the network of ieee118" in capsys.readouterr().err
     # a run on the path records the data and the network in its config.yaml (the dump of TrainConfig)
-    config = train_config(grid=str(wcci_copy), method="sac", steps=10)
+    config = with_dataset(train_config(grid=str(wcci_copy), method="sac", steps=10))
     assert config.model_dump(mode="json")["dataset"] == {
         "path": str(wcci_copy.resolve()),
         "fingerprint": grid.fingerprint,

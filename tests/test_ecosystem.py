@@ -10,8 +10,8 @@ import pytest
 
 from magrid.config import train_config
 from magrid.errors import MagridInputError
-from magrid.export import export_run
-from magrid.training import train
+from magrid.runs.export import export_run
+from magrid.runs.trainer import train
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_export_runs_under_the_grid2op_runner_without_its_run_folder(trained, tm
         (result,) = runner.run(nb_episode=1, max_iter=60, env_seeds=[0], agent_seeds=[0])
         return result[2], result[3]  # cumulated reward, steps played
 
-    from magrid.agents.policy import load_policy_agent
+    from magrid.runs.policy import load_policy_agent
 
     exported_play = play(agent)
     assert exported_play[1] > 0
@@ -55,7 +55,7 @@ def test_export_runs_under_the_grid2op_runner_without_its_run_folder(trained, tm
 
 
 def test_l2rpn_score_comes_from_grid2op():
-    from magrid.scores import l2rpn_scores
+    from magrid.evaluation.scores import l2rpn_scores
 
     scores = l2rpn_scores("ieee14", ["do-nothing", "reconnect"], episodes=1)
     assert scores["do-nothing"]["scorer"] == "ScoreL2RPN2020"

@@ -7,8 +7,9 @@ import pytest
 from lightsim2grid import LightSimBackend
 
 from magrid.config import EvalConfig
-from magrid.evaluation import evaluate
-from magrid.grid.make import chronic_id, resolve_grid
+from magrid.evaluation.runner import evaluate
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import chronic_id
 
 
 def plain_grid2op_survival(

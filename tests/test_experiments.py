@@ -7,7 +7,8 @@ import shutil
 import pytest
 
 from magrid.errors import MagridInputError
-from magrid.experiments import ExperimentSpec, plan, results, run_experiment
+from magrid.experiments.runner import plan, run_experiment
+from magrid.experiments.spec import ExperimentSpec, results
 
 TINY = {
     "kind": "compare",
@@ -53,7 +54,7 @@ def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
     with pytest.raises(MagridInputError, match="another experiment"):
         run_experiment(ExperimentSpec(**{**TINY, "steps": 99}), local)
 
-    from magrid.report import write_report
+    from magrid.experiments.report import write_report
 
     report = write_report(local).read_text()
     sections = ("Reward and survival", "Safety (paper", "Training curves", "Daily analysis", "LLM refinement")
@@ -74,7 +75,7 @@ def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
 
 
 def test_ablate_and_report(tmp_path):
-    from magrid.report import write_report
+    from magrid.experiments.report import write_report
 
     spec = ExperimentSpec(
         **{**TINY, "kind": "ablate", "methods": ["pgrl"], "param": "r_thr", "values": [0.3, 0.9]}
@@ -96,7 +97,7 @@ def test_ablate_and_report(tmp_path):
 
 
 def test_daily_analysis_counts_steps_per_episode_across_seed_runs(tmp_path):
-    from magrid.report import period_analysis
+    from magrid.experiments.report import period_analysis
 
     header = "agent,scenario,seed,step,reward,max_rho,cost_voltage,cost_overload,cost," + (
         "game_over,decision_ms,action,subs"

@@ -9,7 +9,8 @@ import torch
 from magrid.algos.replay import SOURCES
 from magrid.algos.sac import behaviour_cloning
 from magrid.errors import MagridInputError
-from magrid.experiments import ExperimentSpec, method_variant, plan
+from magrid.experiments.runner import plan
+from magrid.experiments.spec import ExperimentSpec, method_variant
 from magrid.nn.heads import ActionLayout, ActorHead
 
 

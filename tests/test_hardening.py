@@ -195,10 +195,10 @@ def test_piped_envs_table_is_markdown_with_whole_cells():
 # -- run folders, saved episodes, provenance, game overs --------------------------------------------
 def test_run_folder_is_named_after_the_grid_not_a_dataset_path(tmp_path):
     from magrid.config import train_config
-    from magrid.training import run_dir_for
+    from magrid.runs.rundir import RunDir
 
     path = Path(grid2op.__file__).parent / "data" / "l2rpn_case14_sandbox"
-    run = run_dir_for(train_config(grid=str(path), method="sac", steps=10), tmp_path)
+    run = RunDir.new(train_config(grid=str(path), method="sac", steps=10), tmp_path).path
     assert run.parent.parent == tmp_path  # runs/<method>-<grid>/seed-..., no nested path
     assert os.sep not in run.parent.name and run.parent.name.startswith("sac-")
 
@@ -208,7 +208,7 @@ def test_saved_episodes_load_back_in_grid2op_and_results_carry_provenance(tmp_pa
 
     from magrid import __version__
     from magrid.config import EvalConfig
-    from magrid.evaluation import evaluate
+    from magrid.evaluation.runner import evaluate
 
     saved, out = tmp_path / "episodes", tmp_path / "eval"
     summary = evaluate(
@@ -232,7 +232,7 @@ def test_saved_episodes_load_back_in_grid2op_and_results_carry_provenance(tmp_pa
 
 
 def test_l2rpn_score_statistics_stay_in_magrids_cache(tmp_path, monkeypatch):
-    from magrid.scores import l2rpn_scores
+    from magrid.evaluation.scores import l2rpn_scores
 
     monkeypatch.setenv("MAGRID_CACHE", str(tmp_path / "cache"))
     package_data = Path(grid2op.__file__).parent / "data" / "l2rpn_case14_sandbox"
@@ -263,7 +263,7 @@ def test_gym_view_steps_one_grid_step_by_default_and_decisions_on_request():
 
 
 def test_an_interrupted_evaluation_is_not_taken_for_a_finished_experiment_job(tmp_path):
-    from magrid.experiments import EvalJob, run_eval_job
+    from magrid.experiments.runner import EvalJob, run_eval_job
 
     out = tmp_path / "eval" / "do-nothing"
     out.mkdir(parents=True)

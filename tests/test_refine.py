@@ -16,7 +16,7 @@ from magrid.config import RefineConfig, train_config
 from magrid.llm.refiner import Proposal, Refiner, Snapshot, resimulate
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
-from magrid.training import Trainer
+from magrid.runs.trainer import Trainer
 
 
 def stepped(env: SubstationParallelEnv, actions: dict[str, int]):

@@ -114,7 +114,7 @@ def test_configuration_equal_to_the_current_topology_is_masked_and_never_reaches
 def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_starts(tmp_path):
     from magrid.algos.replay import SOURCES
     from magrid.config import train_config
-    from magrid.training import Trainer
+    from magrid.runs.trainer import Trainer
 
     config = train_config(
         grid="ieee14", method="safety-sac", steps=60, seed=3, danger_rho=0.3, max_episode_steps=40, shield=4,

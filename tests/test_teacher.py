@@ -8,8 +8,8 @@ import pytest
 from magrid.algos.replay import SOURCES
 from magrid.config import train_config
 from magrid.errors import MagridInputError
-from magrid.teacher import episode_path, load_card, teach
-from magrid.training import Trainer
+from magrid.runs.teacher import episode_path, load_card, teach
+from magrid.runs.trainer import Trainer
 
 
 @pytest.fixture(scope="module")

@@ -5,12 +5,13 @@ import pytest
 import torch
 from grid2op.Runner import Runner
 
-from magrid.agents.policy import load_policy_agent
 from magrid.config import EvalConfig, train_config
 from magrid.errors import MagridInputError
-from magrid.evaluation import evaluate
+from magrid.evaluation.runner import evaluate
 from magrid.grid.make import make_env
-from magrid.training import Trainer, load_run_config
+from magrid.runs.policy import load_policy_agent
+from magrid.runs.rundir import RunDir
+from magrid.runs.trainer import Trainer
 
 
 def tiny(method: str = "safety-sac", steps: int = 60, **extra):
@@ -52,7 +53,7 @@ def test_resumed_run_ends_where_a_straight_run_ends(tmp_path):
     half = Trainer(tiny(steps=70).model_copy(update={"steps": 33}), tmp_path / "half")
     half.run()  # stops mid-episode (episodes are 40 steps) and writes its checkpoint
     (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
-    resumed = Trainer(load_run_config(tmp_path / "half"), tmp_path / "half", resume=True)
+    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
     assert resumed.counters.step == 33
     resumed.run()
     assert resumed.counters.step == straight.counters.step == 70
@@ -66,7 +67,7 @@ def test_run_folder_holds_config_progress_tensorboard_checkpoint(tmp_path):
     trainer.run()
     files = {p.name for p in (tmp_path / "run").iterdir()}
     assert {"config.yaml", "progress.csv", "tb", "checkpoints"} <= files
-    assert load_run_config(tmp_path / "run") == trainer.config
+    assert RunDir(tmp_path / "run").config() == trainer.config
     header = (tmp_path / "run" / "progress.csv").read_text().splitlines()[0]
     assert "Metrics/EpCost" in header and "Metrics/LagrangeMultiplier" in header and "loss/actor" in header
     assert any((tmp_path / "run" / "tb").iterdir())
@@ -183,7 +184,7 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
     state = torch.load(run / "checkpoints" / "last.pt", weights_only=False)
     stopped_at = state["counters"]["step"]
     assert stopped_at >= 100
-    resumed = Trainer(load_run_config(run).model_copy(update={"steps": stopped_at + 20}), run, resume=True)
+    resumed = Trainer(RunDir(run).config().model_copy(update={"steps": stopped_at + 20}), run, resume=True)
     assert resumed.counters.step == stopped_at
     resumed.run()
     assert resumed.counters.step >= stopped_at + 20
@@ -191,7 +192,7 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_continues(tmp_path):
 
 def test_trained_encoder_loads_alone_and_applies_to_another_grid(tmp_path):
     from magrid.marl import SubstationParallelEnv
-    from magrid.nn import load_encoder
+    from magrid.runs.rundir import load_encoder
 
     run = tmp_path / "run"
     trainer = Trainer(tiny(steps=20), run)
@@ -216,7 +217,7 @@ def test_python_api_mirrors_the_cli(tmp_path):
         magrid.EvalConfig(grid="ieee14", agents=["do-nothing", str(run)], episodes=1, max_steps=10)
     )
     assert set(summary["results"]) == {"do-nothing", str(run)}
-    assert isinstance(magrid.nn.load_encoder(run), magrid.nn.GridEncoder)
+    assert isinstance(magrid.load_encoder(run), magrid.nn.GridEncoder)
     assert magrid.make_gym_env("ieee14", max_steps=5).action_space.n > 1
 
 
@@ -268,7 +269,7 @@ def run_in_pieces(config, folder, stops) -> Trainer:
         with pytest.raises(KeyboardInterrupt):
             trainer.run()
         trainer.close()
-        trainer = Trainer(load_run_config(folder), folder, resume=True)
+        trainer = Trainer(RunDir(folder).config(), folder, resume=True)
     trainer.run()
     trainer.final = trainer.state_dict()  # now: the global RNGs are the process's, shared by trainers
     return trainer
@@ -358,7 +359,7 @@ def test_steps_are_honoured_exactly_and_a_run_too_short_says_it_trained_nothing(
     assert long.counters.step == 150 and long.counters.decisions < 150
     short = Trainer(tiny(steps=6, danger_rho=0.8), tmp_path / "short")
     assert any("will train nothing" in note for note in short.start_notes())
-    with caplog.at_level("WARNING", logger="magrid.training"):
+    with caplog.at_level("WARNING", logger="magrid.runs.trainer"):
         short.run()
     assert short.counters.step == 6 and short.learner.updates == 0
     assert any("trained nothing" in r.getMessage() for r in caplog.records)
@@ -375,7 +376,7 @@ def test_steps_are_honoured_exactly_and_a_run_too_short_says_it_trained_nothing(
 def test_evaluation_during_training_keeps_the_best_and_changes_nothing_learned(tmp_path):
     import csv
 
-    from magrid.training import checkpoint_path
+    from magrid.runs.rundir import RunDir
 
     plain = Trainer(tiny(steps=60, eval={"every": 0}), tmp_path / "plain")
     plain.run()
@@ -389,14 +390,14 @@ def test_evaluation_during_training_keeps_the_best_and_changes_nothing_learned(t
     assert all(0 < float(r["survival"]) <= 12 for r in rows)
     progress = list(csv.DictReader((tmp_path / "eval" / "progress.csv").open()))
     assert float(progress[-1]["eval/survival"]) == evaluated.evaluations[-1]["survival"]
-    best = torch.load(checkpoint_path(tmp_path / "eval", "best"), weights_only=False)
+    best = torch.load(RunDir(tmp_path / "eval").checkpoint("best"), weights_only=False)
     assert (best["eval"]["survival"], best["eval"]["return"]) == max(
         (e["survival"], e["return"]) for e in evaluated.evaluations
     )
     with pytest.raises(MagridInputError, match=r"no best\.pt"):
-        checkpoint_path(tmp_path / "plain", "best")
+        RunDir(tmp_path / "plain").checkpoint("best")
     # a run is loaded from its best checkpoint where asked (evaluate / inspect-policy / export --checkpoint)
-    from magrid.agents.policy import load_learner
+    from magrid.runs.policy import load_learner
 
     _, learner = load_learner(tmp_path / "eval", evaluated.env.env, checkpoint="best")
     same(learner.state_dict()["model"], best["learner"]["model"])
@@ -407,16 +408,16 @@ def test_evaluation_during_training_keeps_the_best_and_changes_nothing_learned(t
 def test_thread_count_is_recorded_and_checked_on_resume(tmp_path):
     run = tmp_path / "run"
     Trainer(tiny(steps=10), run).run()
-    assert load_run_config(run).threads == 1
+    assert RunDir(run).config().threads == 1
     with pytest.raises(MagridInputError, match="trains with 1 torch threads, not 2"):
-        Trainer(load_run_config(run).model_copy(update={"threads": 2}), run, resume=True)
-    Trainer(load_run_config(run).model_copy(update={"steps": 20}), run, resume=True)  # steps may grow
+        Trainer(RunDir(run).config().model_copy(update={"threads": 2}), run, resume=True)
+    Trainer(RunDir(run).config().model_copy(update={"steps": 20}), run, resume=True)  # steps may grow
 
 
 def test_compare_gives_the_same_numbers_with_one_and_two_workers(tmp_path):
     import json
 
-    from magrid.experiments import compare
+    from magrid.experiments.runner import compare
 
     settings = {
         "references": [],
@@ -442,7 +443,7 @@ def test_compare_gives_the_same_numbers_with_one_and_two_workers(tmp_path):
         )
         numbers.append([{k: e[k] for k in keys} for e in episodes])  # decision times are wall clock
         run = out / "runs" / "sac" / "seed-0"
-        assert load_run_config(run).threads == 1  # the preset's, whatever the workers
+        assert RunDir(run).config().threads == 1  # the preset's, whatever the workers
         learners.append(torch.load(run / "checkpoints" / "last.pt", weights_only=False)["learner"])
     assert numbers[0] == numbers[1]
     same(learners[0], learners[1])

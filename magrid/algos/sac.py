@@ -85,6 +85,14 @@ class MultiAgentModel(nn.Module):
         )
 
 
+def build_model(layout: ActionLayout, graphs: Any, config: TrainConfig) -> MultiAgentModel:
+    """The model of a grid: its agents (``layout``), the graph the encoder reads (``graphs``, a
+    :class:`~magrid.grid.graph.GraphBuilder`: feature sizes, nodes, edges) and the run's settings."""
+    return MultiAgentModel(
+        layout, layout.sub_ids, graphs.node_dim, graphs.edge_dim, graphs.n_sub, graphs.edge_index, config
+    )
+
+
 def entropies(log_pi: torch.Tensor, slot_agent: torch.Tensor, n_agents: int) -> torch.Tensor:
     """Entropy of each agent's policy, (B, N_agents)."""
     # masked actions have log pi = -inf; zero them *before* the product (a where() after it would

@@ -38,16 +38,24 @@ import yaml
 
 from magrid.config import (
     DatasetBuildConfig,
+    DatasetRecord,
     EpisodeSpec,
     GridConfig,
     SplitConfig,
+    TrainConfig,
     VoltageBand,
     dataset_build_defaults,
+    dataset_record,
     default_voltage_band,
     known_grids,
+    load_yaml,
     validated,
 )
 from magrid.errors import MagridInputError
+from magrid.grid.action_builder import find_stressed_states, reduce_action_sets
+from magrid.grid.actions import ActionSets
+from magrid.grid.make import chronic_names, make_backend, make_env, reset_episode, sized
+from magrid.grid.safety import SafetyModel
 from magrid.io import atomic_write_text
 
 ACTIONS_FILE = "actions.npz"
@@ -108,8 +116,6 @@ def _grid2op_version() -> str:
 
 def named_fingerprints() -> dict[str, str]:
     """Fingerprint of every named grid, computed once and kept in the cache (keyed by grid2op version)."""
-    from magrid.grid.make import make_env
-
     path = cache_dir() / "fingerprints.json"
     stored: dict[str, str] = {}
     if path.exists():
@@ -159,8 +165,6 @@ def load_split_file(path: str | Path, chronics: list[str]) -> SplitConfig:
         eval: [2050-12-26_0, 2050-12-26_1]
         train: [2050-01-03_0, {chronic: 2050-01-10_0, length: 2016}]
     """
-    from magrid.config import load_yaml
-
     path = Path(path)
     raw = load_yaml(path)
     unknown_keys = set(raw) - {"train", "eval"}
@@ -223,8 +227,6 @@ def load_dataset_env(path: Path, what: str) -> Any:
     """A grid2op environment on the dataset at ``path``; a failure is one line naming the dataset."""
     import grid2op
 
-    from magrid.grid.make import make_backend
-
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -240,8 +242,6 @@ def load_dataset_env(path: Path, what: str) -> Any:
 
 
 def _chronics(env: Any) -> list[str]:
-    from magrid.grid.make import chronic_names
-
     return chronic_names(env)
 
 
@@ -403,8 +403,6 @@ class _VoltageLog:
     """Per-step lowest and highest bus voltage of a do-nothing pass (an ``observe`` callback)."""
 
     def __init__(self, env: Any, tick: Callable[[int, str], None] | None = None) -> None:
-        from magrid.grid.safety import SafetyModel
-
         self.model = SafetyModel(env, default_voltage_band())
         self.v_min: list[float] = []
         self.v_max: list[float] = []
@@ -435,8 +433,6 @@ def write_band(folder: Path, band: VoltageBand, info: dict[str, Any]) -> Path:
 
 
 def read_band(folder: Path) -> VoltageBand:
-    from magrid.config import load_yaml
-
     raw = load_yaml(folder / BAND_FILE)
     return validated(VoltageBand, raw.get("voltage_band", {}), f"{folder / BAND_FILE}")
 
@@ -448,8 +444,6 @@ def calibrate(
 
     ``info`` also gives the violation rate of the grid's band in force (``current_band_violation_pct``).
     """
-    from magrid.grid.make import reset_episode, sized
-
     t0 = time.time()
     sample = sampled_train(grid, chronics, settings.chronics)
     splits = sample.splits
@@ -498,9 +492,6 @@ def build_action_sets(
     observe: Callable[[Any], None] | None = None,
 ) -> Any:
     """Reduced action sets from stressed states of (a sample of) the training split, with progress bars."""
-    from magrid.grid.action_builder import find_stressed_states, reduce_action_sets
-    from magrid.grid.actions import ActionSets
-
     t0 = time.time()
     full = ActionSets.enumerate_all(env, grid.name)
     sample = sampled_train(grid, chronics, settings.chronics)
@@ -567,14 +558,58 @@ def split_from_env() -> str | None:
 
 
 def resolve_unbuilt(name_or_path: str, split: str | None = None) -> GridConfig:
-    """As :func:`~magrid.grid.make.resolve_grid`, but an unknown network's missing cache stays missing.
+    """As :func:`resolve_grid`, but an unknown network's missing cache stays missing.
 
     For the commands that build sets or bands themselves (``magrid actions build``, ``magrid calibrate``,
     ``scripts/build_action_sets.py``): a first-use build before their own would do the work twice.
     """
-    from magrid.grid.make import _is_dataset_dir, resolve_grid
-
     path = Path(name_or_path).expanduser()
     if name_or_path in known_grids() or not _is_dataset_dir(path):
         return resolve_grid(name_or_path)  # a named grid, or the one-line error of a bad --env
     return resolve_dataset(path, name_or_path, split or split_from_env(), build=False)
+
+
+def _is_dataset_dir(path: Path) -> bool:
+    return path.is_dir() and (path / "config.py").is_file() and (path / "chronics").is_dir()
+
+
+def _datasets_inside(path: Path) -> list[str]:
+    """Dataset folders right inside ``path`` (NeurIPS 2020 track 2 ships ``x1`` and ``x2.5`` in one)."""
+    try:
+        return sorted(p.name for p in path.iterdir() if _is_dataset_dir(p))[:8] if path.is_dir() else []
+    except OSError:
+        return []
+
+
+def resolve_grid(name_or_path: str, split: str | None = None) -> GridConfig:
+    """A named grid, or the :class:`GridConfig` of a Grid2Op dataset directory.
+
+    A directory's power network is fingerprinted (below): a named grid's network
+    brings that grid's action sets, band and danger threshold, an unknown one gets sets and a band built
+    once into the cache.  ``split`` (default ``$MAGRID_SPLIT``) is a split file for a directory.
+    """
+    grids = known_grids()
+    if name_or_path in grids:
+        return grids[name_or_path]
+    path = Path(name_or_path).expanduser()
+    if path.exists():
+        if not _is_dataset_dir(path):
+            inner = _datasets_inside(path)
+            hint = f"; the datasets inside it: {', '.join(inner)}" if inner else ""
+            raise MagridInputError(
+                f"--env {name_or_path}: not a Grid2Op dataset "
+                f"(a directory with config.py and chronics/){hint}"
+            )
+        return resolve_dataset(path, name_or_path, split or split_from_env())
+    valid = ", ".join(grids)
+    raise MagridInputError(f"--env {name_or_path}: unknown grid; valid: {valid}, or a Grid2Op dataset path")
+
+
+def with_dataset(config: TrainConfig) -> TrainConfig:
+    """``config`` with its :class:`~magrid.config.DatasetRecord` filled in when its grid is a dataset
+    path, so that the run's ``config.yaml`` says which data and which network it used (the trainer
+    calls this before it writes the file)."""
+    if config.dataset is not None or config.grid in known_grids():
+        return config
+    record = dataset_record(resolve_grid(config.grid))
+    return config if record is None else config.model_copy(update={"dataset": DatasetRecord(**record)})

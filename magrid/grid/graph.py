@@ -16,6 +16,7 @@ cooldown, overflow time, and the busbar of each end (0/1).
 
 from __future__ import annotations
 
+import copy
 from collections import deque
 from dataclasses import dataclass
 from typing import Any
@@ -134,6 +135,12 @@ class GraphBuilder:
         e[:m, 5], e[m:, 5] = bus_or, bus_ex
         e[:m, 6], e[m:, 6] = bus_ex, bus_or
         return x, e
+
+    def fork(self) -> GraphBuilder:
+        """A copy whose frame stack goes its own way (a forked environment's); the rest is shared."""
+        twin = copy.copy(self)
+        twin._frames = deque(self._frames, maxlen=self._frames.maxlen)
+        return twin
 
     def reset(self, obs: Any) -> GridGraph:
         self._frames.clear()

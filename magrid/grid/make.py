@@ -29,44 +29,6 @@ from magrid.config import (
 from magrid.errors import MagridInputError
 
 
-def _is_dataset_dir(path: Path) -> bool:
-    return path.is_dir() and (path / "config.py").is_file() and (path / "chronics").is_dir()
-
-
-def _datasets_inside(path: Path) -> list[str]:
-    """Dataset folders right inside ``path`` (NeurIPS 2020 track 2 ships ``x1`` and ``x2.5`` in one)."""
-    try:
-        return sorted(p.name for p in path.iterdir() if _is_dataset_dir(p))[:8] if path.is_dir() else []
-    except OSError:
-        return []
-
-
-def resolve_grid(name_or_path: str, split: str | None = None) -> GridConfig:
-    """A named grid, or the :class:`GridConfig` of a Grid2Op dataset directory.
-
-    A directory's power network is fingerprinted (:mod:`magrid.grid.datasets`): a named grid's network
-    brings that grid's action sets, band and danger threshold, an unknown one gets sets and a band built
-    once into the cache.  ``split`` (default ``$MAGRID_SPLIT``) is a split file for a directory.
-    """
-    from magrid.grid import datasets
-
-    grids = known_grids()
-    if name_or_path in grids:
-        return grids[name_or_path]
-    path = Path(name_or_path).expanduser()
-    if path.exists():
-        if not _is_dataset_dir(path):
-            inner = _datasets_inside(path)
-            hint = f"; the datasets inside it: {', '.join(inner)}" if inner else ""
-            raise MagridInputError(
-                f"--env {name_or_path}: not a Grid2Op dataset "
-                f"(a directory with config.py and chronics/){hint}"
-            )
-        return datasets.resolve_dataset(path, name_or_path, split or datasets.split_from_env())
-    valid = ", ".join(grids)
-    raise MagridInputError(f"--env {name_or_path}: unknown grid; valid: {valid}, or a Grid2Op dataset path")
-
-
 def make_backend(backend: Backend = "lightsim2grid") -> Any:
     if backend == "lightsim2grid":
         from lightsim2grid import LightSimBackend
@@ -80,8 +42,15 @@ def make_backend(backend: Backend = "lightsim2grid") -> Any:
 
 
 def make_env(grid: GridConfig | str, backend: Backend = "lightsim2grid", **kwargs: Any) -> Any:
-    """A grid2op environment for ``grid`` (lightsim2grid by default)."""
-    grid = resolve_grid(grid) if isinstance(grid, str) else grid
+    """A grid2op environment for ``grid`` (lightsim2grid by default): a resolved grid, or the name of
+    a known one (a dataset path: :func:`magrid.grid.datasets.resolve_grid` first)."""
+    if isinstance(grid, str):
+        grids = known_grids()
+        if grid not in grids:
+            raise MagridInputError(
+                f"--env {grid}: unknown grid; valid: {', '.join(grids)} (a dataset path: resolve_grid first)"
+            )
+        grid = grids[grid]
     import grid2op
 
     with warnings.catch_warnings():

@@ -99,6 +99,12 @@ class SafetyModel:
         self._last_bus_pu = v_bus.reshape(self.n_sub, 2) / self.sub_kv[:, None]
         return self._last_voltages
 
+    @property
+    def last_bus_pu(self) -> np.ndarray:
+        """Per substation and bus (``(n_sub, 2)``), the per-unit voltage of the observation last read
+        (0 where a bus is not energised): what the prompt lists, without reading the grid again."""
+        return self._last_bus_pu
+
     def substation_voltage_range(self, obs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per substation: lowest and highest per-unit bus voltage (0 where not energised), bus count."""
         self.bus_voltages_pu(obs)

@@ -67,6 +67,10 @@ class Request:
     allowed_lines: tuple[int, ...]
     max_changes: int = 4
     seed: int = 0
+    # the one answer constrained decoding excludes, as sorted (line, bus) pairs (refine.forbid_repeat:
+    # the executed action's changes); None: none excluded.  Out of the cache key while None, so the
+    # answers cached before this field existed stay valid
+    forbid: tuple[tuple[int, int], ...] | None = None
 
 
 class LLMBackend(Protocol):
@@ -207,9 +211,14 @@ class EmbeddedBackend:
             # loading may draw from torch's global RNG and generation seeds it per request: both on a
             # forked state, so the training run's own torch RNG (dropout) is the same whether an answer
             # came from the model or the cache, and wherever a resumed run first loads the model
-            with torch.random.fork_rng(devices=[]):
-                self.load()
-                text, new_tokens, prompt_tokens = self._generate(request)
+            # the thread count is the training's too (its sums depend on it): set for the answer only
+            threads = torch.get_num_threads()
+            try:
+                with torch.random.fork_rng(devices=[]):
+                    self.load()
+                    text, new_tokens, prompt_tokens = self._generate(request)
+            finally:
+                torch.set_num_threads(threads)
         except Exception as error:  # a failing model never stops training
             return Completion(error=f"embedded model failed: {type(error).__name__}: {error}"[:300])
         return Completion(
@@ -261,7 +270,7 @@ class EmbeddedBackend:
         prefix = analysis + ANSWER_PREFIX + "{"
         forced = tok(prefix, add_special_tokens=False, return_tensors="pt")["input_ids"]
         full = torch.cat([ids, forced], dim=1)
-        grammar = AnswerGrammar(request.allowed_lines, request.max_changes)
+        grammar = AnswerGrammar(request.allowed_lines, request.max_changes, forbid=request.forbid)
         processor = GrammarLogitsProcessor(
             grammar, tok, full.shape[1], self._grammar_vocab(), self._eos_ids()
         )
@@ -320,6 +329,311 @@ class GrammarLogitsProcessor:
         mask = torch.full_like(scores, float("-inf"))
         mask[:, allowed] = 0.0
         return scores + mask
+
+
+LLAMA_CPP_MODULE = "llama_cpp"
+# what ``weights`` may ask llama.cpp to convert a GGUF to (once, into the cache); "as-is" reads it
+REQUANTIZE = {"q8_0": "LLAMA_FTYPE_MOSTLY_Q8_0"}
+FREE_TOP_K = 50  # free text (reasoning, unconstrained) samples among the 50 likeliest tokens, as transformers
+
+
+def available_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
+
+
+def default_threads() -> int:
+    """``OMP_NUM_THREADS`` when set (an experiment's worker processes set it to 1), else the cores this
+    process may use.  llama.cpp's threads spin while they wait: two of them on two cores that another
+    process also uses ran 3-10x slower than one here, so a process that shares cores must not take all."""
+    try:
+        return max(1, int(os.environ["OMP_NUM_THREADS"]))
+    except (KeyError, ValueError):
+        return available_cpus()
+
+
+class LlamaCppBackend:
+    """A GGUF model through llama.cpp (``llama-cpp-python``) in this process, the file read as it is.
+
+    * **The computed prefix is reused.**  The model keeps the key/value state of its last call; a
+      prompt that starts with the same tokens evaluates only the rest: the system message and the
+      prompt's fixed head for each new transition, all but the failures told back for a retry, nothing
+      but the answer for the other samples of best-of-N.
+    * **Constrained decoding** masks the logits to the tokens that keep the answer inside
+      :class:`~magrid.llm.parse.AnswerGrammar` (the same language as the transformers engine, the
+      excluded answer of ``Request.forbid`` included), over the ~50 tokens made of its characters.
+    * **Sampling** is done here: greedy at temperature 0, else a draw among the allowed tokens with
+      probabilities ``softmax(logits / T)`` from a numpy generator seeded with the request's seed.
+
+    A token's logits do not depend on how the prompt was split into batches for the embedded model's
+    quantisation types (Q4_1, Q8_0) with flash attention off (checked by the tests and
+    ``scripts/bench_llm.py``), so an answer depends on the request only, never on what was asked
+    before it.  ``weights="q8_0"`` converts the file once into the cache (``llama_model_quantize``)
+    and reads that instead: about twice the prompt speed of Q4_1 on CPUs without AMX.
+    """
+
+    name = "embedded"
+    engine = "llamacpp"
+
+    def __init__(
+        self,
+        model: str | None = None,
+        max_new_tokens: int = 48,
+        temperature: float = 0.0,
+        constrained: bool = True,
+        reasoning_tokens: int = 0,
+        threads: int | None = None,
+        weights: str = "as-is",
+        n_ctx: int = 8192,
+    ) -> None:
+        if importlib.util.find_spec(LLAMA_CPP_MODULE) is None:
+            raise MagridInputError(
+                "the llamacpp engine needs llama-cpp-python (make venv installs it, see the README), "
+                "or give --llm-engine transformers"
+            )
+        self.model_path = resolve_model_path(model)
+        if self.model_path.suffix != ".gguf":
+            raise MagridInputError(
+                f"--llm-model {model}: the llamacpp engine reads a .gguf file; for a model folder give "
+                "--llm-engine transformers"
+            )
+        if weights != "as-is" and weights not in REQUANTIZE:
+            raise MagridInputError(f"weights {weights}: give as-is or one of {', '.join(REQUANTIZE)}")
+        self.max_new_tokens = max_new_tokens
+        self.temperature = temperature
+        self.constrained = constrained
+        self.reasoning_tokens = reasoning_tokens
+        self.threads = threads or default_threads()
+        self.weights = weights
+        self.n_ctx = n_ctx
+        self._llm: Any = None
+        self._template: Any = None
+        self._tokens: list[int] = []  # what the model's key/value state holds now
+        self._grammar_tokens: list[tuple[int, str]] | None = None
+        self._eog: set[int] = set()
+        self.load_seconds = 0.0
+        # the last call: prompt tokens evaluated (not reused) and their seconds; tokens generated, seconds
+        self.last: dict[str, float] = {}
+
+    def identity(self) -> dict[str, Any]:
+        stat = self.model_path.stat()
+        out = {
+            "backend": self.name,
+            "engine": self.engine,
+            "model": f"{self.model_path.name}:{stat.st_size}",
+            "max_new_tokens": self.max_new_tokens,
+            "temperature": self.temperature,
+            "constrained": self.constrained,
+            "reasoning_tokens": self.reasoning_tokens,
+        }
+        if self.weights != "as-is":
+            out["weights"] = self.weights
+        return out
+
+    # -- loading -----------------------------------------------------------------------------------
+    def weights_path(self) -> Path:
+        """The file llama.cpp reads: the model itself, or its conversion in the cache."""
+        if self.weights == "as-is":
+            return self.model_path
+        stat = self.model_path.stat()
+        key = hashlib.sha256(f"{self.model_path.resolve()}:{stat.st_size}:{stat.st_mtime_ns}".encode())
+        return cache_dir() / "models" / f"{self.model_path.stem}-{key.hexdigest()[:12]}.{self.weights}.gguf"
+
+    def _convert(self, out: Path) -> None:
+        import llama_cpp
+
+        params = llama_cpp.llama_model_quantize_default_params()
+        params.ftype = getattr(llama_cpp, REQUANTIZE[self.weights])
+        params.allow_requantize = True
+        params.nthread = self.threads
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(out.name + f".tmp-{os.getpid()}")
+        with _quiet():
+            code = llama_cpp.llama_model_quantize(str(self.model_path).encode(), str(tmp).encode(), params)
+        if code != 0:
+            tmp.unlink(missing_ok=True)
+            raise RuntimeError(f"llama.cpp could not convert {self.model_path.name} to {self.weights}")
+        tmp.replace(out)  # atomic: another process's copy is as good as ours
+
+    def load(self) -> None:
+        if self._llm is not None:
+            return
+        from jinja2.sandbox import ImmutableSandboxedEnvironment
+        from llama_cpp import Llama
+
+        t0 = time.perf_counter()
+        path = self.weights_path()
+        if not path.exists():
+            self._convert(path)
+        with _quiet():
+            self._llm = Llama(
+                str(path),
+                n_ctx=self.n_ctx,
+                n_batch=self.n_ctx,  # a prompt is one decode call (split into ubatches inside)
+                n_ubatch=512,
+                n_threads=self.threads,
+                n_threads_batch=self.threads,
+                flash_attn=False,  # with it, a token's logits depend on the batch split
+                seed=0,
+                verbose=False,
+            )
+        template = self._llm.metadata.get("tokenizer.chat_template") or CHATML
+        self._template = ImmutableSandboxedEnvironment(trim_blocks=True, lstrip_blocks=True).from_string(
+            template
+        )
+        import llama_cpp
+
+        vocab = llama_cpp.llama_model_get_vocab(self._llm.model)
+        self._eog = {i for i in range(self._llm.n_vocab()) if llama_cpp.llama_vocab_is_eog(vocab, i)}
+        self._tokens = []
+        self.load_seconds = time.perf_counter() - t0
+
+    def _grammar_vocab(self) -> list[tuple[int, str]]:
+        """Tokens made only of the answer grammar's characters, in id order."""
+        if self._grammar_tokens is None:
+            alphabet, vocab = AnswerGrammar.ALPHABET, []
+            for token_id in range(self._llm.n_vocab()):
+                text = self._llm.detokenize([token_id]).decode("utf-8", errors="replace")
+                if text and set(text) <= alphabet:
+                    vocab.append((token_id, text))
+            self._grammar_tokens = vocab
+        return self._grammar_tokens
+
+    # -- evaluation --------------------------------------------------------------------------------
+    def chat_text(self, prompt: str) -> str:
+        messages = [{"role": "system", "content": SYSTEM}, {"role": "user", "content": prompt}]
+        return self._template.render(
+            messages=messages, add_generation_prompt=True, bos_token="", eos_token=""
+        )
+
+    def tokenize(self, text: str, special: bool) -> list[int]:
+        return list(self._llm.tokenize(text.encode("utf-8"), add_bos=False, special=special))
+
+    def _feed(self, tokens: list[int]) -> Any:
+        """The logits after ``tokens``, evaluating only what the key/value state does not hold yet."""
+        import llama_cpp
+        import numpy as np
+
+        if len(tokens) >= self.n_ctx:
+            raise RuntimeError(f"{len(tokens)} tokens do not fit the context of {self.n_ctx}")
+        held = self._tokens
+        n = 0
+        limit = min(len(held), len(tokens))
+        while n < limit and held[n] == tokens[n]:
+            n += 1
+        n = min(n, len(tokens) - 1)  # the last token is evaluated again for its logits
+        t0 = time.perf_counter()
+        self._tokens = []  # unknown if eval fails half-way
+        self._llm.n_tokens = n
+        self._llm.eval(tokens[n:])
+        self._tokens = list(tokens)
+        self.last["evaluated"] = self.last.get("evaluated", 0) + len(tokens) - n
+        self.last["eval_seconds"] = self.last.get("eval_seconds", 0.0) + time.perf_counter() - t0
+        logits = llama_cpp.llama_get_logits_ith(self._llm.ctx, -1)
+        return np.ctypeslib.as_array(logits, shape=(self._llm.n_vocab(),)).copy()
+
+    def _pick(self, logits: Any, ids: list[int] | None, rng: Any) -> int:
+        """Greedy at temperature 0, else a draw; among ``ids`` (None: the ``FREE_TOP_K`` likeliest)."""
+        import numpy as np
+
+        if ids is None:
+            ids = [int(i) for i in np.argsort(-logits, kind="stable")[:FREE_TOP_K]]
+        scores = np.asarray(logits[ids], dtype=np.float64)
+        if self.temperature <= 0:
+            return ids[int(np.argmax(scores))]
+        p = np.exp((scores - scores.max()) / self.temperature)
+        return ids[int(rng.choice(len(ids), p=p / p.sum()))]
+
+    # -- generation --------------------------------------------------------------------------------
+    def complete(self, request: Request) -> Completion:
+        t0 = time.perf_counter()
+        try:
+            self.load()
+            self.last = {}
+            text, new_tokens, prompt_tokens = self._generate(request)
+        except Exception as error:  # a failing model never stops training
+            self._tokens = []
+            return Completion(error=f"embedded model failed: {type(error).__name__}: {error}"[:300])
+        return Completion(
+            text=text, latency_s=time.perf_counter() - t0, new_tokens=new_tokens, prompt_tokens=prompt_tokens
+        )
+
+    def _free(self, tokens: list[int], limit: int, rng: Any, stop: str | None = None) -> tuple[str, int]:
+        """Free text after ``tokens``: at most ``limit`` tokens, up to an end token or ``stop``."""
+        out: list[int] = []
+        text = ""
+        logits = self._feed(tokens)
+        for _ in range(limit):
+            token = self._pick(logits, None, rng)
+            if token in self._eog:
+                break
+            out.append(token)
+            text = self._llm.detokenize(out).decode("utf-8", errors="replace")
+            if stop and stop in text.lower():
+                break
+            logits = self._feed(tokens + out)
+        return text, len(out)
+
+    def _generate(self, request: Request) -> tuple[str, int, int]:
+        import numpy as np
+
+        rng = np.random.default_rng(request.seed)
+        ids = self.tokenize(self.chat_text(request.prompt), special=True)
+        t_gen = time.perf_counter()
+        if not self.constrained:
+            text, new_tokens = self._free(ids, self.max_new_tokens, rng)
+            self.last.update(generated=new_tokens, seconds=time.perf_counter() - t_gen)
+            return text, new_tokens, len(ids)
+        analysis, new_tokens = "", 0
+        if self.reasoning_tokens > 0:
+            free, new_tokens = self._free(ids, self.reasoning_tokens, rng, stop="proposed line changes")
+            cut = free.lower().find("proposed line changes")
+            analysis = (free[:cut] if cut >= 0 else free).rstrip() + "\n"
+        prefix = analysis + ANSWER_PREFIX + "{"
+        tokens = ids + self.tokenize(prefix, special=False)
+        grammar = AnswerGrammar(request.allowed_lines, request.max_changes, forbid=request.forbid)
+        body = ""
+        logits = self._feed(tokens)
+        for _ in range(8 * request.max_changes + 4):
+            allowed = [(i, piece) for i, piece in self._grammar_vocab() if grammar.is_prefix(body + piece)]
+            if not allowed:  # stuck (no valid line): end the answer here, as the transformers engine
+                break
+            token = self._pick(logits, [i for i, _ in allowed], rng)
+            body += dict(allowed)[token]
+            tokens.append(token)
+            new_tokens += 1
+            if grammar.is_complete(body):
+                break
+            logits = self._feed(tokens)
+        self.last.update(generated=new_tokens, seconds=time.perf_counter() - t_gen)
+        return prefix + body, new_tokens, len(ids)
+
+
+# the chat template of a GGUF that carries none (ChatML, as SmolLM2 and Qwen2.5 use)
+CHATML = (
+    "{% for message in messages %}{{'<|im_start|>' + message['role'] + '\n' + message['content'] + "
+    "'<|im_end|>' + '\n'}}{% endfor %}"
+    "{% if add_generation_prompt %}{{ '<|im_start|>assistant\n' }}{% endif %}"
+)
+
+
+class _quiet:
+    """Silences llama.cpp's own output on stderr while loading or converting a model."""
+
+    def __enter__(self) -> None:
+        try:
+            from llama_cpp._utils import suppress_stdout_stderr
+
+            self._inner: Any = suppress_stdout_stderr(disable=False)
+            self._inner.__enter__()
+        except Exception:  # an older or newer llama-cpp-python: noisy, not broken
+            self._inner = None
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._inner is not None:
+            self._inner.__exit__(*exc)
 
 
 class OpenAIBackend:
@@ -477,9 +791,10 @@ class ResponseCache:
         self.folder = Path(folder)
 
     def key(self, backend: LLMBackend, request: Request) -> str:
-        blob = json.dumps(
-            {"id": backend.identity(), "request": asdict(request)}, sort_keys=True, default=list
-        )
+        fields = asdict(request)
+        if fields.get("forbid") is None:
+            fields.pop("forbid", None)
+        blob = json.dumps({"id": backend.identity(), "request": fields}, sort_keys=True, default=list)
         return hashlib.sha256(blob.encode()).hexdigest()
 
     def get(self, key: str) -> Completion | None:
@@ -525,13 +840,24 @@ class CachedBackend:
 def make_backend(config: Any, cache: bool | None = None) -> LLMBackend:
     """The backend of an :class:`~magrid.config.LLMConfig`, behind the response cache unless disabled."""
     backend: LLMBackend
-    if config.backend == "embedded":
+    if config.backend == "embedded" and config.engine == "llamacpp":
+        backend = LlamaCppBackend(
+            config.model,
+            max_new_tokens=config.max_new_tokens,
+            temperature=config.temperature,
+            constrained=config.constrained,
+            reasoning_tokens=config.reasoning_tokens,
+            threads=config.threads,
+            weights=config.weights,
+        )
+    elif config.backend == "embedded":
         backend = EmbeddedBackend(
             config.model,
             max_new_tokens=config.max_new_tokens,
             temperature=config.temperature,
             constrained=config.constrained,
             reasoning_tokens=config.reasoning_tokens,
+            threads=config.threads,  # None: the run's torch threads, as before
         )
     else:
         backend = OpenAIBackend(

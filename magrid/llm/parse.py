@@ -101,13 +101,29 @@ def parse_answer(
 
 
 class AnswerGrammar:
-    """Prefix test for the canonical answer body after ``{``: ``L : B, L : B}``."""
+    """Prefix test for the canonical answer body after ``{``: ``L : B, L : B}``.
+
+    ``forbid`` (a set of ``(line, bus)`` pairs, or None) excludes exactly that answer: the refiner's
+    ``forbid_repeat`` passes the executed action's changes, the ``Avoid: {...}`` of the prompt (``()``
+    when the agents kept the topology: then the empty answer ``{}`` is excluded).  Only that exact set
+    is excluded, not each of its changes: a subset or superset of the executed changes maps to a
+    different action, which may be the better one.  A prefix is accepted only when it can still be
+    completed to an answer that is not excluded, so decoding never gets stuck.
+    """
 
     ALPHABET = frozenset("0123456789 :,}")
 
-    def __init__(self, lines: Iterable[int], max_changes: int = 4) -> None:
+    def __init__(
+        self,
+        lines: Iterable[int],
+        max_changes: int = 4,
+        forbid: Iterable[tuple[int, int]] | None = None,
+    ) -> None:
         self.lines = {str(int(line)) for line in lines}
         self.max_changes = max_changes
+        self.forbid = (
+            None if forbid is None else frozenset((str(int(line)), str(int(bus))) for line, bus in forbid)
+        )
 
     def is_prefix(self, text: str) -> bool:
         """Whether ``text`` (the answer after ``{``) can still be completed to a valid answer."""
@@ -118,33 +134,82 @@ class AnswerGrammar:
         items = text.split(", ")
         if len(items) > self.max_changes:
             return False
-        used: set[str] = set()
+        done: list[tuple[str, str]] = []
         for item in items[:-1]:
-            line = self._full_item(item)
-            if line is None or line in used:
+            pair = self._pair(item)
+            if pair is None or pair[0] in {line for line, _ in done}:
                 return False
-            used.add(line)
-        return self._partial_item(items[-1], used, len(items) < self.max_changes)
+            done.append(pair)
+        if text == "":  # "}" now (the empty answer) or a first change
+            return self._allowed(frozenset()) or bool(self.lines)
+        more = len(items) < self.max_changes
+        return any(self._completes(done, pair, close, more) for pair, close in self._items(items[-1], done))
 
     def is_complete(self, text: str) -> bool:
         if not text.endswith("}"):
             return False
         body = text[:-1]
         if body == "":
-            return True
+            return self._allowed(frozenset())
         items = body.split(", ")
-        lines = [self._full_item(item) for item in items]
-        return None not in lines and len(set(lines)) == len(lines) and len(items) <= self.max_changes
+        pairs = [self._pair(item) for item in items]
+        if None in pairs or len(items) > self.max_changes:
+            return False
+        lines = [pair[0] for pair in pairs if pair is not None]
+        return len(set(lines)) == len(lines) and self._allowed(frozenset(p for p in pairs if p is not None))
 
-    def _full_item(self, item: str) -> str | None:
+    def _allowed(self, pairs: frozenset[tuple[str, str]]) -> bool:
+        return self.forbid is None or pairs != self.forbid
+
+    def _pair(self, item: str) -> tuple[str, str] | None:
         line, sep, bus = item.partition(" : ")
-        return line if sep and line in self.lines and bus in ("0", "1") else None
+        return (line, bus) if sep and line in self.lines and bus in ("0", "1") else None
 
-    def _partial_item(self, item: str, used: set[str], more: bool) -> bool:
+    def _items(self, item: str, done: list[tuple[str, str]]) -> list[tuple[tuple[str, str], bool]]:
+        """The changes a partial last item can still become, each with whether the answer may close
+        right after it (False once its trailing comma is written)."""
+        used = {line for line, _ in done}
         if " " not in item:
-            return item == "" or any(ln.startswith(item) and ln not in used for ln in self.lines)
+            return [
+                ((ln, b), True) for ln in self.lines if ln.startswith(item) and ln not in used for b in "01"
+            ]
         line, _, rest = item.partition(" ")
         if line not in self.lines or line in used:
-            return False
-        tails = [": 0", ": 1"] + ([": 0,", ": 1,"] if more else [])
-        return any(t.startswith(rest) for t in tails)
+            return []
+        out = []
+        for bus in "01":
+            tail = f": {bus}"
+            if tail.startswith(rest):
+                out.append(((line, bus), True))
+            elif rest == tail + ",":
+                out.append(((line, bus), False))
+        return out
+
+    def _completes(self, done: list[tuple[str, str]], pair: tuple[str, str], close: bool, more: bool) -> bool:
+        """Whether ``done`` + ``pair`` closes to an allowed answer, or can be extended to one (another
+        unused line, with two buses, gives two answers of which at most one is excluded)."""
+        pairs = frozenset([*done, pair])
+        if close and self._allowed(pairs):
+            return True
+        return more and len(self.lines) > len(pairs)
+
+    def to_gbnf(self) -> str:
+        """The grammar as llama.cpp GBNF, with the ``proposed LINE changes: {`` prefix.
+
+        GBNF has no compact way to say "each line once" or "not this one set", so this grammar is
+        wider than :meth:`is_prefix` (a repeated line, or the excluded answer, passes it); the
+        llama.cpp engine uses the exact token mask of :meth:`is_prefix` and this is for comparison
+        (``scripts/bench_llm.py``).
+        """
+        lines = " | ".join(f'"{line}"' for line in sorted(self.lines, key=int)) or '"-"'
+        more = f'(", " item){{0,{self.max_changes - 1}}}' if self.max_changes > 1 else ""
+        return "\n".join(
+            [
+                'root ::= "proposed LINE changes: {" body',
+                f'body ::= "}}" | item {more} "}}"'.replace("  ", " "),
+                'item ::= line " : " bus',
+                f"line ::= {lines}",
+                'bus ::= "0" | "1"',
+                "",
+            ]
+        )

@@ -30,6 +30,10 @@ from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
 
 Template = Literal["safety", "ace"]
+# "paper": Fig. prompt-template's order; "fixed-first": the same lines, with the "NOW, ... at step t"
+# line moved below the grid overview, so that everything before it is the same for every state of a
+# grid and a backend that reuses a computed prefix (llama.cpp) evaluates it once
+Order = Literal["paper", "fixed-first"]
 ANSWER_PREFIX = "proposed LINE changes: "
 
 
@@ -67,10 +71,12 @@ class PromptBuilder:
         top_k: int = 5,
         overload_threshold: float = 0.95,
         max_crucial: int = 4,
+        order: Order = "paper",
     ) -> None:
         self.sets = action_sets
         self.safety = safety
         self.template = template
+        self.order = order
         self.top_k = top_k
         self.overload_threshold = overload_threshold
         self.max_crucial = max_crucial
@@ -87,7 +93,7 @@ class PromptBuilder:
     def voltage_nodes(self, obs: Any) -> tuple[list[tuple[int, float]], list[tuple[int, float]]]:
         """(under-voltage, over-voltage) nodes as (node id, pu); node id = sub + n_sub * bus."""
         self.safety.bus_voltages_pu(obs)
-        per_bus = self.safety._last_bus_pu  # (n_sub, 2), 0 where not energised
+        per_bus = self.safety.last_bus_pu  # (n_sub, 2), 0 where not energised
         band = self.safety.band
         under, over = [], []
         for sub in range(per_bus.shape[0]):
@@ -157,14 +163,15 @@ class PromptBuilder:
         lines = self.loaded_lines(obs)
         under, over = self.voltage_nodes(obs)
         crucial = self.crucial_substations(obs, lines, [n for n, _ in under + over] if safety else [])
-        per_bus = self.safety._last_bus_pu
+        per_bus = self.safety.last_bus_pu
         n_sub = per_bus.shape[0]
+        now = [f"NOW, let's analyze the current situation at step {item.step} step by step.", ""]
+        fixed_first = self.order == "fixed-first"
         out: list[str] = [
             "You are an expert power grid operator with deep knowledge of transmission line overloads"
             + (" and voltage regulation." if safety else "."),
             "",
-            f"NOW, let's analyze the current situation at step {item.step} step by step.",
-            "",
+            *([] if fixed_first else now),
             "1. Grid overview",
             f"  - Total elements: {int(self.sets.dim_topo)}",
             f"  - Operable substations: {_ids(self.sets.sub_ids)}",
@@ -172,7 +179,8 @@ class PromptBuilder:
         ]
         if safety:
             out.append(f"  - Voltage normal range: {band.low:.3f}-{band.high:.3f} pu")
-        out += ["", f"2. Top-{self.top_k} loaded lines (threshold: {100 * self.overload_threshold:.0f}%)"]
+        out += [""] + (now if fixed_first else [])  # fixed-first: all above is the same for every state
+        out += [f"2. Top-{self.top_k} loaded lines (threshold: {100 * self.overload_threshold:.0f}%)"]
         for line in lines:
             label = f"{100 * rho[line]:.1f}%" + (f", {_severity(rho[line])}" if safety else "")
             out += [

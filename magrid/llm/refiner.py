@@ -29,6 +29,7 @@ LLM (down, slow, garbage, hostile) is a recorded reason, never an exception.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from collections import OrderedDict
@@ -40,17 +41,18 @@ from typing import Any, Protocol
 import numpy as np
 
 from magrid.agents.references import PGRLAgent
-from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
-from magrid.config import RefineConfig
+from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_sum
+from magrid.config import METHODS, RefineConfig
+from magrid.errors import MagridInputError
 from magrid.grid.actions import ActionSets
-from magrid.llm.backends import Completion, LLMBackend, Request
+from magrid.llm.audit import SAME_ACTION
+from magrid.llm.backends import Completion, LLMBackend, Request, make_backend
 from magrid.llm.parse import parse_answer
 from magrid.llm.prompt import PromptBuilder, PromptInput
-from magrid.marl.parallel_env import SubstationParallelEnv
+from magrid.marl.parallel_env import DecisionStep, SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
 
 AUDIT_FILE = "refinements.jsonl"
-SAME_ACTION = "the same action the agents executed"
 
 
 @dataclass
@@ -87,9 +89,12 @@ class Proposal:
     completion: Completion | None = None
     reason: str = ""  # why nothing usable was proposed
     dropped: dict[int, str] = field(default_factory=dict)
+    sample: int = 0  # which of a best-of-N try's answers
 
 
 class Proposer(Protocol):
+    """Proposes for one try; one with ``propose_all`` (best-of-N) gives several, the best is kept."""
+
     source: str
 
     def propose(
@@ -97,43 +102,134 @@ class Proposer(Protocol):
     ) -> Proposal: ...
 
 
+def prompt_input(snap: Snapshot, failures: list[tuple[dict[int, int], str]]) -> PromptInput:
+    """What the prompt of a stored transition is made of (its own state, never the live one)."""
+    return PromptInput(
+        obs=snap.env.obs,
+        executed=snap.executed,
+        reward=snap.mean_reward,
+        cost_voltage=snap.cost_voltage,
+        cost_overload=snap.cost_overload,
+        voltage_violations_before=snap.violations_before,
+        voltage_violations_after=snap.violations_after,
+        step=snap.grid_step,
+        failures=tuple(failures),
+    )
+
+
+def try_seed(seed: int, serial: int, attempt: int, sample: int = 0) -> int:
+    """The request seed of a try (sample 0: the seed magrid always used, so cached answers stay valid)."""
+    base = (seed * 1_000_003 + serial * 7 + attempt) % 2**31
+    if sample == 0:
+        return base
+    digest = hashlib.sha256(f"{base}:{sample}".encode()).digest()
+    return int.from_bytes(digest[:4], "little") % 2**31
+
+
 class LLMProposer:
-    """Prompt -> LLM -> parsed ``{line: bus}``."""
+    """Prompt -> LLM -> parsed ``{line: bus}``; with ``samples`` N > 1, N sampled answers per try.
+
+    ``forbid_repeat`` asks constrained decoding to exclude the executed action's exact changes (the
+    prompt's ``Avoid: {...}``; see :class:`~magrid.llm.parse.AnswerGrammar`).
+    """
 
     source = "llm"
 
-    def __init__(self, backend: LLMBackend, builder: PromptBuilder, max_changes: int, seed: int) -> None:
+    def __init__(
+        self,
+        backend: LLMBackend,
+        builder: PromptBuilder,
+        max_changes: int,
+        seed: int,
+        samples: int = 1,
+        forbid_repeat: bool = False,
+    ) -> None:
         self.backend, self.builder, self.max_changes, self.seed = backend, builder, max_changes, seed
+        self.samples, self.forbid_repeat = samples, forbid_repeat
 
     def prompt_input(self, snap: Snapshot, failures: list[tuple[dict[int, int], str]]) -> PromptInput:
-        return PromptInput(
-            obs=snap.env.obs,
-            executed=snap.executed,
-            reward=snap.mean_reward,
-            cost_voltage=snap.cost_voltage,
-            cost_overload=snap.cost_overload,
-            voltage_violations_before=snap.violations_before,
-            voltage_violations_after=snap.violations_after,
-            step=snap.grid_step,
-            failures=tuple(failures),
-        )
+        return prompt_input(snap, failures)
 
     def propose(self, snap: Snapshot, failures: list[tuple[dict[int, int], str]], attempt: int) -> Proposal:
+        return self.propose_all(snap, failures, attempt)[0]
+
+    def propose_all(
+        self, snap: Snapshot, failures: list[tuple[dict[int, int], str]], attempt: int
+    ) -> list[Proposal]:
+        """The try's ``samples`` answers, each asked with its own seed (so each is cached on its own)."""
         prompt = self.builder.build(self.prompt_input(snap, failures))
-        request = Request(
-            prompt.text,
-            prompt.candidate_lines,
-            self.max_changes,
-            seed=(self.seed * 1_000_003 + snap.serial * 7 + attempt) % 2**31,
-        )
-        completion = self.backend.complete(request)
-        proposal = Proposal(prompt=prompt.text, crucial_subs=prompt.crucial_subs, completion=completion)
-        if completion.error:
-            proposal.reason = f"LLM: {completion.error}"
-            return proposal
-        parsed = parse_answer(completion.text, self.builder.n_line, max_changes=self.max_changes)
-        proposal.changes, proposal.dropped, proposal.reason = parsed.changes, parsed.dropped, parsed.reason
-        return proposal
+        forbid = None
+        if self.forbid_repeat:
+            forbid = tuple(sorted(self.builder.bad_action(snap.env.obs, snap.executed).items()))
+        out = []
+        for sample in range(self.samples):
+            request = Request(
+                prompt.text,
+                prompt.candidate_lines,
+                self.max_changes,
+                seed=try_seed(self.seed, snap.serial, attempt, sample),
+                forbid=forbid,
+            )
+            completion = self.backend.complete(request)
+            proposal = Proposal(
+                prompt=prompt.text, crucial_subs=prompt.crucial_subs, completion=completion, sample=sample
+            )
+            if completion.error:
+                proposal.reason = f"LLM: {completion.error}"
+            else:
+                parsed = parse_answer(completion.text, self.builder.n_line, max_changes=self.max_changes)
+                proposal.changes, proposal.dropped = parsed.changes, parsed.dropped
+                proposal.reason = parsed.reason
+            out.append(proposal)
+        return out
+
+
+class RandomProposer:
+    """The control: legal ``{line: bus}`` changes drawn at random where the prompt points the LLM.
+
+    The draw uses the LLM prompt's own focus: the crucial substations (the ends of the most loaded
+    lines, then of the voltage nodes) and the lines an answer may name there (connected, not cooling
+    down).  One substation that is not cooling down is drawn among those with such lines, then 1 to
+    ``max_changes`` of its lines, and each moves to the other bus (a change that changes something);
+    a draw equal to the executed action or to a change rejected before on this transition is drawn
+    again.  What comes out is a ``{line: bus}`` proposal like a parsed answer and goes through the
+    same mapping, masks, coordinator, re-simulation and verdict: its parse rate is 100 % by
+    construction, its mapping rate need not be (the resulting topology may be outside the agent's
+    action set, or strand an injection).  Seeded by (seed, transition, try): reruns draw the same.
+    """
+
+    source = "random"
+
+    def __init__(self, builder: PromptBuilder, max_changes: int, seed: int, redraws: int = 20) -> None:
+        self.builder, self.max_changes, self.seed, self.redraws = builder, max_changes, seed, redraws
+
+    def propose(self, snap: Snapshot, failures: list[tuple[dict[int, int], str]], attempt: int) -> Proposal:
+        obs = snap.env.obs
+        sets = self.builder.sets
+        prompt = self.builder.build(prompt_input(snap, failures))
+        focus = set(prompt.crucial_subs)
+        topo = np.asarray(obs.topo_vect)
+        cooling = np.asarray(obs.time_before_cooldown_sub) > 0
+        by_sub: dict[int, list[tuple[int, int]]] = {}
+        for line in prompt.candidate_lines:
+            sub_id, pos = sets.line_end(int(line), focus)  # the end a change of this line moves
+            if sub_id in focus and sub_id in sets.subs and not cooling[sub_id] and int(topo[pos]) > 0:
+                by_sub.setdefault(sub_id, []).append((int(line), 2 - int(topo[pos])))  # the other bus
+        summary = f"random draw at subs {sorted(by_sub)} (crucial: {list(prompt.crucial_subs)})"
+        if not by_sub:
+            return Proposal(prompt=summary, crucial_subs=prompt.crucial_subs, reason="no line to move")
+        rng = np.random.default_rng([self.seed, snap.serial, attempt, 0x5EED])
+        avoid = [self.builder.bad_action(obs, snap.executed)] + [changes for changes, _ in failures]
+        subs = sorted(by_sub)
+        changes: dict[int, int] = {}
+        for _ in range(self.redraws):
+            moves = by_sub[subs[int(rng.integers(len(subs)))]]
+            k = int(rng.integers(1, min(self.max_changes, len(moves)) + 1))
+            picked = rng.choice(len(moves), size=k, replace=False)
+            changes = dict(sorted(moves[int(i)] for i in picked))
+            if changes not in avoid:
+                break
+        return Proposal(changes=changes, prompt=summary, crucial_subs=prompt.crucial_subs)
 
 
 class PGRLProposer:
@@ -166,7 +262,15 @@ def out_of_band_buses(env: SubstationParallelEnv, obs: Any) -> int:
 
 
 class Refiner:
-    """Keeps stored states of low-reward transitions and refines them in rounds (see module doc)."""
+    """Keeps stored states of low-reward transitions and refines them in rounds (see module doc).
+
+    ``shadows`` are proposers measured beside the run's own on the same transitions: each transition
+    the proposer refines is also tried by each shadow, with the same ``K`` tries (its own failures
+    told back), mapping, masks, coordinator, re-simulation and verdict, and audited under the
+    shadow's name with ``shadow: true``; a shadow's accepted refinement is never appended, and a
+    shadow draws nothing from the run's random generators (the twin it re-simulates is a fork), so
+    the training run is the same with or without them.
+    """
 
     def __init__(
         self,
@@ -175,9 +279,15 @@ class Refiner:
         layout: ActionLayout,
         gamma: float,
         run_dir: str | Path | None = None,
+        shadows: list[Proposer] | None = None,
     ) -> None:
         self.config = config
         self.proposer = proposer
+        self.shadows = list(shadows or [])
+        self.shadow_stats = {
+            p.source: {"examined": 0, "tries": 0, "accepted": 0, "parsed": 0, "mapped": 0, "llm_seconds": 0.0}
+            for p in self.shadows
+        }
         self.layout = layout
         self.gamma = gamma
         self.agent_index = {s: i for i, s in enumerate(layout.sub_ids)}
@@ -200,28 +310,26 @@ class Refiner:
         twin: SubstationParallelEnv,
         row: int,
         serial: int,
-        executed: dict[int, int],
-        info: dict[str, Any],
-        terminated: bool,
+        step: DecisionStep,
         live: SubstationParallelEnv,
         episode: int,
         decision_step: int,
         grid_step: int,
     ) -> bool:
         """Keep ``twin`` (forked at ``s_t``) when the transition's mean reward is below ``r_thr``."""
-        rewards = list(info["step_rewards"])
+        rewards = list(step.rewards)
         if not self.active or not rewards or float(np.mean(rewards)) >= self.config.r_thr:
             return False
-        steps = int(info["grid_steps"])
+        terminated = step.terminated
         self.pool[serial] = Snapshot(
             env=twin,
             row=row,
             serial=serial,
-            executed=dict(executed),
+            executed=dict(step.executed),
             step_rewards=rewards,
-            cost=info["cost"] / steps,
-            cost_voltage=info["cost_voltage"] / steps,
-            cost_overload=info["cost_overload"] / steps,
+            cost=step.cost_mean,
+            cost_voltage=step.cost_voltage_mean,
+            cost_overload=step.cost_overload_mean,
             terminated=terminated,
             episode=episode,
             decision_step=decision_step,
@@ -287,11 +395,30 @@ class Refiner:
         return appended
 
     def refine(self, snap: Snapshot, buffer: ReplayBuffer, round_index: int = 0) -> int | None:
+        """The proposer's up to ``K`` tries on ``snap`` (then each shadow's); the row appended, if any."""
+        row = self._refine(self.proposer, snap, buffer, round_index, self.stats, append=True)
+        for shadow in self.shadows:
+            stats = self.shadow_stats[shadow.source]
+            stats["examined"] += 1
+            self._refine(shadow, snap, buffer, round_index, stats, append=False)
+        return row
+
+    def _refine(
+        self,
+        proposer: Proposer,
+        snap: Snapshot,
+        buffer: ReplayBuffer,
+        round_index: int,
+        stats: dict[str, Any],
+        append: bool,
+    ) -> int | None:
         failures: list[tuple[dict[int, int], str]] = []
         for attempt in range(1, self.config.tries + 1):
             t0 = time.perf_counter()
-            proposal = self.proposer.propose(snap, failures, attempt)
-            self.stats["tries"] += 1
+            many = getattr(proposer, "propose_all", None)
+            proposals = many(snap, failures, attempt) if many else [proposer.propose(snap, failures, attempt)]
+            stats["tries"] += 1
+            first = proposals[0]
             record: dict[str, Any] = {
                 "round": round_index,
                 "row": snap.row,
@@ -300,9 +427,9 @@ class Refiner:
                 "decision_step": snap.decision_step,
                 "grid_step": snap.grid_step,
                 "attempt": attempt,
-                "source": self.proposer.source,
-                "prompt": proposal.prompt,
-                "crucial_subs": list(proposal.crucial_subs),
+                "source": proposer.source,
+                "prompt": first.prompt,
+                "crucial_subs": list(first.crucial_subs),
                 "original": {f"sub_{s}": i for s, i in snap.executed.items()},
                 "original_changes": _changes_of(snap),
                 "reward_before": snap.mean_reward,
@@ -311,37 +438,81 @@ class Refiner:
                 "rho_state": _rounded(snap.env.obs.rho),
                 "rho_original_after": snap.rho_after,
             }
-            if proposal.completion is not None:
-                c = proposal.completion
+            if not append:
+                record["shadow"] = True
+            best, judged = self._best(snap, proposals)
+            kept = best.proposal
+            completions = [p.completion for p in proposals if p.completion is not None]
+            if kept.completion is not None:
+                fresh = [c for c in completions if not c.cached]
                 record.update(
-                    answer=c.text,
-                    llm_error=c.error,
-                    latency_s=c.latency_s,
-                    new_tokens=c.new_tokens,
-                    prompt_tokens=c.prompt_tokens,
-                    cached=c.cached,
+                    answer=kept.completion.text,
+                    llm_error=kept.completion.error,
+                    latency_s=sum(c.latency_s for c in completions),
+                    new_tokens=sum(c.new_tokens for c in completions),
+                    prompt_tokens=kept.completion.prompt_tokens,
+                    cached=not fresh,
+                    llm_calls=len(fresh),
                 )
-                if not c.cached:
-                    self.stats_latency += c.latency_s
-            record["changes"] = {str(k): v for k, v in proposal.changes.items()}
-            row, verdict, reason = self._judge(snap, proposal, record, buffer)
-            record.update(verdict=verdict, reason=reason, seconds=time.perf_counter() - t0)
+                seconds = sum(c.latency_s for c in fresh)
+                if append:
+                    self.stats_latency += seconds
+                else:
+                    stats["llm_seconds"] += seconds
+            if len(proposals) > 1:  # best-of-N: every distinct answer, and which was kept
+                record.update(samples=len(proposals), distinct=len(judged), chosen=kept.sample)
+                record["candidates"] = [j.summary() for j in judged]
+            record["changes"] = {str(k): v for k, v in kept.changes.items()}
+            record.update(best.fields)
+            stats["parsed"] += int(best.parsed)
+            stats["mapped"] += int(best.mapped)
+            row = None
+            if best.verdict == "accepted":
+                stats["accepted"] += 1
+                if append:
+                    assert best.executed is not None and best.outcome is not None
+                    transition = self._transition(snap, best.executed, best.outcome, buffer, proposer.source)
+                    row = buffer.add(transition)
+                    buffer.data["refined"][snap.row] = True
+                    record["appended_row"] = row
+            record.update(verdict=best.verdict, reason=best.reason, seconds=time.perf_counter() - t0)
             self._write(record)
-            if row is not None:
+            if best.verdict == "accepted":
                 return row
-            failures.append((proposal.changes, reason))
+            failures.append((kept.changes, best.reason))
         return None
 
+    def _best(self, snap: Snapshot, proposals: list[Proposal]) -> tuple[Judged, list[Judged]]:
+        """Judge each distinct proposal (one re-simulation per distinct joint action); the best of them
+        (accepted first, then the higher reward per step, the lower cost, the earlier sample)."""
+        judged: list[Judged] = []
+        seen: set[Any] = set()
+        outcomes: dict[tuple[tuple[int, int], ...], Outcome] = {}
+        for proposal in proposals:
+            key = _proposal_key(proposal)
+            if key in seen:
+                continue
+            seen.add(key)
+            judged.append(self._judge(snap, proposal, outcomes))
+        return max(judged, key=Judged.rank), judged
+
     def _judge(
-        self, snap: Snapshot, proposal: Proposal, record: dict[str, Any], buffer: ReplayBuffer
-    ) -> tuple[int | None, str, str]:
-        """Map, check, re-simulate and compare; appends the refined transition when it is better."""
+        self,
+        snap: Snapshot,
+        proposal: Proposal,
+        outcomes: dict[tuple[tuple[int, int], ...], Outcome] | None = None,
+    ) -> Judged:
+        """Map, check, re-simulate and compare one proposal (appends nothing: :meth:`_refine` does).
+
+        ``outcomes`` holds the re-simulations of this try by joint action: two answers that map to the
+        same action are simulated once.
+        """
         if proposal.reason:
-            return None, "failed", proposal.reason
-        self.stats["parsed"] += 1
+            return Judged(proposal, "failed", proposal.reason)
         env = snap.env
         obs = env.obs
         sets = env.action_sets
+        fields: dict[str, Any] = {}
         dropped = {str(k): v for k, v in proposal.dropped.items()}
         if proposal.actions is not None:
             per_agent = dict(proposal.actions)
@@ -349,52 +520,55 @@ class Refiner:
             mapped = sets.from_changes(proposal.changes, obs, focus=set(proposal.crucial_subs))
             per_agent = mapped.actions
             dropped.update({str(k): v for k, v in mapped.dropped.items()})
-        record["agents"] = {f"sub_{s}": i for s, i in per_agent.items()}
-        record["dropped"] = dropped
+        fields["agents"] = {f"sub_{s}": i for s, i in per_agent.items()}
+        fields["dropped"] = dropped
         if proposal.changes and not per_agent:
-            return None, "rejected", "no change maps to an agent's action set: " + "; ".join(dropped.values())
+            reason = "no change maps to an agent's action set: " + "; ".join(dropped.values())
+            return Judged(proposal, "rejected", reason, fields, parsed=True)
         masks = env.all_masks()
         resolution = env.coordinator.resolve(obs, per_agent, {s: masks[s] for s in per_agent})
-        record["refused"] = {f"sub_{s}": r for s, r in resolution.refused.items()}
-        record["executed"] = {f"sub_{s}": i for s, i in resolution.executed.items()}
+        fields["refused"] = {f"sub_{s}": r for s, r in resolution.refused.items()}
+        fields["executed"] = {f"sub_{s}": i for s, i in resolution.executed.items()}
         if per_agent and not resolution.executed:
-            return None, "rejected", "illegal now: " + "; ".join(resolution.refused.values())
-        self.stats["mapped"] += 1
+            reason = "illegal now: " + "; ".join(resolution.refused.values())
+            return Judged(proposal, "rejected", reason, fields, parsed=True)
         if resolution.executed == snap.executed:
-            return None, "rejected", SAME_ACTION
-        outcome = resimulate(env, resolution.executed)
-        record.update(
+            return Judged(proposal, "rejected", SAME_ACTION, fields, parsed=True, mapped=True)
+        key = tuple(sorted(resolution.executed.items()))
+        outcome = outcomes.get(key) if outcomes is not None else None
+        if outcome is None:
+            outcome = resimulate(env, resolution.executed)
+            if outcomes is not None:
+                outcomes[key] = outcome
+        fields.update(
             reward_after=outcome.mean_reward,
             cost_after=outcome.cost,
             game_over_after=outcome.terminated,
             grid_steps_after=outcome.grid_steps,
             rho_after=outcome.rho_after,
         )
+        judged = Judged(proposal, "rejected", "", fields, dict(resolution.executed), outcome, True, True)
         if outcome.terminated and not snap.terminated:
-            return None, "rejected", f"game over after {outcome.grid_steps} grid steps"
-        if outcome.mean_reward <= snap.mean_reward:
-            return (
-                None,
-                "rejected",
-                (f"not better: reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f} per step"),
-            )
-        if outcome.cost > snap.cost + 1e-9:
-            return None, "rejected", f"safety cost rose {snap.cost:.3f} -> {outcome.cost:.3f}"
-        row = buffer.add(self._transition(snap, resolution.executed, outcome, buffer))
-        buffer.data["refined"][snap.row] = True
-        self.stats["accepted"] += 1
-        record["appended_row"] = row
-        return (
-            row,
-            "accepted",
-            (
+            judged.reason = f"game over after {outcome.grid_steps} grid steps"
+        elif outcome.mean_reward <= snap.mean_reward:
+            judged.reason = f"not better: reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f} per step"
+        elif outcome.cost > snap.cost + 1e-9:
+            judged.reason = f"safety cost rose {snap.cost:.3f} -> {outcome.cost:.3f}"
+        else:
+            judged.verdict = "accepted"
+            judged.reason = (
                 f"reward {snap.mean_reward:.3f} -> {outcome.mean_reward:.3f}, "
                 f"cost {snap.cost:.3f} -> {outcome.cost:.3f}"
-            ),
-        )
+            )
+        return judged
 
     def _transition(
-        self, snap: Snapshot, executed: dict[int, int], outcome: Outcome, buffer: ReplayBuffer
+        self,
+        snap: Snapshot,
+        executed: dict[int, int],
+        outcome: Outcome,
+        buffer: ReplayBuffer,
+        source: str | None = None,
     ) -> Transition:
         original = buffer.row(snap.row)
         proposals = np.zeros(self.layout.n_agents, dtype=np.int64)
@@ -418,7 +592,7 @@ class Refiner:
             next_edge_attr=outcome.next_edge_attr,
             next_slot_mask=outcome.next_slot_mask,
             terminated=outcome.terminated,
-            source=self.proposer.source,
+            source=source or self.proposer.source,
             episode=snap.episode,
             step=snap.decision_step,
             parent=snap.row,
@@ -445,6 +619,7 @@ class Refiner:
             "pending": list(self.pending),
             "pending_round": self.pending_round,
             "pending_total": self.pending_total,
+            "shadow_stats": {name: dict(stats) for name, stats in self.shadow_stats.items()},
         }
 
     def load_state_dict(
@@ -460,6 +635,9 @@ class Refiner:
         """
         self.stats.update(state["stats"])
         self.stats_latency = float(state["latency"])
+        for name, stats in state.get("shadow_stats", {}).items():
+            if name in self.shadow_stats:
+                self.shadow_stats[name].update(stats)
         self.pool.clear()
         if twin_of is not None:
             for entry in state.get("pool", []):
@@ -489,19 +667,64 @@ class Outcome:
         return float(np.mean(self.step_rewards)) if self.step_rewards else 0.0
 
 
+@dataclass
+class Judged:
+    """One proposal's verdict, with the audit fields it adds to its try's record."""
+
+    proposal: Proposal
+    verdict: str  # accepted | rejected | failed
+    reason: str
+    fields: dict[str, Any] = field(default_factory=dict)
+    executed: dict[int, int] | None = None
+    outcome: Outcome | None = None
+    parsed: bool = False
+    mapped: bool = False
+
+    def rank(self) -> tuple[float, ...]:
+        """Accepted first, then simulated without a new game over, then by reward, cost, sample."""
+        o = self.outcome
+        level = {"accepted": 3.0, "rejected": 1.0, "failed": 0.0}[self.verdict]
+        if self.verdict == "rejected" and o is not None:
+            level = 2.0 if "game over" not in self.reason else 1.5
+        reward = o.mean_reward if o is not None else -np.inf
+        cost = -o.cost if o is not None else -np.inf
+        return (level, reward, cost, -float(self.proposal.sample))
+
+    def summary(self) -> dict[str, Any]:
+        c = self.proposal.completion
+        out: dict[str, Any] = {
+            "sample": self.proposal.sample,
+            "changes": {str(k): v for k, v in self.proposal.changes.items()},
+            "verdict": self.verdict,
+            "reason": self.reason,
+        }
+        if c is not None:
+            out.update(answer=c.text, latency_s=c.latency_s, cached=c.cached)
+        if self.outcome is not None:
+            out.update(reward_after=self.outcome.mean_reward, cost_after=self.outcome.cost)
+        return out
+
+
+def _proposal_key(proposal: Proposal) -> Any:
+    """Proposals with the same key are the same answer (best-of-N keeps the distinct ones)."""
+    if proposal.reason:
+        return ("failed", proposal.reason)
+    actions = tuple(sorted(proposal.actions.items())) if proposal.actions is not None else None
+    return (tuple(sorted(proposal.changes.items())), actions)
+
+
 def resimulate(env: SubstationParallelEnv, executed: dict[int, int]) -> Outcome:
     """Run ``executed`` from ``env``'s state on a fresh twin (``env`` itself is left as it is)."""
     twin = env.fork()
-    _, _, terms, _, infos = twin.step({f"sub_{s}": i for s, i in executed.items()})
-    info = next(iter(infos.values()))
-    steps = int(info["grid_steps"])
+    twin.step({f"sub_{s}": i for s, i in executed.items()})
+    step = twin.last_step
     return Outcome(
-        step_rewards=list(info["step_rewards"]),
-        cost=info["cost"] / steps,
-        cost_voltage=info["cost_voltage"] / steps,
-        cost_overload=info["cost_overload"] / steps,
-        grid_steps=steps,
-        terminated=bool(next(iter(terms.values()))),
+        step_rewards=list(step.rewards),
+        cost=step.cost_mean,
+        cost_voltage=step.cost_voltage_mean,
+        cost_overload=step.cost_overload_mean,
+        grid_steps=step.grid_steps,
+        terminated=step.terminated,
         next_x=twin.graph.x,
         next_edge_attr=twin.graph.edge_attr,
         next_slot_mask=twin.slot_mask(),
@@ -534,22 +757,46 @@ def make_refiner(
     config: Any, env: SubstationParallelEnv, layout: ActionLayout, run_dir: str | Path | None = None
 ) -> Refiner | None:
     """The refiner of a :class:`~magrid.config.TrainConfig`'s method (None for sac and safety-sac)."""
-    from magrid.config import METHODS
-    from magrid.llm.backends import make_backend
-
     method = METHODS[config.method]
-    if method["refiner"] is None:
+    if method.refiner is None:
         return None
-    proposer: Proposer
-    if method["refiner"] == "pgrl":
-        proposer = PGRLProposer(env.action_sets)
-    else:
-        builder = PromptBuilder(
-            env.action_sets,
-            env.safety,
-            template=method["template"],
-            top_k=config.refine.top_k,
-            overload_threshold=env.danger_rho,
+    refine = config.refine
+    main = method.refiner if refine.proposer == "method" else refine.proposer
+    if main in refine.shadow:
+        raise MagridInputError(
+            f"refine.shadow {refine.shadow}: {main} already refines this {config.method} run; "
+            f"shadow proposers are the others ({', '.join(p for p in SHADOWS if p != main)})"
         )
-        proposer = LLMProposer(make_backend(config.llm), builder, config.refine.max_changes, config.seed)
-    return Refiner(config.refine, proposer, layout, config.sac.gamma, run_dir)
+    if main == "random" and "random" not in SOURCES:
+        raise MagridInputError("refine.proposer random: this magrid's replay buffer has no 'random' source")
+    builder = PromptBuilder(
+        env.action_sets,
+        env.safety,
+        template=method.template or "safety",
+        top_k=refine.top_k,
+        overload_threshold=env.danger_rho,
+        order=refine.prompt_order,
+    )
+    backend: list[LLMBackend] = []  # one backend (one loaded model) for the proposer and a shadow
+
+    def proposer_of(name: str) -> Proposer:
+        if name == "pgrl":
+            return PGRLProposer(env.action_sets)
+        if name == "random":
+            return RandomProposer(builder, refine.max_changes, config.seed)
+        if not backend:
+            backend.append(make_backend(config.llm))
+        return LLMProposer(
+            backend[0],
+            builder,
+            refine.max_changes,
+            config.seed,
+            samples=config.llm.samples,
+            forbid_repeat=refine.forbid_repeat,
+        )
+
+    shadows = [proposer_of(name) for name in refine.shadow]
+    return Refiner(refine, proposer_of(main), layout, config.sac.gamma, run_dir, shadows=shadows)
+
+
+SHADOWS = ("llm", "random", "pgrl")

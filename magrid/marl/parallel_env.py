@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import copy
 import functools
-from collections import deque
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -31,8 +31,17 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from magrid.agents.references import safe_mode_action
-from magrid.config import AugmentConfig, EpisodeSpec, GridConfig, RewardConfig, SafetyConfig, safety_defaults
+from magrid.config import (
+    AugmentConfig,
+    EpisodeSpec,
+    GridConfig,
+    RewardConfig,
+    SafetyConfig,
+    TrainConfig,
+    safety_defaults,
+)
 from magrid.grid.actions import ActionSets, load_action_sets
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.graph import GraphBuilder, GridGraph
 from magrid.grid.make import (
     augment_time_series,
@@ -40,15 +49,71 @@ from magrid.grid.make import (
     episode_plan,
     make_env,
     reset_episode,
-    resolve_grid,
 )
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator, Scorer
 
 
+@dataclass(frozen=True)
+class DecisionStep:
+    """What one decision step did, for the trainer, the teacher and the refiner (the PettingZoo
+    ``infos`` carry the same numbers per agent, for PettingZoo users).
+
+    A decision step is the action and the safe stretch played after it, so the grid quantities are
+    per grid step (``rewards``) or summed over the stretch (costs and step counts); ``*_mean`` divide
+    by its grid steps.
+    """
+
+    rewards: list[float]  # one per grid step of the stretch
+    cost: float  # C = a_v C_v + a_l C_l, summed over the stretch
+    cost_voltage: float
+    cost_overload: float
+    grid_steps: int
+    overload_steps: int  # grid steps with a line over its limit
+    voltage_steps: int  # grid steps with a bus out of band
+    executed: dict[int, int]  # substation -> configuration index actually run (empty: keep)
+    terminated: bool  # a game over
+    truncated: bool  # the episode's end (or its step cap)
+    illegal_reached_grid2op: bool
+
+    @property
+    def reward(self) -> float:
+        return float(sum(self.rewards))
+
+    @property
+    def cost_mean(self) -> float:
+        return self.cost / max(self.grid_steps, 1)
+
+    @property
+    def cost_voltage_mean(self) -> float:
+        return self.cost_voltage / max(self.grid_steps, 1)
+
+    @property
+    def cost_overload_mean(self) -> float:
+        return self.cost_overload / max(self.grid_steps, 1)
+
+
 class SubstationParallelEnv(ParallelEnv):
     metadata: ClassVar[dict[str, Any]] = {"name": "magrid_substations_v0", "render_modes": []}
+
+    @classmethod
+    def from_config(
+        cls, config: TrainConfig, split: str = "train", max_steps: int | None = None
+    ) -> SubstationParallelEnv:
+        """The environment a training configuration trains in (the teacher plays in the same one);
+        ``split="eval"`` with ``max_steps`` is the one its evaluation during training plays."""
+        return cls(
+            resolve_grid(config.grid),
+            split=split,
+            backend=config.backend,
+            frame_stack=config.model.frame_stack,
+            skip_safe_steps=config.skip_safe_steps,
+            max_steps=config.max_episode_steps if split == "train" else max_steps,
+            danger_rho=config.danger_rho,
+            safety=config.safety,
+            reward=config.reward,
+        )
 
     def __init__(
         self,
@@ -105,9 +170,11 @@ class SubstationParallelEnv(ParallelEnv):
         self._masks: dict[int, np.ndarray] = {}
         self._base_seed = 0
         self._episode = 0
+        self.episode_start: int | None = None  # the start option of the episode being played
         self.obs: Any = None
         self.graph: GridGraph | None = None
         self.episode_spec: EpisodeSpec | None = None
+        self.last_step: DecisionStep | None = None  # what the last step() did
         self.episode_seed: int | None = None
 
     # -- spaces ------------------------------------------------------------------------------------
@@ -163,7 +230,8 @@ class SubstationParallelEnv(ParallelEnv):
 
         ``reset(seed=s)`` restarts the sequence: episode 0 of the split with seed ``s``; later plain
         ``reset()`` calls play episode ``i mod n`` with seed ``s + i``.  ``options={"episode": i}``
-        picks episode ``i`` of the sequence.
+        picks episode ``i`` of the sequence; ``options={"start": t}`` starts it at step ``t`` of its
+        time series instead of its own start (later only; the window keeps its end).
         """
         if seed is not None:
             self._base_seed, self._episode = int(seed), 0
@@ -173,6 +241,11 @@ class SubstationParallelEnv(ParallelEnv):
             self.grid, self.env, self._episode + 1, self._base_seed, self.split
         )[-1]
         self._episode += 1
+        self.episode_start = (options or {}).get("start")
+        if self.episode_start is not None and int(self.episode_start) > spec.start:
+            shift = int(self.episode_start) - spec.start
+            length = max(spec.length - shift, 1) if spec.length is not None else None
+            spec = spec.model_copy(update={"start": spec.start + shift, "length": length})
         augment = self.grid.augment if self.split == "train" else None
         if augment is not None and augment.enabled:
             rng = np.random.default_rng(episode_seed)
@@ -264,6 +337,19 @@ class SubstationParallelEnv(ParallelEnv):
             "episode_grid_steps": self.grid_steps,
             "decision_steps": self.decision_steps,
         }
+        self.last_step = DecisionStep(
+            rewards=step_rewards,
+            cost=cost_sum,
+            cost_voltage=cost_v,
+            cost_overload=cost_l,
+            grid_steps=grid_steps,
+            overload_steps=overload_steps,
+            voltage_steps=voltage_steps,
+            executed=dict(resolution.executed),
+            terminated=terminated,
+            truncated=truncated,
+            illegal_reached_grid2op=illegal,
+        )
         infos = {}
         for agent in self.agents:
             sub_id = self.sub_of[agent]
@@ -317,8 +403,7 @@ class SubstationParallelEnv(ParallelEnv):
         twin = copy.copy(self)
         twin.env = self.env.copy()
         twin.obs = self.obs.copy()
-        twin.graphs = copy.copy(self.graphs)
-        twin.graphs._frames = deque(self.graphs._frames, maxlen=self.graphs._frames.maxlen)
+        twin.graphs = self.graphs.fork()
         twin.coordinator = Coordinator(self.action_sets, self.max_sub_changed)
         twin.agents = list(self.agents)
         return twin

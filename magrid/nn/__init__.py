@@ -1,5 +1,8 @@
-"""Neural parts: the reusable GNN encoder, actor heads and central critics."""
+"""Neural parts: the reusable GNN encoder, actor heads and central critics.
 
-from magrid.nn.encoder import EncoderConfig, GridEncoder, load_encoder
+A trained run's encoder: :func:`magrid.runs.rundir.load_encoder` (``magrid.load_encoder``).
+"""
 
-__all__ = ["EncoderConfig", "GridEncoder", "load_encoder"]
+from magrid.nn.encoder import EncoderConfig, GridEncoder
+
+__all__ = ["EncoderConfig", "GridEncoder"]

@@ -95,33 +95,3 @@ class GridEncoder(nn.Module):
         encoder = cls(EncoderConfig(**blob["config"]))
         encoder.load_state_dict(blob["state_dict"])
         return encoder
-
-
-def load_encoder(run_dir: str | Path, map_location: Any = "cpu") -> GridEncoder:
-    """The trained shared encoder of a run folder (from ``checkpoints/last.pt``), ready to reuse.
-
-    It applies to any grid whose graph has the same feature layout (:mod:`magrid.grid.graph`), the
-    grid it was trained on or another one: its weights do not depend on the number of nodes or edges.
-    """
-    path = Path(run_dir) / "checkpoints" / "last.pt"
-    state = torch.load(path, map_location=map_location, weights_only=False)
-    weights = {
-        k[len("encoder.") :]: v for k, v in state["learner"]["model"].items() if k.startswith("encoder.")
-    }
-    layer = weights["node_in.0.weight"]
-    edge = weights["edge_in.0.weight"]
-    convs = sorted({int(k.split(".")[1]) for k in weights if k.startswith("convs.")})
-    import yaml
-
-    model_cfg = yaml.safe_load((Path(run_dir) / "config.yaml").read_text())["model"]
-    config = EncoderConfig(
-        node_dim=layer.shape[1],
-        edge_dim=edge.shape[1],
-        hidden=layer.shape[0],
-        heads=int(model_cfg["heads"]),
-        layers=len(convs),
-        dropout=float(model_cfg["dropout"]),
-    )
-    encoder = GridEncoder(config)
-    encoder.load_state_dict(weights)
-    return encoder

@@ -78,6 +78,11 @@ class ActionLayout:
             (self.sub_ids[agent], index) for agent, size in enumerate(self.sizes) for index in range(1, size)
         ]
 
+    def joint_of(self, sub_id: int, index: int) -> int:
+        """Joint index of configuration ``index`` of substation ``sub_id`` (0 for keep): the one
+        lookup from what the coordinator executed (by substation) to the critics' joint actions."""
+        return self.joint_index(self.sub_ids.index(sub_id), index)
+
     def joint_index(self, agent: int, index: int) -> int:
         """Joint index of ``index`` of agent ``agent`` (0 for keep)."""
         if index == 0:

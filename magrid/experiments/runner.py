@@ -1,23 +1,12 @@
 """Experiments: compare methods and ablate a parameter, on a local process pool or a Ray cluster.
 
-An experiment folder holds everything it needs to be resumed and reported::
-
-    experiment.yaml                      the spec (:class:`ExperimentSpec`): rerunning it gives the same
-    runs/<label>/seed-<s>/               one training run per (method or value, seed), a normal run folder
-    eval/<label>/seed-<s>/results.json   its evaluation on the grid's held-out episodes (+ steps.csv)
-    eval/<reference>/results.json        the references (do-nothing, greedy, ...)
-    eval/<label>+shield<K>/seed-<s>/     the same run evaluated with the simulation shield's K (``shields``)
-    tables.md, curves.png, results.json  the paper's tables and training curves (compare)
-    ablation_<param>.md / .png           reward and survival against the value (ablate)
-
-A job whose output exists is never recomputed; a training run with a checkpoint but no ``done.json``
-(interrupted) is resumed.  Jobs are deterministic for their seeds, so a local pool (``workers``
-processes, the default) and a Ray cluster (``ray=ADDRESS``, "" for a local Ray instance) give the same
-numbers: the torch thread count of each training job is part of its configuration (``threads``,
-else the preset's, 1), never derived from the machine's cores or from ``workers``, so another
-``--workers`` or another machine gives the same numbers (tests/test_experiments.py).
-A compare's method may carry a variant, ``<method>+<variant>`` (``configs/variants.yaml``: e.g.
-``safety-sac+guided``), and every trained label is evaluated once per value of ``shields`` (0: the
+The folder's format is :mod:`magrid.experiments.spec`.  A job whose output exists is never
+recomputed; a training run with a checkpoint but no ``done.json`` (interrupted) is resumed.  Jobs are
+deterministic for their seeds, so a local pool (``workers`` processes, the default) and a Ray cluster
+(``ray=ADDRESS``, "" for a local Ray instance) give the same numbers: the torch thread count of each
+training job is part of its configuration (``threads``, else the preset's, 1), never derived from the
+machine's cores or from ``workers``, so another ``--workers`` or another machine gives the same numbers
+(tests/test_experiments.py).  Every trained label is evaluated once per value of ``shields`` (0: the
 pure policy), so one table shows each part's effect with and without it.
 """
 
@@ -29,87 +18,29 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any
 
-import numpy as np
 import yaml
-from pydantic import Field
 
-from magrid.config import (
-    CONFIG_DIR,
-    DANGER_RHO_MAX,
-    METHODS,
-    EvalConfig,
-    TrainConfig,
-    _Strict,
-    load_yaml,
-    train_config,
-    validated,
-)
+from magrid.config import EvalConfig, TrainConfig, apply_overrides, load_yaml, train_config, validated
 from magrid.errors import MagridInputError
+from magrid.evaluation.runner import evaluate
+from magrid.experiments.report import write_ablation, write_tables
+from magrid.experiments.spec import (
+    DONE,
+    PARAM_ALIASES,
+    ExperimentSpec,
+    ablation_label,
+    cast_value,
+    eval_folder,
+    method_variant,
+    run_folder,
+    shield_label,
+    spec_file,
+)
 from magrid.io import atomic_write_text
-
-PARAM_ALIASES = {"r_thr": "refine.r_thr", "f": "refine.every", "N_LLM": "refine.n_llm", "K": "refine.tries"}
-DONE = "done.json"
-
-
-class ExperimentSpec(_Strict):
-    """One compare or ablation experiment (``experiment.yaml``)."""
-
-    kind: Literal["compare", "ablate"] = "compare"
-    grid: str = "ieee36"
-    methods: list[str] = Field(default_factory=lambda: ["sac", "pgrl", "ace", "ace-safety", "ours"])
-    references: list[str] = Field(default_factory=lambda: ["do-nothing", "greedy"])
-    seeds: int = Field(3, gt=0)
-    steps: int = Field(10_000, gt=0)
-    episodes: int = Field(9, gt=0, description="evaluation episodes per run (held-out windows x seeds)")
-    eval_seed: int = 0
-    eval_max_steps: int | None = Field(None, gt=0, description="cut evaluation episodes (quick looks only)")
-    preset: str = "cpu"
-    danger_rho: float | None = Field(None, gt=0, lt=DANGER_RHO_MAX)  # refused before any folder is made
-    overrides: dict[str, Any] = Field(default_factory=dict, description="dotted config paths -> values")
-    param: str | None = Field(None, description="ablate: dotted config path or r_thr, f, N_LLM, K")
-    values: list[float] = Field(default_factory=list)
-    workers: int = Field(1, gt=0)
-    threads: int | None = Field(None, gt=0)
-    shields: list[Annotated[int, Field(ge=0)]] = Field(
-        default_factory=lambda: [0], description="the shield's K each trained run is evaluated with"
-    )
-    teacher: str | None = Field(None, description="teacher data for the +teacher variants (magrid teach)")
-
-    def eval_labels(self, label: str) -> list[str]:
-        """The evaluation labels of one trained label: one per shield value."""
-        return [shield_label(label, k) for k in self.shields]
-
-
-def shield_label(label: str, k: int) -> str:
-    """``safety-sac`` (the pure policy, K = 0) or ``safety-sac+shield16``."""
-    return label if k == 0 else f"{label}+shield{k}"
-
-
-def method_variant(label: str, teacher: str | None = None) -> tuple[str, dict[str, Any]]:
-    """``<method>[+<variant>]`` -> the method and its variant's dotted overrides (configs/variants.yaml).
-
-    ``$TEACHER`` in a variant stands for the experiment's teacher data (``--teacher``).
-    """
-    method, _, variant = label.partition("+")
-    if method not in METHODS:
-        raise MagridInputError(f"--methods {label}: unknown method; valid: {', '.join(METHODS)}")
-    if not variant:
-        return method, {}
-    variants = load_yaml(CONFIG_DIR / "variants.yaml")
-    if variant not in variants:
-        valid = ", ".join(f"{method}+{v}" for v in variants)
-        raise MagridInputError(f"--methods {label}: unknown variant {variant!r}; valid: {valid}")
-    overrides = dict(variants[variant])
-    for path, value in overrides.items():
-        if value == "$TEACHER":
-            if teacher is None:
-                raise MagridInputError(
-                    f"--methods {label}: needs teacher data (--teacher DIR, from magrid teach)"
-                )
-            overrides[path] = str(Path(teacher).resolve())
-    return method, overrides
+from magrid.runs.rundir import RunDir
+from magrid.runs.trainer import Trainer
 
 
 @dataclass(frozen=True)
@@ -133,33 +64,6 @@ class EvalJob:
     shield: int | None = None  # trained runs: the shield's K (None: the run's own)
 
 
-def _nested(path: str, value: Any) -> dict[str, Any]:
-    keys = PARAM_ALIASES.get(path, path).split(".")
-    out: dict[str, Any] = {keys[-1]: value}
-    for key in reversed(keys[:-1]):
-        out = {key: out}
-    return out
-
-
-def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
-    merged = dict(base)
-    for key, value in extra.items():
-        merged[key] = (
-            _merge(merged[key], value)
-            if isinstance(value, dict) and isinstance(merged.get(key), dict)
-            else value
-        )
-    return merged
-
-
-def apply_overrides(config: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """``config`` (a dumped config) with ``{dotted.path: value}`` overrides merged in."""
-    dotted: dict[str, Any] = {}
-    for path, value in overrides.items():
-        dotted = _merge(dotted, _nested(path, value))
-    return _merge(config, dotted)
-
-
 def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJob]]:
     """The training and evaluation jobs of ``spec`` in ``folder``, with validated configurations."""
     for label in spec.methods:
@@ -174,7 +78,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             raise MagridInputError("ablate needs --param and --values")
         method = spec.methods[0]
         variants = [
-            (ablation_label(method, spec.param, v), method, _nested(spec.param, _cast(v)))
+            (ablation_label(method, spec.param, v), method, {spec.param: cast_value(v)})
             for v in spec.values
         ]
     train_jobs, eval_jobs = [], []
@@ -184,12 +88,12 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                 grid=spec.grid, method=method, steps=spec.steps, seed=seed, preset=spec.preset,
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
-            config = apply_overrides(apply_overrides(base, spec.overrides), extra)
+            config = apply_overrides(apply_overrides(base, spec.overrides, PARAM_ALIASES), extra, PARAM_ALIASES)
             validated(TrainConfig, config, f"{label} seed {seed}")
-            run_dir = folder / "runs" / label / f"seed-{seed}"
+            run_dir = run_folder(folder, label, seed)
             train_jobs.append(TrainJob(label, seed, config, str(run_dir)))
             for k in spec.shields:
-                out = folder / "eval" / shield_label(label, k) / f"seed-{seed}"
+                out = eval_folder(folder, shield_label(label, k), seed)
                 eval_jobs.append(
                     EvalJob(
                         shield_label(label, k),
@@ -211,7 +115,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                     spec.grid,
                     spec.episodes,
                     spec.eval_seed,
-                    str(folder / "eval" / ref),
+                    str(eval_folder(folder, ref)),
                     spec.eval_max_steps,
                     reference=True,
                 )
@@ -219,29 +123,13 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
     return train_jobs, eval_jobs
 
 
-def _cast(value: float) -> float | int:
-    return int(value) if float(value).is_integer() else float(value)
-
-
-def _fmt(value: float) -> str:
-    return str(_cast(value))
-
-
-def ablation_label(method: str, param: str, value: float) -> str:
-    """The label (and run folder name) of one ablation value: ``ours-f=200``."""
-    return f"{method}-{param}={_fmt(value)}"
-
-
 # -- the jobs (top-level functions: they run in other processes) -------------------------------------
 def run_train_job(job: TrainJob) -> str:
-    from magrid.config import TrainConfig
-    from magrid.training import CHECKPOINT, Trainer
-
     run_dir = Path(job.run_dir)
     if (run_dir / DONE).exists():
         return "cached"
     config = TrainConfig.model_validate(job.config)
-    resume = (run_dir / CHECKPOINT).exists()
+    resume = RunDir(run_dir).last.exists()
     trainer = Trainer(config, run_dir, resume=resume)
     try:
         row = trainer.run()
@@ -252,8 +140,6 @@ def run_train_job(job: TrainJob) -> str:
 
 
 def run_eval_job(job: EvalJob) -> str:
-    from magrid.evaluation import evaluate
-
     done = Path(job.out) / "results.json"
     # an evaluation stopped by Ctrl-C keeps its finished episodes, marked "interrupted": not a result
     if done.exists() and "interrupted" not in json.loads(done.read_text()):
@@ -328,7 +214,7 @@ def run_experiment(
 ) -> Path:
     """Train and evaluate every job of ``spec`` in ``folder`` (resuming), then write the tables."""
     folder = Path(folder)
-    existing = folder / "experiment.yaml"
+    existing = spec_file(folder)
     if existing.exists():
         previous = validated(ExperimentSpec, load_yaml(existing), str(existing))  # corrupt: one line
         if previous.model_dump(exclude={"workers"}) != spec.model_dump(exclude={"workers"}):
@@ -353,8 +239,6 @@ def run_experiment(
     run_evals = [job for job in eval_jobs if not job.reference]
     execute([*references, *train_jobs], run_job, spec.workers, ray_address, done)
     execute(run_evals, run_eval_job, spec.workers, ray_address, done)
-    from magrid.report import write_ablation, write_tables
-
     if spec.kind == "compare":
         write_tables(folder)
     else:
@@ -387,35 +271,3 @@ def compare(
         "compare",
     )
     return run_experiment(spec, out, ray_address)
-
-
-def load_spec(folder: str | Path) -> ExperimentSpec:
-    path = Path(folder) / "experiment.yaml"
-    if not path.exists():
-        raise MagridInputError(f"{folder}: not an experiment folder (no experiment.yaml)")
-    return validated(ExperimentSpec, load_yaml(path), str(path))
-
-
-def results(folder: str | Path) -> dict[str, dict[str, Any]]:
-    """Per label: the per-seed evaluation means and their mean and std over seeds."""
-    from magrid.evaluation import METRIC_KEYS
-
-    folder = Path(folder)
-    out: dict[str, dict[str, Any]] = {}
-    for path in sorted((folder / "eval").glob("**/results.json")):
-        label_dir = path.parent if not path.parent.name.startswith("seed-") else path.parent.parent
-        label = label_dir.name
-        summary = json.loads(path.read_text())
-        if "interrupted" in summary:
-            continue  # a Ctrl-C'd evaluation's first episodes: rerun, not a result to average
-        block = next(iter(summary["results"].values()))
-        entry = out.setdefault(label, {"per_seed": [], "episodes": []})
-        entry["per_seed"].append(block["mean"])
-        entry["episodes"].extend(block["episodes"])
-    for entry in out.values():
-        rows = entry["per_seed"] if len(entry["per_seed"]) > 1 else entry["episodes"]
-        entry["over"] = "seeds" if len(entry["per_seed"]) > 1 else "episodes"
-        keys = [k for k in METRIC_KEYS if all(k in r for r in rows)]  # older results lack newer metrics
-        entry["mean"] = {k: float(np.mean([r[k] for r in rows])) for k in keys}
-        entry["std"] = {k: float(np.std([r[k] for r in rows])) for k in keys}
-    return out

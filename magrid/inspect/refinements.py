@@ -16,23 +16,25 @@ from typing import Any
 
 import numpy as np
 
+from magrid.config import METHODS
 from magrid.errors import MagridInputError
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import make_env
+from magrid.grid.render import draw_grid, save_figure
 from magrid.llm.refiner import AUDIT_FILE, SAME_ACTION
+from magrid.runs.rundir import RunDir
 
 
 def load_records(run_dir: str | Path) -> list[dict[str, Any]]:
-    path = Path(run_dir) / AUDIT_FILE
-    if not (Path(run_dir) / "config.yaml").exists():
+    run = RunDir(run_dir)
+    path = run.refinements_file
+    if not run.config_file.exists():
         raise MagridInputError(f"{run_dir}: not a magrid run folder (no config.yaml)")
     if not path.exists():
-        import yaml
-
-        from magrid.config import METHODS
-
-        config = yaml.safe_load((Path(run_dir) / "config.yaml").read_text()) or {}
+        config = run.raw_config()
         method = config.get("method", "?")
-        if METHODS.get(method, {}).get("refiner") is not None:
-            decisions = _summary_field(run_dir, "decisions")
+        if method in METHODS and METHODS[method].refiner is not None:
+            decisions = (run.summary() or {}).get("decisions", "?")
             every = (config.get("refine") or {}).get("every", "?")
             raise MagridInputError(
                 f"{run_dir}: no refinement round yet: a {method} run refines every {every} decision steps "
@@ -50,15 +52,6 @@ def load_records(run_dir: str | Path) -> list[dict[str, Any]]:
             continue
         records[-1]["index"] = number
     return records
-
-
-def _summary_field(run_dir: str | Path, key: str) -> Any:
-    """A field of the run's ``summary.json`` ("?" when the run has none yet)."""
-    path = Path(run_dir) / "summary.json"
-    try:
-        return json.loads(path.read_text()).get(key, "?")
-    except (OSError, json.JSONDecodeError):
-        return "?"
 
 
 def summary(records: list[dict[str, Any]]) -> dict[str, Any]:
@@ -94,8 +87,6 @@ def draw_refinement(record: dict[str, Any], cls: Any, layout: dict | None, path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from magrid.grid.render import draw_grid, save_figure
 
     panels = [("stored state s_t", record["rho_state"])]
     if record.get("rho_original_after"):
@@ -154,16 +145,11 @@ def describe(record: dict[str, Any]) -> str:
 
 def write_report(run_dir: str | Path, out: str | Path | None = None, examples: int = 6) -> Path:
     """``inspect/refinements.md`` with the summary, and examples (accepted first) with pictures."""
-    import yaml
-
-    from magrid.grid.make import make_env, resolve_grid
-
     run_dir = Path(run_dir)
     records = load_records(run_dir)
     out = Path(out) if out else run_dir / "inspect"
     out.mkdir(parents=True, exist_ok=True)
-    config = yaml.safe_load((run_dir / "config.yaml").read_text())
-    env = make_env(resolve_grid(config["grid"]))
+    env = make_env(resolve_grid(RunDir(run_dir).raw_config()["grid"]))
     cls, layout = type(env), env.grid_layout
     s = summary(records)
     lines = [

@@ -36,8 +36,6 @@ of a straight one, wherever it stopped (tests/test_train.py stops runs at severa
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import logging
 import random
@@ -53,64 +51,26 @@ import numpy as np
 import torch
 import yaml
 
+from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_sum
-from magrid.algos.sac import Learner, MultiAgentModel
-from magrid.config import TrainConfig, validated
+from magrid.algos.sac import Learner, build_model
+from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
-from magrid.grid.make import resolve_grid
-from magrid.io import atomic_path, atomic_write_text
+from magrid.grid.datasets import with_dataset
+from magrid.io import atomic_path, atomic_write_text, load_checkpoint
+from magrid.llm.refiner import make_refiner
 from magrid.marl.parallel_env import SubstationParallelEnv
+from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
+from magrid.runs.logger import RunLogger
+from magrid.runs.rundir import RunDir
+from magrid.runs.teacher import load_into_buffer
 
-CHECKPOINT = "checkpoints/last.pt"
-BEST = "checkpoints/best.pt"
-CHECKPOINTS = {"last": CHECKPOINT, "best": BEST}
-SUMMARY = "summary.json"
-EVALUATIONS = "evaluations.csv"
 # settings that change what a run writes, not what it learns: a resume may change them (evaluation
 # during training draws nothing from the run, tests/test_train.py)
 RESUMABLE_CHANGES = {"steps", "log_every", "checkpoint_every", "eval"}
 log = logging.getLogger(__name__)
-
-
-def checkpoint_path(run_dir: str | Path, which: str = "last") -> Path:
-    """``checkpoints/last.pt`` or ``checkpoints/best.pt`` of a run; a missing one is a one-line error.
-
-    ``best.pt`` exists only when the run evaluated during training (``eval.every`` > 0): it holds the
-    learner of the best evaluation so far (most survival steps, then most reward).
-    """
-    if which not in CHECKPOINTS:
-        raise MagridInputError(f"--checkpoint {which}: unknown; valid: {', '.join(CHECKPOINTS)}")
-    path = Path(run_dir) / CHECKPOINTS[which]
-    if not path.exists():
-        why = "the run evaluated nothing during training (eval.every 0, or no evaluation yet)"
-        raise MagridInputError(
-            f"--checkpoint {which}: {run_dir} has no {path.name}"
-            + (f" ({why})" if which == "best" else " (the run has not written one yet)")
-        )
-    return path
-
-
-def run_summary(run_dir: str | Path) -> dict[str, Any] | None:
-    """The run's ``summary.json`` (whether it trained, refined, finished), None for older runs."""
-    path = Path(run_dir) / SUMMARY
-    return json.loads(path.read_text()) if path.exists() else None
-
-
-def run_dir_for(config: TrainConfig, out: str | Path) -> Path:
-    # the grid's name, never config.grid itself: a dataset path would be pasted into the folder name
-    grid = resolve_grid(config.grid)
-    name = grid.name if grid.name not in ("", ".", "..") else Path(grid.dataset).name  # --env .
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    return Path(out) / f"{config.method}-{name}" / f"seed-{config.seed}-{stamp}"
-
-
-def load_run_config(run_dir: str | Path) -> TrainConfig:
-    path = Path(run_dir) / "config.yaml"
-    if not path.exists():
-        raise MagridInputError(f"{run_dir}: not a magrid run folder (no config.yaml)")
-    return validated(TrainConfig, yaml.safe_load(path.read_text()), f"{path}")
 
 
 def atomic_torch_save(obj: Any, path: Path) -> None:
@@ -144,43 +104,18 @@ def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallel
     torch.manual_seed(config.seed)
     np.random.seed(config.seed)  # the global generator, which libraries may use
     random.seed(config.seed)
-    env = build_env(config, split)
+    env = SubstationParallelEnv.from_config(config, split)
     layout = ActionLayout.from_action_sets(env.action_sets)
-    model = MultiAgentModel(
-        layout,
-        env.action_sets.sub_ids,
-        env.graphs.node_dim,
-        env.graphs.edge_dim,
-        env.graphs.n_sub,
-        env.graphs.edge_index,
-        config,
-    )
-    return env, Learner(model, config), layout
-
-
-def build_env(
-    config: TrainConfig, split: str = "train", max_steps: int | None = None
-) -> SubstationParallelEnv:
-    """The environment a configuration trains in (the teacher plays in the same one); ``split="eval"``
-    with ``max_steps`` is the one its evaluation during training plays."""
-    return SubstationParallelEnv(
-        resolve_grid(config.grid),
-        split=split,
-        backend=config.backend,
-        frame_stack=config.model.frame_stack,
-        skip_safe_steps=config.skip_safe_steps,
-        max_steps=config.max_episode_steps if split == "train" else max_steps,
-        danger_rho=config.danger_rho,
-        safety=config.safety,
-        reward=config.reward,
-    )
+    return env, Learner(build_model(layout, env.graphs, config), config), layout
 
 
 class Trainer:
     def __init__(self, config: TrainConfig, run_dir: str | Path, resume: bool = False) -> None:
         torch.set_num_threads(config.threads)
+        config = with_dataset(config)  # a dataset path: config.yaml records which data and network
         self.config = config
         self.run_dir = Path(run_dir)
+        self.files = RunDir(run_dir)
         self.env, self.learner, self.layout = build(config)
         g = self.env.graphs
         self.buffer = ReplayBuffer(
@@ -203,26 +138,25 @@ class Trainer:
         self.stop_requested = False  # set by Ctrl-C / SIGTERM; the loop stops between decision steps
         self.checkpoint_on_stop = False  # whether the last stop wrote its checkpoint (not a second Ctrl-C)
         self.evaluations: list[dict[str, float]] = []  # evaluation during training, one row each
+        # config.curriculum: the next in-order episode, the share lost by each failed one, and the
+        # steps of each episode at which doing nothing reaches the danger threshold
+        self.curriculum: dict[str, Any] = {"next": 1, "lost": {}, "crossings": {}}
         self.best_eval: dict[str, float] | None = None
         self._eval_env: SubstationParallelEnv | None = None
         if resume:
             self._check_resume_config()
         self.run_dir.mkdir(parents=True, exist_ok=True)
-        from magrid.llm.refiner import make_refiner
-
         self.refiner = make_refiner(config, self.env, self.layout, self.run_dir)
         # called with (transitions done, transitions in the round) during a refinement round
         self.refine_progress: Callable[[int, int], None] | None = None
         if resume:
             self._load_checkpoint()
         else:
-            (self.run_dir / "config.yaml").write_text(
-                yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)
-            )
+            self.files.config_file.write_text(yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False))
             self.env.reset(seed=config.seed)
             if config.teacher.path is not None:
                 self._learn_from_teacher()
-        self._writer: Any = None
+        self.logger: RunLogger | None = None  # open while run() trains
 
     def _learn_from_teacher(self) -> None:
         """``--teacher DIR``: the expert's transitions fill the buffer, then ``pretrain_updates`` updates.
@@ -232,8 +166,6 @@ class Trainer:
         the learner's updates, not in the run's grid steps.  Part of the run's start: a resumed run
         finds their result in its checkpoint.
         """
-        from magrid.teacher import load_into_buffer
-
         cfg = self.config
         load_into_buffer(cfg.teacher.path, self.buffer, cfg)
         if len(self.buffer) < cfg.sac.batch_size:
@@ -250,7 +182,7 @@ class Trainer:
     # -- acting ------------------------------------------------------------------------------------
     def _critic_scorer(self, obs: Any, proposals: list[tuple[int, int]]) -> np.ndarray:
         q = self._last_q
-        return np.array([q[self.layout.joint_index(self._agent_index[s], i)] for s, i in proposals])
+        return np.array([q[self.layout.joint_of(s, i)] for s, i in proposals])
 
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
         self._source = "policy"
@@ -275,8 +207,6 @@ class Trainer:
         The same rule as a shielded evaluation (magrid/marl/shield.py); a reconnection the shield would
         choose is left to the environment's safe mode, so here it keeps.
         """
-        from magrid.marl.shield import Shield, ranked_candidates
-
         env, layout = self.env, self.layout
         if getattr(self, "_shield", None) is None:
             self._shield = Shield(env.action_sets, env.safety, self.config.shield, self.config.shield_act_rho)
@@ -339,8 +269,6 @@ class Trainer:
 
     def _expert(self) -> Any:
         if getattr(self, "_fast_expert", None) is None:
-            from magrid.agents.references import make_reference_agent
-
             env = self.env
             self._fast_expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
         return self._fast_expert
@@ -373,19 +301,15 @@ class Trainer:
         twin = env.fork() if refiner is not None else None  # s_t, kept if the transition turns out poor
         grid_step = env.grid_steps
         # the budget cuts the last decision step's safe stretch: ``steps`` is honoured exactly
-        _, rewards, terms, truncs, infos = env.step(actions, max_grid_steps=self.config.steps - c.step)
-        info = next(iter(infos.values()))
-        executed = info["joint_executed"]
-        joint = 0
-        if executed:
-            sub_id, index = next(iter(executed.items()))
-            joint = self.layout.joint_index(self._agent_index[sub_id], index)
-        reward = discounted_sum(info["step_rewards"], self.config.sac.gamma)
-        terminated = bool(next(iter(terms.values())))
-        truncated = bool(next(iter(truncs.values())))
+        env.step(actions, max_grid_steps=self.config.steps - c.step)
+        step = env.last_step
+        executed = step.executed
+        joint = self.layout.joint_of(*next(iter(executed.items()))) if executed else 0
+        reward = discounted_sum(step.rewards, self.config.sac.gamma)
+        terminated, truncated = step.terminated, step.truncated
         next_graph = env.graph
         next_mask = env.slot_mask()
-        grid_steps = int(info["grid_steps"])
+        grid_steps = step.grid_steps
         serial = self.buffer.added
         row = self.buffer.add(
             Transition(
@@ -395,10 +319,10 @@ class Trainer:
                 proposals=proposals,
                 joint=joint,
                 reward=reward,
-                cost=info["cost"] / grid_steps,
-                cost_sum=info["cost"],
-                cost_voltage=info["cost_voltage"] / grid_steps,
-                cost_overload=info["cost_overload"] / grid_steps,
+                cost=step.cost_mean,
+                cost_sum=step.cost,
+                cost_voltage=step.cost_voltage_mean,
+                cost_overload=step.cost_overload_mean,
                 grid_steps=grid_steps,
                 next_x=next_graph.x,
                 next_edge_attr=next_graph.edge_attr,
@@ -410,19 +334,17 @@ class Trainer:
             )
         )
         if refiner is not None:
-            refiner.observe(
-                twin, row, serial, executed, info, terminated, env, c.episodes, c.episode_decisions, grid_step
-            )
+            refiner.observe(twin, row, serial, step, env, c.episodes, c.episode_decisions, grid_step)
         c.episode_actions.append({f"sub_{s}": i for s, i in executed.items()})
         c.episode_lengths.append(grid_steps)
         c.step += grid_steps
         c.decisions += 1
-        c.episode_return += float(next(iter(rewards.values())))
-        c.episode_cost += info["cost"]
+        c.episode_return += step.reward
+        c.episode_cost += step.cost
         c.episode_grid_steps += grid_steps
         c.episode_decisions += 1
-        c.episode_overload_steps += int(info["overload_steps"])
-        c.episode_voltage_steps += int(info["voltage_steps"])
+        c.episode_overload_steps += step.overload_steps
+        c.episode_voltage_steps += step.voltage_steps
         if c.decisions > self.config.sac.learning_starts and len(self.buffer) >= self.config.sac.batch_size:
             for _ in range(self.config.sac.updates_per_step):
                 self.last_losses = self.learner.update(
@@ -451,14 +373,63 @@ class Trainer:
             c.episode_overload_steps = c.episode_voltage_steps = 0
             c.episode_actions = []
             c.episode_lengths = []
-            env.reset()
+            self._next_episode(env, terminated)
             return stats
         return None
+
+    # -- which episode next (config.curriculum) ------------------------------------------------------
+    def _next_episode(self, env: SubstationParallelEnv, failed: bool) -> None:
+        """Reset onto the next training episode: the next in order (the paper's), or with
+        ``config.curriculum`` a failed one by priority and / or a start just before danger."""
+        cur, state = self.config.curriculum, self.curriculum
+        if not cur.enabled:
+            env.reset()
+            return
+        played = env.episode_index
+        lost = 1.0 - env.grid_steps / max(env.env.max_episode_duration(), 1) if failed else 0.0
+        if lost > 0:
+            state["lost"][played] = lost
+        else:
+            state["lost"].pop(played, None)
+        index = state["next"]
+        if state["lost"] and cur.priority and self.rng.random() < cur.priority:
+            failed_ones = sorted(state["lost"])
+            weights = np.array([state["lost"][k] for k in failed_ones])
+            index = int(self.rng.choice(failed_ones, p=weights / weights.sum()))
+        else:
+            state["next"] += 1
+        start = None
+        if cur.danger_starts and self.rng.random() < cur.danger_starts:
+            first, crossings = self._danger_crossings(env, index)
+            if crossings:
+                start = max(first, int(self.rng.choice(crossings)) - cur.lead)
+        env.reset(options={"episode": index, "start": start})
+
+    def _danger_crossings(self, env: SubstationParallelEnv, index: int) -> tuple[int, list[int]]:
+        """Episode ``index``'s first step in its time series, and the steps (in the time series) at
+        which doing nothing first loads a line to the danger threshold, each danger period once; one
+        do-nothing pass per episode, kept for the rest of the run (and in its checkpoint)."""
+        if index not in self.curriculum["crossings"]:
+            env.reset(options={"episode": index})
+            first = env.episode_spec.start if env.episode_spec is not None else 0
+            grid, keep = env.env, env.env.action_space({})
+            crossings, before, step, done = [], False, first, False
+            while not done:
+                obs, _, done, _ = grid.step(keep)
+                step += 1
+                danger = not done and float(obs.rho.max()) >= env.danger_rho
+                if danger and not before:
+                    crossings.append(step)
+                before = danger
+            self.curriculum["crossings"][index] = (first, crossings)
+        first, crossings = self.curriculum["crossings"][index]
+        return first, list(crossings)
 
     def _log_episode(self, number: int, index: int, base_seed: int, c: Counters) -> None:
         """Keep a finished episode's actions while the refiner's pool refers to it (see _load_pool)."""
         self.episode_logs[number] = {
             "index": index,
+            "start": self.env.episode_start,
             "base_seed": base_seed,
             "actions": list(c.episode_actions),
             "lengths": list(c.episode_lengths),
@@ -488,17 +459,13 @@ class Trainer:
         straight run passes through (see the module docstring).
         """
         cfg, c = self.config, self.counters
-        from torch.utils.tensorboard import SummaryWriter
-
         self.stop_requested = False
         self.checkpoint_on_stop = False
         for note in self.start_notes():
             log.warning(note)
-        if not (self.run_dir / CHECKPOINT).exists():
+        if not (self.files.last).exists():
             self.save_checkpoint()  # a crash before the first periodic checkpoint still resumes
-        self._writer = SummaryWriter(str(self.run_dir / "tb"), purge_step=c.step)
-        csv_path = self.run_dir / "progress.csv"
-        new_csv = not csv_path.exists() or csv_path.stat().st_size == 0  # stopped before its first row
+        self.logger = RunLogger(self.files, c.step)
         t0, s0 = time.time(), c.step
         # Ctrl-C and a kill both checkpoint first.  SIGINT is set explicitly because a process started in
         # the background by a non-interactive shell inherits it ignored, and Python then never raises.
@@ -506,42 +473,33 @@ class Trainer:
         for sig in previous:
             signal.signal(sig, self.request_stop)
         try:
-            with csv_path.open("a", newline="") as handle:
-                writer: csv.DictWriter | None = None
-                while True:
-                    if self.refiner is not None and self.refiner.pending:  # a round stopped part-way
-                        self.refiner.finish_round(
-                            self.buffer, self.refine_progress, should_stop=lambda: self.stop_requested
-                        )
-                    if self.stop_requested or c.step >= cfg.steps:
-                        break
-                    before = c.step
-                    episode = self.step_once()
-                    if episode is not None:
-                        for k, v in episode.items():
-                            self._writer.add_scalar(
-                                f"Metrics/Ep{k.capitalize()}" if k != "ep_cost" else "Metrics/EpCost",
-                                v,
-                                c.step,
-                            )
-                    every = cfg.eval.every
-                    if every and c.step // every > before // every:
-                        self.evaluate_now()
-                    if c.step // cfg.log_every > before // cfg.log_every or c.step >= cfg.steps:
-                        row = self._row(t0, s0)
-                        if writer is None:
-                            writer = csv.DictWriter(handle, fieldnames=list(row))
-                            if new_csv:
-                                writer.writeheader()
-                        writer.writerow(row)
-                        handle.flush()
-                        for k, v in row.items():
-                            if "/" in k:
-                                self._writer.add_scalar(k, v, c.step)
-                        if progress:
-                            progress(row)
-                    if c.step // cfg.checkpoint_every > before // cfg.checkpoint_every:
-                        self.save_checkpoint()
+            while True:
+                if self.refiner is not None and self.refiner.pending:  # a round stopped part-way
+                    self.refiner.finish_round(
+                        self.buffer, self.refine_progress, should_stop=lambda: self.stop_requested
+                    )
+                if self.stop_requested or c.step >= cfg.steps:
+                    break
+                before = c.step
+                episode = self.step_once()
+                if episode is not None:
+                    self.logger.scalars(
+                        {
+                            f"Metrics/Ep{k.capitalize()}" if k != "ep_cost" else "Metrics/EpCost": v
+                            for k, v in episode.items()
+                        },
+                        c.step,
+                    )
+                every = cfg.eval.every
+                if every and c.step // every > before // every:
+                    self.evaluate_now()
+                if c.step // cfg.log_every > before // cfg.log_every or c.step >= cfg.steps:
+                    row = self._row(t0, s0)
+                    self.logger.row(row, c.step)
+                    if progress:
+                        progress(row)
+                if c.step // cfg.checkpoint_every > before // cfg.checkpoint_every:
+                    self.save_checkpoint()
             # between decision steps: a state the straight run passes through
             self.save_checkpoint()
             self.checkpoint_on_stop = True
@@ -549,7 +507,8 @@ class Trainer:
         finally:  # a second Ctrl-C or a crash lands here mid-step: no checkpoint of that state
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
-            self._writer.close()
+            self.logger.close()
+            self.logger = None
         for note in self.end_notes():
             log.warning(note)
         if self.stop_requested:
@@ -624,7 +583,7 @@ class Trainer:
         """
         cfg = self.config
         if self._eval_env is None:
-            self._eval_env = build_env(cfg, "eval", cfg.eval.max_steps)
+            self._eval_env = SubstationParallelEnv.from_config(cfg, "eval", cfg.eval.max_steps)
         env = self._eval_env
         results = []
         for i in range(cfg.eval.episodes):
@@ -635,16 +594,16 @@ class Trainer:
                 proposals, q = self.learner.act(graph.x, graph.edge_attr, env.slot_mask(), None, True)
 
                 def scorer(_obs: Any, props: list[tuple[int, int]], q: np.ndarray = q) -> np.ndarray:
-                    return np.array([q[self.layout.joint_index(self._agent_index[s], j)] for s, j in props])
+                    return np.array([q[self.layout.joint_of(s, j)] for s, j in props])
 
                 env.coordinator.scorer = scorer
                 env.coordinator.keep_scorer = lambda _obs, q=q: float(q[0])
                 actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
-                _, rewards, terms, truncs, infos = env.step(actions)
-                total += float(next(iter(rewards.values())))
-                cost += next(iter(infos.values()))["cost"]
-                terminated = bool(next(iter(terms.values())))
-                done = terminated or bool(next(iter(truncs.values())))
+                env.step(actions)
+                total += env.last_step.reward
+                cost += env.last_step.cost
+                terminated = env.last_step.terminated
+                done = terminated or env.last_step.truncated
             results.append((env.grid_steps, total, cost / max(env.grid_steps, 1), float(terminated)))
         step = self.counters.step
         row = {
@@ -655,15 +614,16 @@ class Trainer:
             "game_over": float(np.mean([r[3] for r in results])),
         }
         self.evaluations.append(row)
-        for k in ("survival", "return", "cost", "game_over"):
-            if self._writer is not None:
-                self._writer.add_scalar(f"eval/{k}", row[k], step)
+        if self.logger is not None:
+            self.logger.scalars(
+                {f"eval/{k}": row[k] for k in ("survival", "return", "cost", "game_over")}, step
+            )
         rows = "".join(",".join(f"{r[k]:g}" for k in row) + "\n" for r in self.evaluations)
-        atomic_write_text(self.run_dir / EVALUATIONS, ",".join(row) + "\n" + rows)
+        atomic_write_text(self.files.evaluations_file, ",".join(row) + "\n" + rows)
         best = self.best_eval
         if best is None or (row["survival"], row["return"]) > (best["survival"], best["return"]):
             self.best_eval = row
-            atomic_torch_save({"learner": self.learner.state_dict(), "eval": row}, self.run_dir / BEST)
+            atomic_torch_save({"learner": self.learner.state_dict(), "eval": row}, self.files.best)
         return row
 
     # -- what a run did --------------------------------------------------------------------------
@@ -716,7 +676,7 @@ class Trainer:
         return notes
 
     def write_summary(self) -> Path:
-        """``summary.json``: whether the run finished, trained and refined (read by :func:`run_summary`)."""
+        """``summary.json``: whether the run finished, trained and refined (:meth:`RunDir.summary`)."""
         c, cfg = self.counters, self.config
         summary = {
             "steps": c.step,
@@ -738,7 +698,7 @@ class Trainer:
             "warnings": self.end_notes(),
             "provenance": provenance(),
         }
-        path = self.run_dir / SUMMARY
+        path = self.files.summary_file
         atomic_write_text(path, json.dumps(summary, indent=1) + "\n")
         return path
 
@@ -761,11 +721,13 @@ class Trainer:
             "env": {
                 "base_seed": env.base_seed,
                 "index": env.episode_index,
+                "start": env.episode_start,
                 "episode": env.episode_index + 1,
                 "actions": list(c.episode_actions),
                 "lengths": list(c.episode_lengths),
             },
             "episode_logs": self.episode_logs,
+            "curriculum": self.curriculum,
             "last_losses": self.last_losses,
             "refiner": self.refiner.state_dict() if self.refiner is not None else None,
             "evaluations": list(self.evaluations),
@@ -774,7 +736,7 @@ class Trainer:
         }
 
     def save_checkpoint(self, path: Path | None = None) -> Path:
-        path = path or self.run_dir / CHECKPOINT
+        path = path or self.files.last
         atomic_torch_save(self.state_dict(), path)
         return path
 
@@ -784,7 +746,7 @@ class Trainer:
         The thread count is checked with the rest: torch's CPU kernels split their sums by thread,
         so another count rounds differently and the run goes elsewhere (docs/methods.md).
         """
-        recorded = load_run_config(self.run_dir)
+        recorded = self.files.config()
         given = self.config.model_dump(exclude=RESUMABLE_CHANGES)
         wanted = recorded.model_dump(exclude=RESUMABLE_CHANGES)
         if given != wanted:
@@ -799,9 +761,7 @@ class Trainer:
             )
 
     def _load_checkpoint(self) -> None:
-        from magrid.io import load_checkpoint
-
-        path = self.run_dir / CHECKPOINT
+        path = self.files.last
         state = load_checkpoint(path, f"--resume {self.run_dir}")
         self.learner.load_state_dict(state["learner"])
         self.buffer.load_state_dict(state["buffer"])
@@ -816,9 +776,11 @@ class Trainer:
         self.evaluations = list(state.get("evaluations", []))
         self.best_eval = state.get("best_eval")
         self.episode_logs = dict(state.get("episode_logs", {}))
+        self.curriculum = state.get("curriculum", self.curriculum)
         env_state = state["env"]
         current = {
             "index": env_state.get("index", env_state["episode"] - 1),
+            "start": env_state.get("start"),
             "base_seed": env_state["base_seed"],
             "actions": env_state["actions"],
             "lengths": env_state.get("lengths"),  # older checkpoints: no cut decision steps to replay
@@ -827,7 +789,7 @@ class Trainer:
             self._load_pool(state["refiner"], current)
         # replay the current episode: same seed, same executed actions -> the same grid state
         self._replay(current)
-        self._truncate_progress()
+        RunLogger.truncate(self.files, self.counters.step)
 
     def _replay(
         self, log: dict[str, Any], fork_at: set[int] = frozenset()
@@ -839,7 +801,7 @@ class Trainer:
         steps) lead through the same states.
         """
         env = self.env
-        env.reset(seed=log["base_seed"], options={"episode": log["index"]})
+        env.reset(seed=log["base_seed"], options={"episode": log["index"], "start": log.get("start")})
         lengths = log.get("lengths") or [None] * len(log["actions"])
         twins = {}
         for d, (actions, length) in enumerate(zip(log["actions"], lengths, strict=True)):
@@ -866,22 +828,6 @@ class Trainer:
             refiner_state, twin_of=lambda e: twins.get((int(e["episode"]), int(e["decision_step"])))
         )
 
-    def _truncate_progress(self) -> None:
-        """Drop ``progress.csv`` rows past the checkpoint (written before a hard stop or a crash)."""
-        path = self.run_dir / "progress.csv"
-        if not path.exists():
-            return
-        lines = path.read_text().splitlines(keepends=True)
-        if not lines:
-            return
-        rows = list(csv.DictReader(io.StringIO("".join(lines))))
-        step = self.counters.step
-        keep = [lines[0]] + [
-            line for line, row in zip(lines[1:], rows, strict=True) if int(row["step"]) <= step
-        ]
-        if len(keep) != len(lines):
-            atomic_write_text(path, "".join(keep))
-
 
 def train(
     config: TrainConfig,
@@ -891,7 +837,7 @@ def train(
     progress: Callable[[dict[str, float]], None] | None = None,
 ) -> Path:
     """Train ``config`` (or resume ``run_dir``); returns the run folder."""
-    run_dir = Path(run_dir) if run_dir else run_dir_for(config, out)
+    run_dir = Path(run_dir) if run_dir else RunDir.new(config, out).path
     trainer = Trainer(config, run_dir, resume=resume)
     trainer.run(progress)
     trainer.close()

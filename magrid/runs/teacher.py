@@ -41,10 +41,14 @@ from typing import Any
 import numpy as np
 import yaml
 
+from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
 from magrid.io import atomic_path, atomic_write_text
+from magrid.marl.parallel_env import SubstationParallelEnv
+from magrid.nn.heads import ActionLayout
+from magrid.version import __version__
 
 CARD = "card.yaml"
 EPISODES = "episodes"
@@ -74,11 +78,7 @@ def episode_path(folder: Path, index: int) -> Path:
 
 def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) -> dict[str, np.ndarray]:
     """Episode ``index`` of the training sequence seeded by ``seed``, played by the fast expert."""
-    from magrid.agents.references import make_reference_agent
-    from magrid.nn.heads import ActionLayout
-    from magrid.training import build_env
-
-    env = env or build_env(config)
+    env = env or SubstationParallelEnv.from_config(config)
     layout = ActionLayout.from_action_sets(env.action_sets)
     agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
     expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
@@ -93,30 +93,27 @@ def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) ->
             sub_id, action = choice
             proposals[agent_of[sub_id]] = action
             joint = layout.joint_index(agent_of[sub_id], action)
-        _, _, terms, _, infos = env.step(
-            {f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)}
-        )
-        info = next(iter(infos.values()))
-        executed = info["joint_executed"]
-        if (joint == 0) != (not executed):  # the coordinator refused it: record what ran
+        env.step({f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)})
+        step = env.last_step
+        if (joint == 0) != (not step.executed):  # the coordinator refused it: record what ran
             joint = 0
-        steps = int(info["grid_steps"])
+        steps = step.grid_steps
         values = {
             "x": graph.x,
             "edge_attr": graph.edge_attr,
             "slot_mask": slot_mask,
             "proposals": proposals,
             "joint": joint,
-            "reward": discounted_sum(info["step_rewards"], config.sac.gamma),
-            "cost": info["cost"] / steps,
-            "cost_sum": info["cost"],
-            "cost_voltage": info["cost_voltage"] / steps,
-            "cost_overload": info["cost_overload"] / steps,
+            "reward": discounted_sum(step.rewards, config.sac.gamma),
+            "cost": step.cost_mean,
+            "cost_sum": step.cost,
+            "cost_voltage": step.cost_voltage_mean,
+            "cost_overload": step.cost_overload_mean,
             "grid_steps": steps,
             "next_x": env.graph.x,
             "next_edge_attr": env.graph.edge_attr,
             "next_slot_mask": env.slot_mask(),
-            "terminated": bool(next(iter(terms.values()))),
+            "terminated": step.terminated,
             "keep_max_rho": keep_rho,
             "expert_max_rho": chosen_rho,
         }
@@ -138,10 +135,8 @@ _WORKER: dict[str, Any] = {}
 
 
 def _worker_init(config: TrainConfig) -> None:
-    from magrid.training import build_env
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
-    _WORKER["env"], _WORKER["config"] = build_env(config), config
+    _WORKER["env"], _WORKER["config"] = SubstationParallelEnv.from_config(config), config
 
 
 def _worker_play(job: tuple[int, int, str]) -> int:
@@ -184,9 +179,7 @@ def teach(
     if workers == 1 or len(todo) <= 1:
         env = None
         for index in todo:
-            from magrid.training import build_env
-
-            env = env or build_env(config)
+            env = env or SubstationParallelEnv.from_config(config)
             _save_episode(folder, index, play_episode(config, index, seed, env))
             done += 1
             if progress:
@@ -208,8 +201,6 @@ def teach(
 
 
 def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float) -> None:
-    from magrid import __version__
-
     lengths, changes, survival = [], [], []
     for index in range(episodes):
         with np.load(episode_path(folder, index)) as data:

@@ -13,10 +13,13 @@ from pathlib import Path
 
 import torch
 
-from magrid.agents.policy import EXPORTED_ACTIONS, run_action_sets
 from magrid.errors import MagridInputError
-from magrid.grid.make import make_env, resolve_grid
-from magrid.io import atomic_path, atomic_write_text, check_output_dir, check_run_dir, load_checkpoint
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import make_env
+from magrid.io import atomic_path, atomic_write_text, check_output_dir, load_checkpoint
+from magrid.runs.policy import run_action_sets
+from magrid.runs.rundir import RunDir
+from magrid.version import __version__
 
 INIT = '''"""magrid submission: {method} on {grid}, exported from {run}.
 
@@ -27,7 +30,7 @@ from pathlib import Path
 
 
 def make_agent(env, path=None):
-    from magrid.agents.policy import load_policy_agent
+    from magrid.runs.policy import load_policy_agent
 
     return load_policy_agent(Path(path) if path else Path(__file__).resolve().parent, env)
 '''
@@ -35,27 +38,25 @@ def make_agent(env, path=None):
 
 def export_run(run_dir: str | Path, out: str | Path, checkpoint: str = "last") -> Path:
     """``run_dir`` as a submission folder; ``checkpoint``: its ``last`` or ``best`` learner."""
-    from magrid import __version__
-    from magrid.training import CHECKPOINT, checkpoint_path, load_run_config
-
     run_dir, out = Path(run_dir), Path(out)
+    run, exported = RunDir(run_dir), RunDir(out)
     # both paths are checked before anything is built: a bad checkpoint or an output that is a file
     # is one line, not a traceback after the grid was loaded
-    check_run_dir(run_dir, f"export {run_dir}")
+    run.check(f"export {run_dir}")
     check_output_dir(out, "export DIR")
     if out.exists() and any(out.iterdir()):
         raise MagridInputError(f"export DIR {out}: exists and is not empty; give a new folder")
-    config = load_run_config(run_dir)
+    config = run.config()
     grid = resolve_grid(config.grid)
     env = make_env(grid)
     sets = run_action_sets(run_dir, env, grid)
     env.close()
-    state = load_checkpoint(checkpoint_path(run_dir, checkpoint), f"export {run_dir}")
+    state = load_checkpoint(run.checkpoint(checkpoint), f"export {run_dir}")
     out.mkdir(parents=True, exist_ok=True)
-    shutil.copy(run_dir / "config.yaml", out / "config.yaml")
-    with atomic_path(out / CHECKPOINT) as tmp:
+    shutil.copy(run.config_file, exported.config_file)
+    with atomic_path(exported.last) as tmp:
         torch.save({"learner": state["learner"]}, tmp)  # no replay buffer: a few MB at most
-    sets.save(out / EXPORTED_ACTIONS)
+    sets.save(exported.exported_actions)
     atomic_write_text(
         out / "__init__.py", INIT.format(method=config.method, grid=config.grid, run=run_dir.name)
     )

@@ -1,4 +1,4 @@
-"""Tables, curves and the report of an experiment folder (see :mod:`magrid.experiments`).
+"""Tables, curves and the report of an experiment folder (see :mod:`magrid.experiments.runner`).
 
 * :func:`write_tables`: the paper's two tables (reward and survival; overload %, voltage %,
   SafetyCost) as markdown, mean +- std over seeds for trained methods (over episodes for the
@@ -23,7 +23,25 @@ from typing import Any
 
 import numpy as np
 
+from magrid.experiments.spec import (
+    ablation_label,
+    eval_folder,
+    format_value,
+    load_spec,
+    results,
+    run_folders,
+    spec_file,
+    steps_files,
+    trained_labels,
+)
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import make_env
+from magrid.grid.render import draw_grid, save_figure
+from magrid.inspect.refinements import load_records, summary
+from magrid.inspect.refinements import write_report as refinement_report
 from magrid.io import atomic_write_text
+from magrid.provenance import provenance
+from magrid.runs.rundir import RunDir
 
 STEPS_PER_DAY = 288  # 5-minute steps
 STEPS_PER_WEEK = 7 * STEPS_PER_DAY
@@ -35,8 +53,6 @@ def _pm(entry: dict[str, Any], key: str, fmt: str = "{:.1f}") -> str:
 
 def _labels(spec: Any) -> list[str]:
     """An experiment's labels in reading order: references then methods, or the values in spec order."""
-    from magrid.experiments import ablation_label
-
     if spec.kind == "compare":
         return [*spec.references, *(e for m in spec.methods for e in spec.eval_labels(m))]
     return [ablation_label(spec.methods[0], spec.param, v) for v in spec.values]
@@ -54,8 +70,6 @@ def _runs(spec: Any) -> str:
 
 
 def tables_markdown(folder: Path) -> str:
-    from magrid.experiments import load_spec, results
-
     spec, res = load_spec(folder), results(folder)
     length = next(iter(res.values()))["mean"]["episode_length"] if res else 0
     head = (
@@ -98,7 +112,7 @@ def tables_markdown(folder: Path) -> str:
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
-    path = run_dir / "progress.csv"
+    path = RunDir(run_dir).progress_file
     if not path.exists():
         return {}
     with path.open() as handle:
@@ -127,7 +141,7 @@ def plot_curves(folder: Path, labels: list[str], path: Path) -> Path:
 
     fig, axes = plt.subplots(1, len(CURVES), figsize=(5 * len(CURVES), 3.6))
     for label in labels:
-        runs = sorted((folder / "runs" / label).glob("seed-*"))
+        runs = run_folders(folder, label)
         logs = [p for p in (read_progress(r) for r in runs) if p and "step" in p]
         if not logs:
             continue
@@ -152,13 +166,9 @@ def plot_curves(folder: Path, labels: list[str], path: Path) -> Path:
 
 
 def write_tables(folder: str | Path) -> Path:
-    from magrid.experiments import load_spec, results
-
     folder = Path(folder)
     spec = load_spec(folder)
     atomic_write_text(folder / "tables.md", tables_markdown(folder))
-    from magrid.provenance import provenance
-
     # provenance last: readers that take the first entry as a label (scripts/paper_tables.py) still do
     summary = {**results(folder), "provenance": provenance()}
     atomic_write_text(folder / "results.json", json.dumps(summary, indent=2))
@@ -171,8 +181,6 @@ def write_ablation(folder: str | Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from magrid.experiments import _fmt, load_spec, results
 
     folder = Path(folder)
     spec, res = load_spec(folder), results(folder)
@@ -188,7 +196,7 @@ def write_ablation(folder: str | Path) -> Path:
     ]
     for v, e in rows:
         lines.append(
-            f"| {_fmt(v)} | {_pm(e, 'survival_steps')} | {_pm(e, 'reward')} "
+            f"| {format_value(v)} | {_pm(e, 'survival_steps')} | {_pm(e, 'reward')} "
             f"| {_pm(e, 'overload_rate', '{:.2f}')} "
             f"| {_pm(e, 'voltage_violation_rate', '{:.2f}')} | {_pm(e, 'safety_cost', '{:.3f}')} |"
         )
@@ -202,7 +210,7 @@ def write_ablation(folder: str | Path) -> Path:
         ax.errorbar(xs, [e["mean"][key] for _, e in rows], yerr=[e["std"][key] for _, e in rows], marker="o")
         if xs and min(xs) > 0 and max(xs) / min(xs) >= 8:  # f = 50 ... 800: even spacing on a log axis
             ax.set_xscale("log")
-            ax.set_xticks(xs, [_fmt(v) for v in xs])
+            ax.set_xticks(xs, [format_value(v) for v in xs])
             ax.minorticks_off()
         ax.set_xlabel(spec.param)
         ax.set_title(title, fontsize=9)
@@ -215,8 +223,6 @@ def write_ablation(folder: str | Path) -> Path:
 
 # -- the report ------------------------------------------------------------------------------------
 def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
-    from magrid.inspect_refinements import load_records, summary
-
     lines = [
         "| method | transitions | tries | LLM calls (cached answers) | parse rate | maps to agents "
         "| accepted (of tries) | latency per call |",
@@ -224,8 +230,8 @@ def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
     ]
     for label in labels:
         records: list[dict[str, Any]] = []
-        for run in sorted((folder / "runs" / label).glob("seed-*")):
-            if (run / "refinements.jsonl").exists():
+        for run in run_folders(folder, label):
+            if RunDir(run).refinements_file.exists():
                 records += load_records(run)
         if not records:
             continue
@@ -252,7 +258,7 @@ def period_analysis(folder: Path, labels: list[str], period: int, name: str) -> 
     for label in labels:
         per: dict[int, list[tuple[int, int, int]]] = {}
         episodes_seen: set[tuple[str, str, str]] = set()
-        for path in sorted((folder / "eval" / label).glob("**/steps.csv")):
+        for path in steps_files(folder, label):
             for row in read_steps(path):
                 episodes_seen.add((str(path), row["scenario"], row["seed"]))
                 over = row["cost_overload"] not in ("", "0.0") and float(row["cost_overload"]) > 0
@@ -275,7 +281,7 @@ def period_analysis(folder: Path, labels: list[str], period: int, name: str) -> 
 def activity_counts(folder: Path, label: str) -> Counter[int]:
     """Executed topology changes per substation in a label's evaluation episodes."""
     counts: Counter[int] = Counter()
-    for steps in sorted((folder / "eval" / label).glob("**/steps.csv")):
+    for steps in steps_files(folder, label):
         for row in read_steps(steps):
             counts.update({int(s) for s in re.findall(r"sub(\d+)", row.get("subs", "") or "")})
     return counts
@@ -290,10 +296,6 @@ def activity_map(folder: Path, label: str, path: Path, high: float | None = None
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from magrid.experiments import load_spec
-    from magrid.grid.make import make_env, resolve_grid
-    from magrid.grid.render import draw_grid, save_figure
 
     counts = activity_counts(folder, label)
     if not counts:
@@ -317,15 +319,13 @@ def activity_map(folder: Path, label: str, path: Path, high: float | None = None
 
 def write_report(folder: str | Path) -> Path:
     """``report/report.md`` with its PNGs, self-contained (copy the folder anywhere)."""
-    from magrid.experiments import load_spec
-
     folder = Path(folder)
     spec = load_spec(folder)
     out = folder / "report"
     shutil.rmtree(out, ignore_errors=True)  # all of it is generated: no pictures left from an older report
     out.mkdir()
     lines = [f"# magrid experiment: {folder.name}", "", "## Configuration", "", "```yaml"]
-    lines += [(folder / "experiment.yaml").read_text().rstrip(), "```", ""]
+    lines += [spec_file(folder).read_text().rstrip(), "```", ""]
     if spec.kind == "compare":
         write_tables(folder)
         shutil.copy(folder / "curves.png", out / "curves.png")
@@ -349,9 +349,9 @@ def write_report(folder: str | Path) -> Path:
             "",
         ]
     labels = _labels(spec)
-    trained = [label for label in labels if (folder / "runs" / label).exists()]
+    trained = trained_labels(folder, labels)
     lines += ["## LLM refinement", "", *llm_statistics(folder, trained), ""]
-    evaluated = [label for label in labels if (folder / "eval" / label).exists()]
+    evaluated = [label for label in labels if eval_folder(folder, label).exists()]
     lines += [
         "## Daily analysis", "",
         "Per day of the evaluation episodes (day 1 = the episode's first 288 steps): "
@@ -359,7 +359,7 @@ def write_report(folder: str | Path) -> Path:
         "overload % / voltage %.", "",
         *period_analysis(folder, evaluated, STEPS_PER_DAY, "day"), "",
     ]  # fmt: skip
-    longest = max((int(r["step"]) for lab in evaluated for p in (folder / "eval" / lab).glob("**/steps.csv")
+    longest = max((int(r["step"]) for lab in evaluated for p in steps_files(folder, lab)
                    for r in read_steps(p)), default=0)  # fmt: skip
     if longest > STEPS_PER_WEEK:
         lines += ["## Weekly analysis", "", *period_analysis(folder, evaluated, STEPS_PER_WEEK, "week"), ""]
@@ -378,12 +378,12 @@ def write_report(folder: str | Path) -> Path:
         if picture:
             lines.append(f"![{label}]({picture.name})")
     lines.append("")
-    refining = [lab for lab in trained if any((folder / "runs" / lab).glob("seed-*/refinements.jsonl"))]
+    refining = [
+        lab for lab in trained if any(RunDir(r).refinements_file.exists() for r in run_folders(folder, lab))
+    ]
     if refining:
-        from magrid.inspect_refinements import write_report as refinement_report
-
         best = "ours" if "ours" in refining else refining[0]
-        run = sorted((folder / "runs" / best).glob("seed-*"))[0]
+        run = run_folders(folder, best)[0]
         sub = refinement_report(run, out / "refinements", examples=3)
         lines += [
             "## Refinement examples",

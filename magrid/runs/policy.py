@@ -17,25 +17,19 @@ import numpy as np
 from grid2op.Agent import BaseAgent
 
 from magrid.agents.references import safe_mode_action
-from magrid.algos.sac import Learner, MultiAgentModel
+from magrid.algos.sac import Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.actions import ActionSets, load_action_sets
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.graph import GraphBuilder
-from magrid.grid.make import resolve_grid
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import DCScreen
 from magrid.io import load_checkpoint
 from magrid.marl.coordinator import Coordinator
 from magrid.marl.shield import Shield, interleave, ranked_candidates
 from magrid.nn.heads import ActionLayout
-
-EXPORTED_ACTIONS = "actions.npz"
-
-
-def is_run_dir(name: str) -> bool:
-    path = Path(name)
-    return (path / "config.yaml").is_file() and (path / "checkpoints" / "last.pt").is_file()
+from magrid.runs.rundir import RunDir
 
 
 class PolicyAgent(BaseAgent):
@@ -71,7 +65,6 @@ class PolicyAgent(BaseAgent):
         self.danger_rho = danger_rho
         self.coordinator = Coordinator(self.action_sets, 1)
         self.grid_layout = dict(env.grid_layout or {})
-        self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         self._last_step = -1
         self.last_proposals: dict[int, int] = {}
         self.last_graph: Any = None
@@ -99,7 +92,7 @@ class PolicyAgent(BaseAgent):
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 
         def critic(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
-            return np.array([q[self.layout.joint_index(self._agent_index[s], i)] for s, i in props])
+            return np.array([q[self.layout.joint_of(s, i)] for s, i in props])
 
         resolution = self.coordinator.resolve(
             obs, self.last_proposals, masks, scorer=critic, keep_score=float(q[0])
@@ -124,7 +117,7 @@ class PolicyAgent(BaseAgent):
 
 def run_action_sets(run_dir: Path, env: Any, grid: Any) -> ActionSets:
     """The action sets a run folder carries (``actions.npz``: exported runs), else the grid's."""
-    path = run_dir / EXPORTED_ACTIONS
+    path = RunDir(run_dir).exported_actions
     return load_action_sets(env, grid.action_sets or grid.name, path if path.exists() else None)
 
 
@@ -136,18 +129,14 @@ def load_learner(
     ``sets``: the run's action sets when the caller already has them (building them costs a pass over
     every set on ieee118).  ``best``: the learner of the best evaluation during training.
     """
-    from magrid.training import checkpoint_path, load_run_config
-
     run_dir = Path(run_dir)
-    config = load_run_config(run_dir)
-    path = checkpoint_path(run_dir, checkpoint)
+    config = RunDir(run_dir).config()
+    path = RunDir(run_dir).checkpoint(checkpoint)
     grid = resolve_grid(config.grid)
     sets = sets if sets is not None else run_action_sets(run_dir, env, grid)
     layout = ActionLayout.from_action_sets(sets)
     graphs = GraphBuilder(env, SafetyModel(env, grid.voltage_band, config.safety), config.model.frame_stack)
-    model = MultiAgentModel(
-        layout, sets.sub_ids, graphs.node_dim, graphs.edge_dim, graphs.n_sub, graphs.edge_index, config
-    )
+    model = build_model(layout, graphs, config)
     config = config.model_copy(update={"device": "cpu"})  # decisions run on the CPU wherever it trained
     learner = Learner(model, config)
     state = load_checkpoint(path, f"--agent {run_dir}")
@@ -166,8 +155,6 @@ def load_policy_agent(
     run_dir: str | Path, env: Any, shield: int | None = None, checkpoint: str = "last"
 ) -> PolicyAgent:
     """A run folder as an agent; ``shield``: the shield's K (default: the run's own)."""
-    from magrid.training import load_run_config
-
-    sets = run_action_sets(Path(run_dir), env, resolve_grid(load_run_config(Path(run_dir)).grid))
+    sets = run_action_sets(Path(run_dir), env, resolve_grid(RunDir(run_dir).config().grid))
     config, learner = load_learner(run_dir, env, sets, checkpoint)
     return PolicyAgent(env, config, learner, action_sets=sets, shield=shield)

@@ -18,11 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from magrid.agents.policy import PolicyAgent, load_learner
 from magrid.errors import MagridInputError
-from magrid.evaluation import EpisodeRunner
-from magrid.grid.make import episode_plan, reset_episode, resolve_grid
+from magrid.evaluation.runner import EpisodeRunner
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import episode_plan, reset_episode
 from magrid.grid.render import draw_grid, save_figure
+from magrid.runs.policy import PolicyAgent, load_learner
+from magrid.runs.rundir import RunDir
 
 
 @dataclass
@@ -62,9 +64,7 @@ def collect(
     ``progress(episode, episodes, step, decisions)`` is called every 100 grid steps and at each
     episode's end: a long episode on a large grid takes minutes.
     """
-    from magrid.training import load_run_config
-
-    config = load_run_config(run_dir)
+    config = RunDir(run_dir).config()
     grid = resolve_grid(config.grid)
     runner = EpisodeRunner(grid)
     env = runner.env

@@ -38,12 +38,16 @@ from magrid.config import (
     safety_defaults,
 )
 from magrid.errors import MagridInputError
+from magrid.evaluation.episodes import EpisodeRecorder, agent_folder_name, episode_folder_name
 from magrid.grid.actions import load_action_sets
-from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode, resolve_grid
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
 from magrid.io import atomic_path, atomic_write_text, check_output_dir
 from magrid.provenance import provenance
+from magrid.runs.policy import load_policy_agent
+from magrid.runs.rundir import RunDir
 
 METRIC_KEYS = (
     "survival_steps",
@@ -96,14 +100,12 @@ def validate_agents(names: Iterable[str]) -> list[str]:
     A name that is a folder is checked whole as a run folder (config, checkpoint), so a bad run is
     reported for what it is (no checkpoint yet, a truncated one) rather than as an unknown agent.
     """
-    from magrid.io import check_run_dir
-
     names = [n.strip() for n in names if n.strip()]
     for name in names:
         if name in REFERENCE_AGENTS:
             continue
         if Path(name).expanduser().exists():
-            check_run_dir(name, f"--agent {name}")
+            RunDir(name).check(f"--agent {name}")
             continue
         raise MagridInputError(
             f"--agent {name}: unknown agent; valid: {', '.join(REFERENCE_AGENTS)}, or a trained run folder"
@@ -141,8 +143,6 @@ class EpisodeRunner:
                     name, self.env, self.action_sets, self.grid.danger_rho
                 )
             else:
-                from magrid.agents.policy import load_policy_agent
-
                 self._agents[name] = load_policy_agent(
                     name, self.env, shield=self.shield, checkpoint=self.checkpoint
                 )
@@ -163,8 +163,6 @@ class EpisodeRunner:
         obs = reset_episode(self.env, spec, seed, max_steps)
         recorder = None
         if save_episodes is not None:
-            from magrid.episodes import EpisodeRecorder, agent_folder_name, episode_folder_name
-
             recorder = EpisodeRecorder(
                 self.env,
                 obs,

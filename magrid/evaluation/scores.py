@@ -26,8 +26,14 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from magrid.agents.references import make_reference_agent
 from magrid.errors import MagridInputError
-from magrid.grid.make import chronic_names, episode_length, make_env, resolve_grid
+from magrid.grid.actions import load_action_sets
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.make import chronic_names, episode_length, make_env
+from magrid.llm.backends import cache_dir
+from magrid.runs.policy import load_policy_agent
+from magrid.runs.rundir import RunDir
 
 
 def statistics_home(dataset_dir: Path) -> Path:
@@ -37,8 +43,6 @@ def statistics_home(dataset_dir: Path) -> Path:
     renamed into place, so two evaluations starting at once never see a half-made mirror.
     """
     import grid2op
-
-    from magrid.llm.backends import cache_dir
 
     source = dataset_dir.resolve()
     key = hashlib.sha1(str(source).encode()).hexdigest()[:10]
@@ -81,10 +85,6 @@ def l2rpn_scores(
     """Per agent: mean score, per-scenario scores, steps survived and scenario lengths."""
     import numpy as np
 
-    from magrid.agents.policy import is_run_dir, load_policy_agent
-    from magrid.agents.references import make_reference_agent
-    from magrid.grid.actions import load_action_sets
-
     grid = resolve_grid(grid_name)
     scorer_cls = score_class(grid.dataset)
     shipped = make_env(grid)
@@ -111,7 +111,7 @@ def l2rpn_scores(
     for name in agents:
         agent = (
             load_policy_agent(name, env)
-            if is_run_dir(name)
+            if RunDir(name).is_run()
             else make_reference_agent(name, env, sets, grid.danger_rho)
         )
         scores, survived, total = scorer.get(agent)

@@ -1,0 +1,5 @@
+import sys
+
+from magrid.cli.app import main
+
+sys.exit(main())

@@ -1,0 +1,158 @@
+"""``magrid compare``, ``magrid ablate`` and ``magrid report``: experiment folders."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from magrid.cli.console import fit_line, say
+from magrid.cli.flags import (
+    SPLIT_HELP,
+    nonnegative_int,
+    number_list,
+    overrides,
+    positive_int,
+    resolve_env,
+    set_flag,
+)
+from magrid.config import METHODS
+
+
+def add_compare_ablate(sub: Any) -> None:
+    for name, helptext in (
+        ("compare", "train and evaluate methods over seeds; the paper's tables and training curves"),
+        ("ablate", "train and evaluate one method over values of a parameter (r_thr, f, N_LLM, K, or a.b.c)"),
+    ):
+        ex = sub.add_parser(name, help=helptext)
+        ex.add_argument("--env", default="ieee36", help="grid name or Grid2Op dataset path")
+        ex.add_argument("--split", default=None, metavar="FILE", help=SPLIT_HELP)
+        if name == "compare":
+            ex.add_argument(
+                "--methods",
+                default="sac,pgrl,ace,ace-safety,ours",
+                help="comma-separated methods, each optionally <method>+<variant> (configs/variants.yaml)",
+            )
+            ex.add_argument("--references", default="do-nothing,greedy", help="comma-separated, or ''")
+            ex.add_argument(
+                "--teacher",
+                default=None,
+                metavar="DIR",
+                help="teacher data (magrid teach) for the <method>+teacher variants",
+            )
+            ex.add_argument(
+                "--shields",
+                default="0",
+                help="the simulation shield's K each run is evaluated with, comma-separated (0: pure policy)",
+            )
+        else:
+            ex.add_argument("--method", default="ours", choices=list(METHODS))
+            ex.add_argument("--param", required=True, help="r_thr, f, N_LLM, K, or a dotted config path")
+            ex.add_argument("--values", required=True, help="comma-separated values, e.g. 0.1,0.3,0.5,0.7")
+        ex.add_argument("--seeds", type=positive_int("--seeds"), default=3, help="training seeds 0..n-1")
+        ex.add_argument("--steps", type=positive_int("--steps"), default=10_000, help="grid steps per run")
+        ex.add_argument(
+            "--episodes", type=positive_int("--episodes"), default=9, help="held-out episodes per evaluation"
+        )
+        ex.add_argument("--preset", default="cpu")
+        ex.add_argument("--danger-rho", type=float, default=None)
+        set_flag(ex, "refine.every=25")
+        ex.add_argument(
+            "--workers", type=positive_int("--workers"), default=1, help="parallel jobs (local pool)"
+        )
+        ex.add_argument(
+            "--ray",
+            nargs="?",
+            const="",
+            default=None,
+            metavar="ADDRESS",
+            help="run the jobs on Ray (no ADDRESS: local)",
+        )
+        ex.add_argument("--out", default=None, help="experiment folder (default experiments/<kind>-<grid>)")
+        ex.add_argument("--json", action="store_true", help="print results.json instead of the tables")
+
+
+def add_report(sub: Any) -> None:
+    rp = sub.add_parser("report", help="one markdown report with PNGs of an experiment folder")
+    rp.add_argument("experiment", help="folder written by magrid compare / ablate")
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from magrid.config import validated
+    from magrid.experiments.runner import run_experiment
+    from magrid.experiments.spec import ExperimentSpec
+
+    resolve_env(args.env, args.split)
+    data: dict[str, Any] = {
+        "kind": args.command,
+        "grid": args.env,
+        "seeds": args.seeds,
+        "steps": args.steps,
+        "episodes": args.episodes,
+        "preset": args.preset,
+        "danger_rho": args.danger_rho,
+        "overrides": overrides(args.set),
+        "workers": args.workers,
+    }
+    if args.command == "compare":
+        data["methods"] = [m for m in args.methods.split(",") if m]
+        data["references"] = [r for r in args.references.split(",") if r]
+        data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
+        data["teacher"] = args.teacher
+    else:
+        data.update(methods=[args.method], param=args.param, values=number_list("--values", args.values))
+    spec = validated(ExperimentSpec, data, f"magrid {args.command}")
+    out = args.out or f"experiments/{args.command}-{Path(args.env).name}"
+    from magrid.io import check_output_dir
+
+    check_output_dir(out, "--out")  # before the first job: a bad folder would lose every run
+    console = Console(stderr=True)
+    columns = [
+        TextColumn("{task.description}"),
+        BarColumn(bar_width=20),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    ]
+    live = console.is_terminal  # in a log: the job lines alone, no bar redrawn
+    with Progress(*columns, console=console, disable=not live) as progress:
+        task = progress.add_task("jobs", total=None)
+
+        def show(text: str, done: int, total: int) -> None:
+            progress.update(task, completed=done, total=total, description=fit_line(text, console, 40))
+            if live:
+                progress.console.print(f"  {text}", highlight=False, overflow="ignore", crop=False)
+            else:
+                say(f"  [{done}/{total}] {text}")
+
+        try:
+            folder = run_experiment(spec, out, args.ray, show)
+        except KeyboardInterrupt:
+            say(f"interrupted: finished jobs are kept; rerun the same command to resume ({out})")
+            return 130
+    from magrid.experiments.report import write_report
+
+    report = write_report(folder)
+    if args.json:
+        from magrid.experiments.spec import results
+
+        print(json.dumps(results(folder), indent=2))
+    elif spec.kind == "compare":
+        print((folder / "tables.md").read_text())
+    else:
+        print(next(folder.glob("ablation_*.md")).read_text())
+    print(f"report: {report}", file=sys.stderr if args.json else sys.stdout)  # stdout stays JSON
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from magrid.experiments.report import write_report
+    from magrid.experiments.spec import load_spec
+
+    load_spec(args.experiment)
+    print(f"report: {write_report(args.experiment)}")
+    return 0
