@@ -332,19 +332,20 @@ class LLMConfig(_Strict):
     backend: Literal["embedded", "openai"] = "embedded"
     engine: Literal["llamacpp", "transformers"] = Field(
         "llamacpp",
-        description="embedded: llama.cpp (a .gguf as is, reusing the prompt's computed prefix) or "
-        "transformers (dequantised to fp32)",
+        description="embedded: llama.cpp (a .gguf file, reusing the prompt's computed prefix) or "
+        "transformers (the model dequantised to fp32)",
     )
     threads: int | None = Field(
         None,
         gt=0,
-        description="embedded: CPU threads of the LLM (default: llamacpp $OMP_NUM_THREADS or the cores "
-        "this process may use; transformers the run's torch threads)",
+        description="embedded: CPU threads of the LLM (default: llamacpp 1, as its waiting threads spin "
+        "and crawl on shared cores; transformers the run's torch threads)",
     )
-    weights: Literal["as-is", "q8_0"] = Field(
-        "as-is",
+    weights: Literal["auto", "as-is", "q8_0"] = Field(
+        "auto",
         description="embedded, llamacpp: read the .gguf as it is, or convert it once (into the cache) to "
-        "Q8_0, about twice the prompt speed of the embedded Q4_1 here",
+        "Q8_0, 1.5-2x the prompt speed of the embedded Q4_1 here; auto: q8_0 for the embedded model, "
+        "as-is for a model given",
     )
     samples: int = Field(
         1,
@@ -410,9 +411,10 @@ class RefineConfig(_Strict):
         "verdict), audited under their name but never appended: the training run is unchanged",
     )
     prompt_order: Literal["paper", "fixed-first"] = Field(
-        "paper",
-        description="fixed-first: the 'NOW ... at step t' line below the grid overview, so the prompt's "
-        "head is the same for every state and llama.cpp evaluates it once (the same lines otherwise)",
+        "fixed-first",
+        description="fixed-first: the paper's prompt lines with the answer format and then 'NOW ... at "
+        "step t' moved up below the grid overview, so the head is the same for every state and "
+        "llama.cpp evaluates it once; paper: Fig. prompt-template's order",
     )
     forbid_repeat: bool = Field(
         False,

@@ -52,8 +52,10 @@ class Recorder:
         return completion
 
 
-def pipeline(collected: Any, backend: Any, order: str = "paper", **proposer: Any) -> dict[str, Any]:
-    """The refiner's K = 3 tries on every collected transition; records and wall time."""
+def pipeline(
+    collected: Any, backend: Any, order: str = "paper", shadows: tuple[str, ...] = (), **proposer: Any
+) -> dict[str, Any]:
+    """The refiner's K = 3 tries on every collected transition (and each shadow's); records, wall time."""
     from magrid.config import RefineConfig
     from magrid.llm.audit import proposer_rows
     from magrid.llm.prompt import PromptBuilder
@@ -63,15 +65,12 @@ def pipeline(collected: Any, backend: Any, order: str = "paper", **proposer: Any
     builder = PromptBuilder(
         env.action_sets, env.safety, "safety", overload_threshold=env.danger_rho, order=order
     )
-    kind = proposer.pop("kind", "llm")
-    if kind == "random":
-        chosen: Any = RandomProposer(builder, 4, seed=0)
-    elif kind == "pgrl":
-        chosen = PGRLProposer(env.action_sets)
-    else:
-        chosen = LLMProposer(backend, builder, 4, seed=0, **proposer)
+    others = {"random": RandomProposer(builder, 4, seed=0), "pgrl": PGRLProposer(env.action_sets)}
+    chosen = LLMProposer(backend, builder, 4, seed=0, **proposer)
     with tempfile.TemporaryDirectory() as tmp:
-        refiner = Refiner(RefineConfig(tries=3), chosen, collected.layout, 0.99, tmp)
+        refiner = Refiner(
+            RefineConfig(tries=3), chosen, collected.layout, 0.99, tmp, shadows=[others[k] for k in shadows]
+        )
         t0 = time.perf_counter()
         for snap in collected.snapshots:
             refiner.refine(snap, collected.buffer, 1)
@@ -79,7 +78,8 @@ def pipeline(collected: Any, backend: Any, order: str = "paper", **proposer: Any
         records = [json.loads(x) for x in (Path(tmp) / "refinements.jsonl").read_text().splitlines()]
     for r in records:
         r.pop("rho_state", None), r.pop("rho_after", None), r.pop("rho_original_after", None)
-    return {"wall_s": wall, "records": records, "row": proposer_rows(records)[0]}
+    rows = proposer_rows(records)
+    return {"wall_s": wall, "records": records, "row": rows[0], "rows": rows}
 
 
 def answers_summary(log: list[tuple[Any, Any, dict[str, float]]], n_line: int) -> dict[str, Any]:
@@ -192,9 +192,16 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="docs/results/refine")
     parser.add_argument("--skip-variants", action="store_true", help="only the engine comparison")
+    parser.add_argument("--quick", action="store_true", help="of the variants, only the default one")
+    parser.add_argument("--render", metavar="JSON", help="only write the .md and .png of a bench_llm.json")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.render:
+        result = json.loads(Path(args.render).read_text())
+        (out / "bench_llm.md").write_text(markdown(result))
+        plot(result, out / "bench_llm.png")
+        return
     result: dict[str, Any] = {"threads": args.threads, "load_average_start": load_average()}
     t_start = time.perf_counter()
 
@@ -228,11 +235,14 @@ def main() -> None:
     result["llamacpp"] = answers_summary(lc_rec.log, n_line)
     same = [a.text == b.text for (_, a, _), (_, b, _) in zip(hf_rec.log, lc_rec.log, strict=True)]
     result["llamacpp"]["same_answer_as_transformers"] = sum(same) / len(same)
-    # the same requests in reverse order, on a fresh model with another thread count
-    other = LlamaCppBackend(threads=1 if args.threads != 1 else 2)
-    again = {i: other.complete(requests[i]).text for i in reversed(range(len(requests)))}
+    # the same requests in reverse order on a fresh model; three of them with another thread count
+    fresh = LlamaCppBackend(threads=args.threads)
+    again = {i: fresh.complete(requests[i]).text for i in reversed(range(len(requests)))}
     repeat = [again[i] == c.text for i, (_, c, _) in enumerate(lc_rec.log)]
-    result["llamacpp"]["repeat_rate_reversed_other_threads"] = sum(repeat) / len(repeat)
+    result["llamacpp"]["repeat_rate_reversed_fresh"] = sum(repeat) / len(repeat)
+    other = LlamaCppBackend(threads=1 if args.threads != 1 else 2)
+    threads_same = [other.complete(r).text == c.text for r, c, _ in lc_rec.log[:3]]
+    result["llamacpp"]["repeat_rate_other_threads"] = sum(threads_same) / len(threads_same)
     print("llama.cpp:", result["llamacpp"])
 
     # -- raw speeds ----------------------------------------------------------------------------------
@@ -259,27 +269,39 @@ def main() -> None:
             one_rec.complete(request)
         result["transformers_1_thread"] = answers_summary(one_rec.log, n_line)
         print("transformers, 1 thread:", result["transformers_1_thread"])
+    hf_log = hf_rec.log
     del hf, hf_rec
 
     # -- the pipeline on llama.cpp: variants -------------------------------------------------------
     variants: dict[str, Any] = {}
     if not args.skip_variants:
+        default = {"weights": "q8_0"}
         specs = [
             ("as-is, paper order", {"weights": "as-is"}, "paper", {}),
             ("as-is, fixed-first", {"weights": "as-is"}, "fixed-first", {}),
-            ("q8_0, paper order", {"weights": "q8_0"}, "paper", {}),
-            ("q8_0, fixed-first", {"weights": "q8_0"}, "fixed-first", {}),
-            ("as-is, paper, forbid_repeat", {"weights": "as-is"}, "paper", {"forbid_repeat": True}),
+            ("q8_0, paper order", default, "paper", {}),
             (
-                "as-is, paper, best of 4 (T 0.7)",
-                {"weights": "as-is", "temperature": 0.7},
-                "paper",
+                "q8_0, fixed-first (+ random, pgrl shadows)",
+                default,
+                "fixed-first",
+                {"shadows": ("random", "pgrl")},
+            ),
+            ("q8_0, fixed-first, forbid_repeat", default, "fixed-first", {"forbid_repeat": True}),
+            (
+                "q8_0, fixed-first, best of 4 (T 0.7)",
+                {**default, "temperature": 0.7},
+                "fixed-first",
                 {"samples": 4},
             ),
-            ("as-is, paper, 1 sample (T 0.7)", {"weights": "as-is", "temperature": 0.7}, "paper", {}),
-            ("as-is, paper order, 1 thread", {"weights": "as-is", "threads": 1}, "paper", {}),
-            ("q8_0, fixed-first, 1 thread", {"weights": "q8_0", "threads": 1}, "fixed-first", {}),
+            ("q8_0, fixed-first, 1 sample (T 0.7)", {**default, "temperature": 0.7}, "fixed-first", {}),
         ]
+        if args.quick:
+            specs = [spec for spec in specs if spec[0].startswith("q8_0, fixed-first (+")]
+        elif args.threads != 1:
+            specs += [
+                ("as-is, paper order, 1 thread", {"weights": "as-is", "threads": 1}, "paper", {}),
+                ("q8_0, fixed-first, 1 thread", {"weights": "q8_0", "threads": 1}, "fixed-first", {}),
+            ]
         for label, engine, order, extra in specs:
             backend = LlamaCppBackend(**{"threads": args.threads, **engine})
             t0 = time.perf_counter()
@@ -287,12 +309,17 @@ def main() -> None:
             load = time.perf_counter() - t0
             rec = Recorder(backend)
             run = pipeline(collected, rec, order=order, **extra)
-            variants[label] = {"load_s": load, **answers_summary(rec.log, n_line), "pipeline": run["row"]}
+            variants[label] = {
+                "load_s": load,
+                **answers_summary(rec.log, n_line),
+                "pipeline": run["row"],
+                "proposers": run["rows"],
+            }
             print(label, {k: variants[label][k] for k in ("s_per_answer", "s_first_try", "s_retry")})
-        for kind in ("random", "pgrl"):
-            run = pipeline(collected, None, kind=kind)
-            variants[kind] = {"pipeline": run["row"]}
-            print(kind, run["row"])
+            if label.startswith("q8_0, paper order"):  # the transformers requests again, for agreement
+                again = [backend.complete(r).text for r in requests]
+                same = [a == c.text for a, (_, c, _) in zip(again, hf_log, strict=True)]
+                variants[label]["same_answer_as_transformers"] = sum(same) / len(same)
     result["variants"] = variants
     result["load_average_end"] = load_average()
     result["wall_s"] = time.perf_counter() - t_start
@@ -312,30 +339,32 @@ def markdown(res: dict[str, Any]) -> str:
     base = hf["s_per_answer"]
     lines = [
         f"# Embedded LLM engines, ieee36, {res['transitions']} stored transitions x K = 3 tries, "
-        f"{res['threads']} threads",
+        f"{res['threads']} thread(s)",
         "",
         f"Load average {res['load_average_start']} at the start, {res['load_average_end']} at the end "
         f"(2 cores, shared); {res['wall_s'] / 60:.1f} min in all.",
         "",
-        "| | transformers (fp32) | llama.cpp (Q4_1 as is) | llama.cpp, GBNF sampler |",
+        *([res["install"], ""] if "install" in res else []),
+        "| | transformers (fp32) | llama.cpp (default: the Q4_1 file as Q8_0) | llama.cpp, GBNF sampler |",
         "|---|---|---|---|",
         f"| load | {_f(res['transformers_load_s'])} s | {_f(res['llamacpp_load_s'])} s | |",
         f"| prompt tokens/s (fresh prompt) | {_f(hf['prompt_tok_s'], '{:.0f}')} "
         f"| {_f(lc['prompt_tok_s'], '{:.0f}')} | |",
         f"| generated tokens/s | {_f(hf['gen_tok_s'], '{:.1f}')} | {_f(lc['gen_tok_s'], '{:.1f}')} | |",
         f"| s per constrained answer (the pipeline's sequence) | {_f(base)} | {_f(lc['s_per_answer'])} "
-        f"(x{lc['s_per_answer'] / base:.2f}) | |",
+        f"(x{lc['s_per_answer'] / base:.2f} of transformers') | |",
         f"| - first tries (new prompt) | {_f(hf['s_first_try'])} | {_f(lc['s_first_try'])} "
         f"| {_f(gb['s_per_answer'])} |",
         f"| - retries (prompt shared but the failures) | {_f(hf['s_retry'])} | {_f(lc['s_retry'])} | |",
-        f"| prompt tokens (evaluated, not reused) | {_f(hf['prompt_tokens'], '{:.0f}')} "
+        f"| prompt tokens (llama.cpp: evaluated, not reused) | {_f(hf['prompt_tokens'], '{:.0f}')} "
         f"| {_f(lc['prompt_tokens'], '{:.0f}')} ({_f(lc['evaluated_tokens'], '{:.0f}')}) | |",
         f"| parse rate | {100 * hf['parse_rate']:.0f} % | {100 * lc['parse_rate']:.0f} % "
         f"| {100 * gb['parse_rate']:.0f} % |",
         f"| same answer as transformers | | {100 * lc['same_answer_as_transformers']:.0f} % "
         f"| {100 * gb['same_answer_as_mask']:.0f} % of the mask's |",
-        f"| same answer again (reverse order, fresh model, other threads) | "
-        f"| {100 * lc['repeat_rate_reversed_other_threads']:.0f} % | |",
+        f"| same answer again (reverse order, fresh model; 3 with other threads) | "
+        f"| {100 * lc['repeat_rate_reversed_fresh']:.0f} %; "
+        f"{100 * lc['repeat_rate_other_threads']:.0f} % | |",
         "",
     ]
     if "transformers_1_thread" in res:
@@ -350,6 +379,8 @@ def markdown(res: dict[str, Any]) -> str:
         lines += [
             "## The refiner's pipeline on llama.cpp (its own prompts)",
             "",
+            "Best of 4: seconds per answer, a try asking 4; evaluated tokens: per answer, not reused.",
+            "",
             "| variant | s per answer | first try | retry | evaluated tokens | tries | accepted "
             "| same action | reward change (accepted) |",
             "|---|---|---|---|---|---|---|---|---|",
@@ -363,6 +394,22 @@ def markdown(res: dict[str, Any]) -> str:
                 f"| {100 * row['same_action_rate']:.0f} % | {_f(row['reward_change'], '{:+.3f}')} |"
             )
         lines.append("")
+        from magrid.llm.audit import rows_markdown
+
+        for label, v in res["variants"].items():
+            if len(v.get("proposers", [])) > 1:
+                lines += [
+                    f"## Proposers on the same transitions ({label})",
+                    "",
+                    *rows_markdown(v["proposers"]),
+                    "",
+                ]
+            if "same_answer_as_transformers" in v:
+                lines += [
+                    f"{label}: the same answer as transformers for "
+                    f"{100 * v['same_answer_as_transformers']:.0f} % of its requests.",
+                    "",
+                ]
     return "\n".join(lines)
 
 
@@ -372,14 +419,15 @@ def plot(res: dict[str, Any], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = ["transformers", "llama.cpp", *list(res["variants"])[:5]]
+    names = [k for k, v in res["variants"].items() if v.get("s_per_answer")]
+    labels = ["transformers (paper order)", "llama.cpp, same requests", *(f"llama.cpp {k}" for k in names)]
     values = [res["transformers"]["s_per_answer"], res["llamacpp"]["s_per_answer"]] + [
-        res["variants"][k].get("s_per_answer") or 0.0 for k in list(res["variants"])[:5]
+        res["variants"][k]["s_per_answer"] for k in names
     ]
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    fig, ax = plt.subplots(figsize=(9, 0.45 * len(labels) + 1.2))
     ax.barh(labels[::-1], values[::-1], color=["#4c72b0"] * (len(labels) - 2) + ["#dd8452", "#999999"])
     ax.axvline(1.0, color="k", lw=0.8, ls="--")
-    ax.set_xlabel("seconds per constrained answer (ieee36, the refiner's K = 3 sequence)")
+    ax.set_xlabel(f"s per constrained answer (ieee36, K = 3 tries, {res['threads']} thread(s))")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -98,6 +98,21 @@ def test_prompt_reads_the_stored_state_not_the_live_one(danger_state):
     assert builder.build(item).text == before
 
 
+@pytest.mark.parametrize("template", ["safety", "ace"])
+def test_fixed_first_prompt_has_the_same_lines_and_a_head_shared_by_every_state(danger_state, template):
+    def build(order: str, item: PromptInput) -> str:
+        sets, safety = danger_state.action_sets, danger_state.safety
+        return PromptBuilder(sets, safety, template, overload_threshold=0.9, order=order).build(item).text
+
+    item = prompt_input(danger_state)
+    paper, fixed = build("paper", item), build("fixed-first", item)
+    assert sorted(paper.splitlines()) == sorted(fixed.splitlines()) and paper != fixed
+    other = PromptInput(**{**vars(item), "step": 7, "reward": 0.5, "failures": ()})
+    head = fixed[: fixed.index("NOW, let's analyze")]
+    assert build("fixed-first", other).startswith(head) and "step" not in head
+    assert head.rstrip().endswith(ANSWER_PREFIX + "{line_id : new_bus_id}")
+
+
 # -- parsing ---------------------------------------------------------------------------------------
 def test_parse_reads_the_last_marker_only():
     text = (

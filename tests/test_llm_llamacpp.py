@@ -26,7 +26,9 @@ pytest.importorskip("llama_cpp", reason="the llamacpp engine needs llama-cpp-pyt
 
 @pytest.fixture(scope="module")
 def llama():
-    backend = LlamaCppBackend()
+    """The default engine setting (the embedded model converted to Q8_0), one thread: llama.cpp's
+    threads spin while they wait, and two of them on two cores another process uses crawl."""
+    backend = LlamaCppBackend(threads=1)
     backend.load()
     return backend
 
@@ -72,8 +74,15 @@ def test_answers_repeat_for_a_seed_whatever_was_asked_before(llama, requests_36)
     requests, n_line = requests_36
     first = [llama.complete(r).text for r, _ in requests]
     assert [llama.complete(r).text for r, _ in reversed(requests)] == first[::-1]  # cached prefixes
-    fresh = LlamaCppBackend(threads=1)  # nothing cached, another thread count
+    fresh = LlamaCppBackend(threads=2)  # nothing cached, another thread count
     assert fresh.complete(requests[2][0]).text == first[2]
+    as_is = LlamaCppBackend(threads=1, weights="as-is")  # the Q4_1 file itself: also repeatable
+    once = [as_is.complete(r).text for r, _ in requests[:2]]
+    assert [as_is.complete(r).text for r, _ in reversed(requests[:2])] == once[::-1]
+    assert all(
+        parse_answer(t, n_line, allowed_lines=r.allowed_lines).parsed
+        for t, (r, _) in zip(once, requests[:2], strict=True)
+    )
     hot = sampling(llama, temperature=1.0)
     seeds = [Request(r.prompt, r.allowed_lines, 4, seed=s) for r, _ in requests[:2] for s in range(6)]
     drawn = [hot.complete(r).text for r in seeds]
@@ -153,11 +162,12 @@ def test_engines_have_their_own_identity_and_cache_keys(tmp_path, llama):
     assert cache.key(hf, forbidding) != cache.key(hf, request)
 
 
-def test_the_embedded_default_is_llama_cpp_and_transformers_stays_selectable(monkeypatch):
-    assert isinstance(make_backend(LLMConfig(), cache=False), LlamaCppBackend)
+def test_the_embedded_default_is_llama_cpp_and_transformers_stays_selectable():
+    default = make_backend(LLMConfig(), cache=False)
+    assert isinstance(default, LlamaCppBackend) and default.weights == "q8_0" and default.threads == 1
+    assert default_threads() == 1 and make_backend(LLMConfig(threads=2), cache=False).threads == 2
     assert isinstance(make_backend(LLMConfig(engine="transformers"), cache=False), EmbeddedBackend)
-    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # an experiment's worker process
-    assert default_threads() == 1 and make_backend(LLMConfig(), cache=False).threads == 1
+    assert LlamaCppBackend(str(default.model_path)).weights == "as-is"  # a model given: read as is
 
 
 def test_llama_cpp_reads_a_gguf_file_only(tmp_path):

@@ -122,6 +122,13 @@ def test_shadow_proposers_measure_without_changing_the_run(tmp_path):
     assert [row["proposer"] for row in proposer_rows(records)] == ["pgrl", "random"]
     table = proposer_markdown(records)
     assert len(table) == 4 and "random (shadow)" in table[3]
+    from magrid.inspect.refinements import summary
+
+    s = summary(records)  # magrid inspect's and magrid report's numbers: the run's own tries
+    assert s["tries"] == len(main_records(records)) and [p["proposer"] for p in s["proposers"]] == [
+        "pgrl",
+        "random",
+    ]
 
 
 def test_make_refiner_builds_the_proposers(collected):
@@ -200,7 +207,7 @@ def test_best_of_n_with_the_embedded_model(tmp_path, collected):
     cache = ResponseCache(tmp_path / "cache")
 
     def run(folder):
-        backend = CachedBackend(LlamaCppBackend(temperature=1.0), cache)
+        backend = CachedBackend(LlamaCppBackend(temperature=1.0, threads=1), cache)
         proposer = LLMProposer(backend, builder, 4, seed=0, samples=4)
         refiner = Refiner(RefineConfig(tries=2), proposer, collected.layout, 0.99, folder)
         for snap in collected.snapshots[:3]:
@@ -222,7 +229,14 @@ def test_best_of_n_with_the_embedded_model(tmp_path, collected):
         )
     assert any(r["distinct"] > 1 for r in records)  # sampling gives different answers
     again_backend, again = run(tmp_path / "b")  # seeded and cached like one answer per try
-    assert again_backend.calls == 0 and [r["candidates"] for r in again] == [r["candidates"] for r in records]
+
+    def answers(rs):
+        return [
+            [{k: v for k, v in c.items() if k not in ("cached", "latency_s")} for c in r["candidates"]]
+            for r in rs
+        ]
+
+    assert again_backend.calls == 0 and answers(again) == answers(records)
 
 
 # -- forbid_repeat ----------------------------------------------------------------------------------
@@ -230,7 +244,7 @@ def test_forbid_repeat_never_proposes_the_executed_changes(tmp_path, collected):
     pytest.importorskip("llama_cpp")
     from magrid.llm.backends import LlamaCppBackend
 
-    proposer = LLMProposer(LlamaCppBackend(), builder_of(collected), 4, seed=0, forbid_repeat=True)
+    proposer = LLMProposer(LlamaCppBackend(threads=1), builder_of(collected), 4, seed=0, forbid_repeat=True)
     refiner = Refiner(RefineConfig(tries=2), proposer, collected.layout, 0.99, tmp_path)
     for snap in collected.snapshots:
         refiner.refine(snap, collected.buffer, 1)

@@ -158,6 +158,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             r["reason"][:70],
         )
     print_table(table)
+    from magrid.llm.audit import proposer_markdown
+
+    print("\n" + "\n".join(proposer_markdown(records)))  # each proposer on the same transitions
     path = write_report(args.run, args.out, args.examples)
     print(f"written: {path} (with PNGs); one try in full: magrid inspect {args.run} --try N")
     return 0

@@ -109,7 +109,18 @@ def add_train(sub: Any) -> None:
         "--unconstrained", action="store_true", help="embedded: free generation, parsed afterwards"
     )
     llm.add_argument("--no-llm-cache", action="store_true", help="ask the LLM even when an answer is cached")
-    from magrid.config import RefineConfig
+    from magrid.config import LLMConfig, RefineConfig
+
+    llm.add_argument(
+        "--llm-engine",
+        choices=["llamacpp", "transformers"],
+        default=None,
+        help=field_help(LLMConfig, "engine"),
+    )
+    samples = positive_int("--llm-samples")
+    llm.add_argument(
+        "--llm-samples", type=samples, default=None, metavar="N", help=field_help(LLMConfig, "samples")
+    )
 
     def refine(name: str) -> str:
         return field_help(RefineConfig, name)
@@ -200,6 +211,8 @@ def cmd_train(args: argparse.Namespace) -> int:
                 timeout_s=args.llm_timeout,
                 constrained=False if args.unconstrained else None,
                 cache=False if args.no_llm_cache else None,
+                engine=args.llm_engine,
+                samples=args.llm_samples,
             ),
             explore=section(mode=args.explore),
             shield=args.shield,

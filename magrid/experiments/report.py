@@ -40,6 +40,7 @@ from magrid.grid.render import draw_grid, save_figure
 from magrid.inspect.refinements import load_records, summary
 from magrid.inspect.refinements import write_report as refinement_report
 from magrid.io import atomic_write_text
+from magrid.llm.audit import rows_markdown
 from magrid.provenance import provenance
 from magrid.runs.rundir import RunDir
 
@@ -228,6 +229,7 @@ def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
         "| accepted (of tries) | latency per call |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    proposers: list[tuple[str, list[str]]] = []
     for label in labels:
         records: list[dict[str, Any]] = []
         for run in run_folders(folder, label):
@@ -243,7 +245,13 @@ def llm_statistics(folder: Path, labels: list[str]) -> list[str]:
             f"| {100 * s['mapped'] / s['tries']:.0f} % | {100 * s['accepted'] / s['tries']:.0f} % "
             f"| {latency} |"
         )
-    return lines if len(lines) > 2 else ["(no method of this experiment refines transitions)"]
+        proposers.append((label, rows_markdown(s["proposers"])))
+    if len(lines) == 2:
+        return ["(no method of this experiment refines transitions)"]
+    for label, table in proposers:  # the run's own proposer, and its shadows on the same transitions
+        lines += ["", f"Proposers of {label} (refine.shadow tries the same transitions, never appended):", ""]
+        lines += table
+    return lines
 
 
 def read_steps(path: Path) -> list[dict[str, str]]:

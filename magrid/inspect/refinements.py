@@ -21,6 +21,7 @@ from magrid.errors import MagridInputError
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env
 from magrid.grid.render import draw_grid, save_figure
+from magrid.llm.audit import main_records, proposer_markdown, proposer_rows
 from magrid.llm.refiner import AUDIT_FILE, SAME_ACTION
 from magrid.runs.rundir import RunDir
 
@@ -55,6 +56,8 @@ def load_records(run_dir: str | Path) -> list[dict[str, Any]]:
 
 
 def summary(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run's own tries; ``proposers``: one row per proposer, its shadows' included (refine.shadow)."""
+    everything, records = records, main_records(records)
     tries = len(records)
     verdicts = Counter(r["verdict"] for r in records)
     calls = [r for r in records if "latency_s" in r and not r.get("cached")]
@@ -73,6 +76,7 @@ def summary(records: list[dict[str, Any]]) -> dict[str, Any]:
         "top_reasons": Counter(
             _reason_kind(r["reason"]) for r in records if r["verdict"] != "accepted"
         ).most_common(6),
+        "proposers": proposer_rows(everything),
     }
 
 
@@ -121,7 +125,8 @@ def describe(record: dict[str, Any]) -> str:
     )
     lines = [
         f"### Try {record['index']}: episode {record['episode']}, grid step {record['grid_step']}, "
-        f"attempt {record['attempt']} ({record['source']})",
+        f"attempt {record['attempt']} ({record['source']}"
+        + (", shadow: not appended)" if record.get("shadow") else ")"),
         "",
         f"- agents' action: {record['original'] or 'keep'} = changes {record['original_changes'] or '{}'}",
         f"- proposed changes: {record.get('changes') or '{}'}; mapped to agents: {record.get('agents', {})}",
@@ -163,6 +168,10 @@ def write_report(run_dir: str | Path, out: str | Path | None = None, examples: i
         "| reason (not accepted) | tries |",
         "|---|---|",
         *[f"| {reason} | {n} |" for reason, n in s["top_reasons"]],
+        "",
+        "## Proposers on the same transitions",
+        "",
+        *proposer_markdown(records),
         "",
     ]
     chosen = sorted(records, key=lambda r: (r["verdict"] != "accepted", r["index"]))[:examples]

@@ -77,7 +77,10 @@ def _signed(value: float | None, fmt: str = "{:+.3f}") -> str:
 
 def proposer_markdown(records: Iterable[dict[str, Any]], title: str = "proposer") -> list[str]:
     """:func:`proposer_rows` as a markdown table (one line per row)."""
-    rows = proposer_rows(records)
+    return rows_markdown(proposer_rows(records), title)
+
+
+def rows_markdown(rows: list[dict[str, Any]], title: str = "proposer") -> list[str]:
     lines = [
         f"| {title} | transitions | tries | parse rate | maps to agents | accepted (of tries) "
         "| transitions improved | accepted per round | same action | reward change (accepted) "

@@ -337,21 +337,12 @@ REQUANTIZE = {"q8_0": "LLAMA_FTYPE_MOSTLY_Q8_0"}
 FREE_TOP_K = 50  # free text (reasoning, unconstrained) samples among the 50 likeliest tokens, as transformers
 
 
-def available_cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        return os.cpu_count() or 1
-
-
 def default_threads() -> int:
-    """``OMP_NUM_THREADS`` when set (an experiment's worker processes set it to 1), else the cores this
-    process may use.  llama.cpp's threads spin while they wait: two of them on two cores that another
-    process also uses ran 3-10x slower than one here, so a process that shares cores must not take all."""
-    try:
-        return max(1, int(os.environ["OMP_NUM_THREADS"]))
-    except (KeyError, ValueError):
-        return available_cpus()
+    """One.  llama.cpp's threads spin while they wait for each other: on this 2-core machine two of them
+    answer about 1.8x faster than one when nothing else runs, but 5-20x slower as soon as another
+    process takes a core (a compare's second worker, a test run), while one thread only shares.  More
+    is ``llm.threads`` (answers do not depend on it)."""
+    return 1
 
 
 class LlamaCppBackend:
@@ -370,8 +361,10 @@ class LlamaCppBackend:
     A token's logits do not depend on how the prompt was split into batches for the embedded model's
     quantisation types (Q4_1, Q8_0) with flash attention off (checked by the tests and
     ``scripts/bench_llm.py``), so an answer depends on the request only, never on what was asked
-    before it.  ``weights="q8_0"`` converts the file once into the cache (``llama_model_quantize``)
-    and reads that instead: about twice the prompt speed of Q4_1 on CPUs without AMX.
+    before it.  ``weights="q8_0"`` converts the file once into the cache (``llama_model_quantize``,
+    about a second for the embedded model) and reads that instead: 1.5-2x the prompt speed of Q4_1 on
+    this AVX-512 CPU without AMX, the weights within 1/254 of each 32-block's range of the Q4_1 values;
+    ``"auto"`` (the config's default) does so for the embedded model and reads a model given as is.
     """
 
     name = "embedded"
@@ -385,7 +378,7 @@ class LlamaCppBackend:
         constrained: bool = True,
         reasoning_tokens: int = 0,
         threads: int | None = None,
-        weights: str = "as-is",
+        weights: str = "auto",
         n_ctx: int = 8192,
     ) -> None:
         if importlib.util.find_spec(LLAMA_CPP_MODULE) is None:
@@ -399,8 +392,10 @@ class LlamaCppBackend:
                 f"--llm-model {model}: the llamacpp engine reads a .gguf file; for a model folder give "
                 "--llm-engine transformers"
             )
+        if weights == "auto":  # the embedded 135M model converted (1 s, once); a model given: as is
+            weights = "q8_0" if model in (None, "embedded") else "as-is"
         if weights != "as-is" and weights not in REQUANTIZE:
-            raise MagridInputError(f"weights {weights}: give as-is or one of {', '.join(REQUANTIZE)}")
+            raise MagridInputError(f"weights {weights}: give auto, as-is or one of {', '.join(REQUANTIZE)}")
         self.max_new_tokens = max_new_tokens
         self.temperature = temperature
         self.constrained = constrained

@@ -30,9 +30,10 @@ from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
 
 Template = Literal["safety", "ace"]
-# "paper": Fig. prompt-template's order; "fixed-first": the same lines, with the "NOW, ... at step t"
-# line moved below the grid overview, so that everything before it is the same for every state of a
-# grid and a backend that reuses a computed prefix (llama.cpp) evaluates it once
+# "paper": Fig. prompt-template's order; "fixed-first": the same lines, with the answer format moved up
+# and the "NOW, ... at step t" line below them, after the grid overview: everything before it is then
+# the same for every state of a grid, and a backend that reuses a computed prefix (llama.cpp) evaluates
+# it once; a retry, whose failures told back come last but for the cooldowns, evaluates little more
 Order = Literal["paper", "fixed-first"]
 ANSWER_PREFIX = "proposed LINE changes: "
 
@@ -179,7 +180,18 @@ class PromptBuilder:
         ]
         if safety:
             out.append(f"  - Voltage normal range: {band.low:.3f}-{band.high:.3f} pu")
-        out += [""] + (now if fixed_first else [])  # fixed-first: all above is the same for every state
+        answer_format = [
+            "Please provide your response in the following format:",
+            "1. [Analysis of critical issues]",
+            "2. [Analysis of current topology]",
+            "3. [Deep reasoning of bad line change examples]",
+            "4. Proposed line changes (bus_id must be 0 or 1)",
+            "",
+            ANSWER_PREFIX + "{line_id : new_bus_id}",
+        ]
+        out.append("")
+        if fixed_first:  # all above is the same for every state of the grid
+            out += [*answer_format, "", *now]
         out += [f"2. Top-{self.top_k} loaded lines (threshold: {100 * self.overload_threshold:.0f}%)"]
         for line in lines:
             label = f"{100 * rho[line]:.1f}%" + (f", {_severity(rho[line])}" if safety else "")
@@ -235,15 +247,9 @@ class PromptBuilder:
             f"  - Lines in cooldown: {_ids(in_cooldown)}",
             f"  - Remaining steps: {_ids([int(cooling[i]) for i in in_cooldown])}",
             "  - Only lines at the crucial substations can be moved; one substation changes per step.",
-            "",
-            "Please provide your response in the following format:",
-            "1. [Analysis of critical issues]",
-            "2. [Analysis of current topology]",
-            "3. [Deep reasoning of bad line change examples]",
-            "4. Proposed line changes (bus_id must be 0 or 1)",
-            "",
-            ANSWER_PREFIX + "{line_id : new_bus_id}",
         ]
+        if not fixed_first:
+            out += ["", *answer_format]
         return Prompt(
             "\n".join(out), self.template, tuple(crucial), tuple(self.candidate_lines(obs, crucial))
         )
