@@ -1,0 +1,1 @@
+"""Experiment folders: their format (spec), the runner that fills them, the report that reads them."""
