@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch
 
-SOURCES = ("policy", "llm", "pgrl", "expert", "shield")  # stored as the index: append, never reorder
+SOURCES = ("policy", "llm", "pgrl", "expert", "shield", "random")  # stored as the index: append only
 
 
 def discounted_sum(step_rewards: list[float], gamma: float) -> float:

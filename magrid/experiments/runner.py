@@ -78,8 +78,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             raise MagridInputError("ablate needs --param and --values")
         method = spec.methods[0]
         variants = [
-            (ablation_label(method, spec.param, v), method, {spec.param: cast_value(v)})
-            for v in spec.values
+            (ablation_label(method, spec.param, v), method, {spec.param: cast_value(v)}) for v in spec.values
         ]
     train_jobs, eval_jobs = [], []
     for label, method, extra in variants:
@@ -88,7 +87,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                 grid=spec.grid, method=method, steps=spec.steps, seed=seed, preset=spec.preset,
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
-            config = apply_overrides(apply_overrides(base, spec.overrides, PARAM_ALIASES), extra, PARAM_ALIASES)
+            config = apply_overrides(base, spec.overrides, PARAM_ALIASES)
+            config = apply_overrides(config, extra, PARAM_ALIASES)
             validated(TrainConfig, config, f"{label} seed {seed}")
             run_dir = run_folder(folder, label, seed)
             train_jobs.append(TrainJob(label, seed, config, str(run_dir)))

@@ -41,7 +41,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from magrid.agents.references import PGRLAgent
-from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_sum
+from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import METHODS, RefineConfig
 from magrid.errors import MagridInputError
 from magrid.grid.actions import ActionSets
@@ -767,8 +767,6 @@ def make_refiner(
             f"refine.shadow {refine.shadow}: {main} already refines this {config.method} run; "
             f"shadow proposers are the others ({', '.join(p for p in SHADOWS if p != main)})"
         )
-    if main == "random" and "random" not in SOURCES:
-        raise MagridInputError("refine.proposer random: this magrid's replay buffer has no 'random' source")
     builder = PromptBuilder(
         env.action_sets,
         env.safety,
