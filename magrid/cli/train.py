@@ -19,7 +19,7 @@ from magrid.cli.flags import (
     set_flag,
     with_overrides,
 )
-from magrid.config import METHODS
+from magrid.config import METHODS, TrainingEvalConfig
 from magrid.errors import MagridInputError
 
 
@@ -56,14 +56,13 @@ def add_train(sub: Any) -> None:
         type=integer("--eval-every"),
         default=None,
         metavar="STEPS",
-        help="evaluate on held-out episodes every STEPS grid steps, best in checkpoints/best.pt "
-        "(the preset's, 2500; 0: never)",
+        help=field_help(TrainingEvalConfig, "every") + "; the best learner in checkpoints/best.pt",
     )
     tr.add_argument(
         "--eval-episodes",
         type=positive_int("--eval-episodes"),
         default=None,
-        help="held-out episodes per evaluation during training (the preset's, 2)",
+        help=field_help(TrainingEvalConfig, "episodes"),
     )
     tr.add_argument(
         "--danger-rho",

@@ -79,6 +79,39 @@ class Snapshot:
     def mean_reward(self) -> float:
         return float(np.mean(self.step_rewards)) if self.step_rewards else 0.0
 
+    @classmethod
+    def of(
+        cls,
+        twin: SubstationParallelEnv,
+        live: SubstationParallelEnv,
+        step: DecisionStep,
+        row: int,
+        serial: int,
+        episode: int,
+        decision_step: int,
+        grid_step: int,
+    ) -> Snapshot:
+        """The snapshot of a decision step: ``twin`` forked at ``s_t``, ``live`` the environment after
+        ``step`` (its state ``s_{t+1}``)."""
+        terminated = step.terminated
+        return cls(
+            env=twin,
+            row=row,
+            serial=serial,
+            executed=dict(step.executed),
+            step_rewards=list(step.rewards),
+            cost=step.cost_mean,
+            cost_voltage=step.cost_voltage_mean,
+            cost_overload=step.cost_overload_mean,
+            terminated=terminated,
+            episode=episode,
+            decision_step=decision_step,
+            grid_step=grid_step,
+            violations_before=out_of_band_buses(twin, twin.obs),
+            violations_after=0 if terminated else out_of_band_buses(live, live.obs),
+            rho_after=[] if terminated else _rounded(live.obs.rho),
+        )
+
 
 @dataclass
 class Proposal:
@@ -317,27 +350,9 @@ class Refiner:
         grid_step: int,
     ) -> bool:
         """Keep ``twin`` (forked at ``s_t``) when the transition's mean reward is below ``r_thr``."""
-        rewards = list(step.rewards)
-        if not self.active or not rewards or float(np.mean(rewards)) >= self.config.r_thr:
+        if not self.active or not step.rewards or float(np.mean(step.rewards)) >= self.config.r_thr:
             return False
-        terminated = step.terminated
-        self.pool[serial] = Snapshot(
-            env=twin,
-            row=row,
-            serial=serial,
-            executed=dict(step.executed),
-            step_rewards=rewards,
-            cost=step.cost_mean,
-            cost_voltage=step.cost_voltage_mean,
-            cost_overload=step.cost_overload_mean,
-            terminated=terminated,
-            episode=episode,
-            decision_step=decision_step,
-            grid_step=grid_step,
-            violations_before=out_of_band_buses(twin, twin.obs),
-            violations_after=0 if terminated else out_of_band_buses(live, live.obs),
-            rho_after=[] if terminated else _rounded(live.obs.rho),
-        )
+        self.pool[serial] = Snapshot.of(twin, live, step, row, serial, episode, decision_step, grid_step)
         while len(self.pool) > self.config.pool_size:
             self.pool.popitem(last=False)
         return True

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
-from magrid.llm.refiner import Snapshot, _rounded, out_of_band_buses
+from magrid.llm.refiner import Snapshot
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
 
@@ -103,22 +103,6 @@ def collect(
             )
         )
         out.snapshots.append(
-            Snapshot(
-                env=twin,
-                row=row,
-                serial=len(out.snapshots),
-                executed=dict(step.executed),
-                step_rewards=list(step.rewards),
-                cost=step.cost_mean,
-                cost_voltage=step.cost_voltage_mean,
-                cost_overload=step.cost_overload_mean,
-                terminated=step.terminated,
-                episode=episode,
-                decision_step=decisions,
-                grid_step=grid_step,
-                violations_before=out_of_band_buses(twin, twin.obs),
-                violations_after=0 if step.terminated else out_of_band_buses(env, env.obs),
-                rho_after=[] if step.terminated else _rounded(env.obs.rho),
-            )
+            Snapshot.of(twin, env, step, row, len(out.snapshots), episode, decisions, grid_step)
         )
     return out
