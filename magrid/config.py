@@ -494,19 +494,30 @@ class TeacherConfig(_Strict):
 
 
 class TrainingEvalConfig(_Strict):
-    """Evaluation during training (as Stable-Baselines3's EvalCallback): held-out episodes every N steps.
+    """Evaluation during training (as Stable-Baselines3's EvalCallback): episodes every N steps.
 
-    Each evaluation plays ``episodes`` episodes of the grid's evaluation split (episode ``i`` with
-    seed ``seed + i``, as ``magrid evaluate``) with the current policy, logs ``eval/*`` to
+    Each evaluation plays ``episodes`` episodes with the current policy, logs ``eval/*`` to
     ``progress.csv``, TensorBoard and ``evaluations.csv``, and keeps the best learner in
     ``checkpoints/best.pt``.  It draws no random number of the training run, so it changes nothing
     the run learns.
+
+    Which episodes (``split``): ``validation`` (the default) plays training windows, as they are (no
+    augmentation): the ``episodes`` of at most ``candidates`` evenly spaced training windows on which
+    doing nothing survives least (then: is most often in danger), found by one do-nothing pass at the
+    start.  So ``best.pt`` is chosen on training data only and may give final numbers (``magrid
+    compare --checkpoint best``), and on the windows where decisions matter.  ``eval`` plays the
+    held-out windows (episode ``i`` with seed ``seed + i``, as ``magrid evaluate``): a look at
+    held-out survival while training, but a ``best.pt`` chosen there is not a final number.
     """
 
-    every: int = Field(2500, ge=0, description="grid steps between evaluations (0: none)")
-    episodes: int = Field(2, gt=0, description="held-out episodes per evaluation")
+    every: int = Field(1000, ge=0, description="grid steps between evaluations (0: none)")
+    episodes: int = Field(4, gt=0, description="episodes per evaluation")
     seed: int = Field(1000, description="seed of the first episode (apart from magrid evaluate's 0)")
     max_steps: int | None = Field(None, gt=0, description="cut evaluation episodes (quick looks only)")
+    split: Literal["validation", "eval"] = Field(
+        "validation", description="validation: training windows (best.pt gives final numbers); eval: held-out"
+    )
+    candidates: int = Field(16, gt=0, description="validation: training windows screened by doing nothing")
 
 
 Method = Literal["sac", "safety-sac", "ours", "ace", "ace-safety", "pgrl"]

@@ -385,6 +385,8 @@ def test_evaluation_during_training_keeps_the_best_and_changes_nothing_learned(t
     same(evaluated.learner.state_dict(), plain.learner.state_dict())
     same(evaluated.buffer.state_dict(), plain.buffer.state_dict())
     assert [e["step"] for e in evaluated.evaluations] == [20, 40, 60]
+    # the default split plays training windows: ieee14's training split is its first two chronics
+    assert evaluated.config.eval.split == "validation" and set(evaluated.validation_episodes) <= {0, 1}
     rows = list(csv.DictReader((tmp_path / "eval" / "evaluations.csv").open()))
     assert [float(r["step"]) for r in rows] == [20, 40, 60]
     assert all(0 < float(r["survival"]) <= 12 for r in rows)
@@ -403,6 +405,25 @@ def test_evaluation_during_training_keeps_the_best_and_changes_nothing_learned(t
     same(learner.state_dict()["model"], best["learner"]["model"])
     with pytest.raises(MagridInputError, match=r"no best\.pt"):
         load_learner(tmp_path / "plain", plain.env.env, checkpoint="best")
+
+
+def test_validation_windows_are_the_training_windows_doing_nothing_plays_worst():
+    from magrid.marl.parallel_env import SubstationParallelEnv
+    from magrid.runs.trainer import hardest_windows
+
+    config = train_config(grid="ieee36", method="safety-sac", steps=10, seed=0, preset="cpu", danger_rho=0.85)
+    env = SubstationParallelEnv.from_config(config, "validation")
+    assert env.split == "train" and not env.grid.augment.enabled and env.split_size == 7
+    chosen = hardest_windows(env, 2, 3, seed=1000)  # 3 of the 7 windows screened: 0, 3 and 6
+    passes = {i: env.do_nothing_pass(i, 1000) for i in (0, 3, 6)}
+    others = [i for i in passes if i not in chosen]
+    assert len(chosen) == 2 and set(chosen) <= set(passes)
+    assert max(passes[i].survived for i in chosen) <= min(passes[i].survived for i in others)
+    assert passes[chosen[0]].survived < 864  # window 3 with seed 1000: doing nothing loses the grid
+    assert hardest_windows(env, 5, 2, seed=1000) == sorted(  # fewer windows than asked: all screened
+        [0, 6], key=lambda i: (passes[i].survived, -passes[i].danger_steps, i)
+    )
+    env.close()
 
 
 def test_thread_count_is_recorded_and_checked_on_resume(tmp_path):

@@ -17,7 +17,8 @@ safety_sac: {mode: normalised, eps_c: 0.01, beta: 1.0, lambda_init: 1.0, lambda_
 # Torch CPU threads: part of the result (another count sums in another order), so fixed here rather
 # than derived from the machine; every committed result was trained with 1.
 threads: 1
-# Evaluation during training (SB3's EvalCallback): 2 held-out episodes every 2,500 grid steps, the
-# best learner in checkpoints/best.pt.  Seeds from 1000, apart from `magrid evaluate`'s default 0, as
-# best.pt is chosen on these episodes.  It changes nothing the run learns; `every: 0` turns it off.
-eval: {every: 2500, episodes: 2, seed: 1000, max_steps: null}
+# Evaluation during training (SB3's EvalCallback): every 2,500 grid steps, the 2 training windows
+# (of 16 screened) on which doing nothing survives least, the best learner in checkpoints/best.pt:
+# chosen on training data, so `magrid compare --checkpoint best` may report it.  Seeds from 1000.
+# It changes nothing the run learns; `every: 0` turns it off, `split: eval` plays held-out windows.
+eval: {every: 2500, episodes: 2, seed: 1000, max_steps: null, split: validation, candidates: 16}

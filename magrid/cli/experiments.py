@@ -58,6 +58,13 @@ def add_compare_ablate(sub: Any) -> None:
         )
         ex.add_argument("--preset", default="cpu")
         ex.add_argument("--danger-rho", type=float, default=None)
+        ex.add_argument(
+            "--checkpoint",
+            choices=["last", "best"],
+            default="last",
+            help="the checkpoint each trained run is evaluated with: last.pt, or best.pt (the best "
+            "evaluation during training; on training windows unless eval.split=eval)",
+        )
         set_flag(ex, "refine.every=25")
         ex.add_argument(
             "--workers", type=positive_int("--workers"), default=1, help="parallel jobs (local pool)"
@@ -98,6 +105,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         "danger_rho": args.danger_rho,
         "overrides": overrides(args.set),
         "workers": args.workers,
+        "checkpoint": args.checkpoint,
     }
     if args.command == "compare":
         data["methods"] = [m for m in args.methods.split(",") if m]

@@ -67,7 +67,8 @@ def _runs(spec: Any) -> str:
     """'3 seeds x 10000 grid steps (mean ± std over seeds)': with one seed the spread is over episodes."""
     seeds = f"{spec.seeds} seed{'s' if spec.seeds > 1 else ''}"
     over = "seeds" if spec.seeds > 1 else "episodes"
-    return f"{seeds} x {spec.steps} grid steps (mean ± std over {over})"
+    checkpoint = "" if spec.checkpoint == "last" else ", each evaluated with its best.pt"
+    return f"{seeds} x {spec.steps} grid steps{checkpoint} (mean ± std over {over})"
 
 
 def tables_markdown(folder: Path) -> str:

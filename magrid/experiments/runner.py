@@ -62,6 +62,7 @@ class EvalJob:
     max_steps: int | None = None
     reference: bool = False  # a reference agent: needs no training run, so it can start at once
     shield: int | None = None  # trained runs: the shield's K (None: the run's own)
+    checkpoint: str = "last"  # trained runs: last.pt or best.pt
 
 
 def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJob]]:
@@ -104,6 +105,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         str(out),
                         spec.eval_max_steps,
                         shield=k,
+                        checkpoint=spec.checkpoint,
                     )
                 )
     if spec.kind == "compare":
@@ -154,6 +156,7 @@ def run_eval_job(job: EvalJob) -> str:
             out=job.out,
             max_steps=job.max_steps,
             shield=job.shield,
+            checkpoint=job.checkpoint if not job.reference else "last",
         )
     )
     return "evaluated"

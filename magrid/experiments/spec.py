@@ -57,6 +57,9 @@ class ExperimentSpec(_Strict):
         default_factory=lambda: [0], description="the shield's K each trained run is evaluated with"
     )
     teacher: str | None = Field(None, description="teacher data for the +teacher variants (magrid teach)")
+    checkpoint: Literal["last", "best"] = Field(
+        "last", description="trained runs are evaluated with checkpoints/last.pt or best.pt"
+    )
 
     def eval_labels(self, label: str) -> list[str]:
         """The evaluation labels of one trained label: one per shield value."""

@@ -47,6 +47,7 @@ from magrid.grid.make import (
     augment_time_series,
     augmented_spec,
     episode_plan,
+    grid_splits,
     make_env,
     reset_episode,
 )
@@ -94,6 +95,17 @@ class DecisionStep:
         return self.cost_overload / max(self.grid_steps, 1)
 
 
+@dataclass(frozen=True)
+class DoNothingPass:
+    """What doing nothing does on one episode: its first step in the time series, the steps it
+    lasts, how many of them are in danger, and the steps at which each danger period begins."""
+
+    first: int
+    survived: int
+    danger_steps: int
+    crossings: list[int]
+
+
 class SubstationParallelEnv(ParallelEnv):
     metadata: ClassVar[dict[str, Any]] = {"name": "magrid_substations_v0", "render_modes": []}
 
@@ -102,10 +114,13 @@ class SubstationParallelEnv(ParallelEnv):
         cls, config: TrainConfig, split: str = "train", max_steps: int | None = None
     ) -> SubstationParallelEnv:
         """The environment a training configuration trains in (the teacher plays in the same one);
-        ``split="eval"`` with ``max_steps`` is the one its evaluation during training plays."""
+        ``split="eval"`` (held-out windows) or ``"validation"`` (the training windows as they are, no
+        augmentation) with ``max_steps`` are those its evaluation during training plays."""
+        validation = split == "validation"
         return cls(
             resolve_grid(config.grid),
-            split=split,
+            augment=AugmentConfig() if validation else None,
+            split="train" if validation else split,
             backend=config.backend,
             frame_stack=config.model.frame_stack,
             skip_safe_steps=config.skip_safe_steps,
@@ -269,6 +284,29 @@ class SubstationParallelEnv(ParallelEnv):
     def base_seed(self) -> int:
         """The seed of the episode sequence (``reset(seed=s)``): episode ``i`` plays with seed ``s + i``."""
         return self._base_seed
+
+    def do_nothing_pass(self, index: int, seed: int | None = None) -> DoNothingPass:
+        """Play episode ``index`` of the split (with ``seed``: as ``reset(seed=seed)`` would) changing
+        nothing at all, as a baseline to pick episodes by.  The environment must be reset afterwards."""
+        self.reset(seed=seed, options={"episode": index})
+        first = self.episode_spec.start if self.episode_spec is not None else 0
+        grid, keep = self.env, self.env.action_space({})
+        crossings, danger_steps, before, step, done = [], 0, False, first, False
+        while not done:
+            obs, _, done, _ = grid.step(keep)
+            step += 1
+            danger = not done and float(obs.rho.max()) >= self.danger_rho
+            danger_steps += int(danger)
+            if danger and not before:
+                crossings.append(step)
+            before = danger
+        return DoNothingPass(first, step - first, danger_steps, crossings)
+
+    @property
+    def split_size(self) -> int:
+        """How many episodes (windows) the split has; ``reset(options={"episode": i})`` plays ``i mod n``."""
+        splits = grid_splits(self.grid, self.env)
+        return len(splits.eval if self.split == "eval" else splits.train)
 
     @property
     def episode_index(self) -> int:

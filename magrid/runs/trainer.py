@@ -3,7 +3,8 @@
 A run folder ``runs/<method>-<grid>/seed-<n>-<time>/`` holds ``config.yaml`` (enough to rerun it),
 ``progress.csv``, TensorBoard events in ``tb/``, ``checkpoints/last.pt`` and ``summary.json`` (what
 the run did: whether it reached ``learning_starts`` and its first refinement round); with evaluation
-during training (``eval.every``) also ``evaluations.csv`` and ``checkpoints/best.pt``.
+during training (``eval.every``) also ``evaluations.csv`` and ``checkpoints/best.pt`` (chosen on
+training windows by default: ``eval.split``).
 
 ``steps`` counts grid steps (the paper's interaction steps).  The environment skips safe grid steps on
 its own (see :mod:`magrid.marl.parallel_env`), so the agents act at *decision steps*, where the grid
@@ -94,6 +95,18 @@ class Counters:
     recent: list[dict[str, float]] = field(default_factory=list)
 
 
+def hardest_windows(env: SubstationParallelEnv, n: int, candidates: int, seed: int) -> list[int]:
+    """The validation episodes: of at most ``candidates`` evenly spaced windows of ``env``'s split,
+    the ``n`` on which doing nothing survives least, then is most often in danger (fewer if the
+    split has fewer).  Windows that doing nothing plays safely would tell the checkpoints apart by
+    nothing; these are where a decision matters."""
+    size = env.split_size
+    screened = sorted({int(i) for i in np.linspace(0, size - 1, min(candidates, size)).round()})
+    passes = {i: env.do_nothing_pass(i, seed) for i in screened}
+    ranked = sorted(screened, key=lambda i: (passes[i].survived, -passes[i].danger_steps, i))
+    return ranked[:n]
+
+
 def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallelEnv, Learner, ActionLayout]:
     """The environment and the learner of a configuration (fresh weights).
 
@@ -142,6 +155,7 @@ class Trainer:
         # steps of each episode at which doing nothing reaches the danger threshold
         self.curriculum: dict[str, Any] = {"next": 1, "lost": {}, "crossings": {}}
         self.best_eval: dict[str, float] | None = None
+        self.validation_episodes: list[int] | None = None  # eval.split validation: the training windows
         self._eval_env: SubstationParallelEnv | None = None
         if resume:
             self._check_resume_config()
@@ -410,18 +424,8 @@ class Trainer:
         which doing nothing first loads a line to the danger threshold, each danger period once; one
         do-nothing pass per episode, kept for the rest of the run (and in its checkpoint)."""
         if index not in self.curriculum["crossings"]:
-            env.reset(options={"episode": index})
-            first = env.episode_spec.start if env.episode_spec is not None else 0
-            grid, keep = env.env, env.env.action_space({})
-            crossings, before, step, done = [], False, first, False
-            while not done:
-                obs, _, done, _ = grid.step(keep)
-                step += 1
-                danger = not done and float(obs.rho.max()) >= env.danger_rho
-                if danger and not before:
-                    crossings.append(step)
-                before = danger
-            self.curriculum["crossings"][index] = (first, crossings)
+            baseline = env.do_nothing_pass(index)
+            self.curriculum["crossings"][index] = (baseline.first, baseline.crossings)
         first, crossings = self.curriculum["crossings"][index]
         return first, list(crossings)
 
@@ -573,21 +577,30 @@ class Trainer:
 
     # -- evaluation during training ------------------------------------------------------------------
     def evaluate_now(self) -> dict[str, float]:
-        """Play ``eval.episodes`` held-out episodes with the current policy, as SB3's EvalCallback does.
+        """Play ``eval.episodes`` episodes with the current policy, as SB3's EvalCallback does: training
+        windows (``eval.split: validation``, :func:`hardest_windows`) or held-out ones (``eval``).
 
         The decisions are those of ``magrid evaluate --agent RUN``: deterministic proposals (each
         agent's most probable action) and the critic-gated coordinator, safe steps as in training.
-        The evaluation has its own environment (split ``eval``) and draws no random number, so it
+        The evaluation has its own environment (no augmentation) and draws no random number, so it
         leaves the training run exactly as it was: a run with evaluation learns what one without
         learns.  A new best (most survival steps, then most reward) is written to ``best.pt``.
         """
         cfg = self.config
         if self._eval_env is None:
-            self._eval_env = SubstationParallelEnv.from_config(cfg, "eval", cfg.eval.max_steps)
+            self._eval_env = SubstationParallelEnv.from_config(cfg, cfg.eval.split, cfg.eval.max_steps)
         env = self._eval_env
+        if cfg.eval.split == "validation" and self.validation_episodes is None:
+            ev = cfg.eval
+            self.validation_episodes = hardest_windows(env, ev.episodes, ev.candidates, ev.seed)
         results = []
         for i in range(cfg.eval.episodes):
-            env.reset(seed=cfg.eval.seed) if i == 0 else env.reset()
+            if cfg.eval.split == "validation":  # a training window, with a fresh seed on each repeat
+                index = self.validation_episodes[i % len(self.validation_episodes)]
+                repeat = i // len(self.validation_episodes)
+                env.reset(seed=cfg.eval.seed + repeat * env.split_size, options={"episode": index})
+            else:
+                env.reset(seed=cfg.eval.seed) if i == 0 else env.reset()
             total, cost, done, terminated = 0.0, 0.0, False, False
             while not done:
                 graph = env.graph
@@ -732,6 +745,7 @@ class Trainer:
             "refiner": self.refiner.state_dict() if self.refiner is not None else None,
             "evaluations": list(self.evaluations),
             "best_eval": self.best_eval,
+            "validation_episodes": self.validation_episodes,
             "threads": self.config.threads,
         }
 
@@ -775,6 +789,7 @@ class Trainer:
         self.last_losses = state["last_losses"]
         self.evaluations = list(state.get("evaluations", []))
         self.best_eval = state.get("best_eval")
+        self.validation_episodes = state.get("validation_episodes")
         self.episode_logs = dict(state.get("episode_logs", {}))
         self.curriculum = state.get("curriculum", self.curriculum)
         env_state = state["env"]
