@@ -209,6 +209,12 @@ class EvalConfig(_Strict):
     checkpoint: Literal["last", "best"] = Field(
         "last", description="trained runs: the last checkpoint, or the best evaluation during training"
     )
+    shield_act_rho: float | None = Field(
+        None, gt=0, lt=DANGER_RHO_MAX, description="trained runs: keep's forecast loading the shield acts at"
+    )
+    shield_screen: int | None = Field(
+        None, ge=0, description="trained runs: of the shield's K candidates, how many from the DC screen"
+    )
 
     @field_validator("agents")
     @classmethod

@@ -84,6 +84,12 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     # over before step 15 (it did, once configurations equal to the current topology were masked):
     # what is tested is that both runners play it, and that its evaluation repeats exactly
     assert 1 <= results[0][3] <= 15
+    # acting options override the run's own settings, never what it learned
+    from magrid.runs.policy import PolicyOptions
+
+    shielded = load_policy_agent(run, env, PolicyOptions(shield=4, shield_act_rho=0.9, shield_screen=2))
+    assert (agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (0, 1.0, 0)
+    assert (shielded.shield.k, shielded.shield.act_rho, shielded.shield_screen) == (4, 0.9, 2)
     config = EvalConfig(grid="ieee14", agents=[str(run)], episodes=1, seed=0, max_steps=15)
     first, again = evaluate(config), evaluate(config)
     assert 1 <= first["episodes"][0]["survival_steps"] <= 15

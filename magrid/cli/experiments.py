@@ -47,6 +47,20 @@ def add_compare_ablate(sub: Any) -> None:
                 default="0",
                 help="the simulation shield's K each run is evaluated with, comma-separated (0: pure policy)",
             )
+            ex.add_argument(
+                "--shield-act-rho",
+                type=float,
+                default=None,
+                help="shielded evaluations: keep's forecast loading at which the shield acts (default: "
+                "the run's shield_act_rho, 1.0)",
+            )
+            ex.add_argument(
+                "--shield-screen",
+                type=nonnegative_int("--shield-screen"),
+                default=None,
+                help="shielded evaluations: of the K candidates, how many come from the DC screen "
+                "(default: the run's shield_screen, 0)",
+            )
         else:
             ex.add_argument("--method", default="ours", choices=list(METHODS))
             ex.add_argument("--param", required=True, help="r_thr, f, N_LLM, K, or a dotted config path")
@@ -112,6 +126,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["references"] = [r for r in args.references.split(",") if r]
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = args.teacher
+        data["shield_act_rho"] = args.shield_act_rho
+        data["shield_screen"] = args.shield_screen
     else:
         data.update(methods=[args.method], param=args.param, values=number_list("--values", args.values))
     spec = validated(ExperimentSpec, data, f"magrid {args.command}")

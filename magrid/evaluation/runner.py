@@ -46,7 +46,7 @@ from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
 from magrid.io import atomic_path, atomic_write_text, check_output_dir
 from magrid.provenance import provenance
-from magrid.runs.policy import load_policy_agent
+from magrid.runs.policy import PolicyOptions, load_policy_agent
 from magrid.runs.rundir import RunDir
 
 METRIC_KEYS = (
@@ -125,12 +125,10 @@ class EpisodeRunner:
         safety: SafetyConfig | None = None,
         reward: RewardConfig | None = None,
         action_sets: str | None = None,
-        shield: int | None = None,
-        checkpoint: str = "last",
+        policy: PolicyOptions | None = None,
     ) -> None:
         self.grid = grid
-        self.shield = shield  # trained runs: the shield's K (None: the run's own)
-        self.checkpoint = checkpoint  # trained runs: their last or best checkpoint
+        self.policy = policy or PolicyOptions()  # how trained runs act (shield, checkpoint)
         self.env = make_env(grid, backend=backend, reward_class=configured_reward_class(reward))
         self.safety = SafetyModel(self.env, grid.voltage_band, safety or safety_defaults())
         self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name, action_sets)
@@ -143,9 +141,7 @@ class EpisodeRunner:
                     name, self.env, self.action_sets, self.grid.danger_rho
                 )
             else:
-                self._agents[name] = load_policy_agent(
-                    name, self.env, shield=self.shield, checkpoint=self.checkpoint
-                )
+                self._agents[name] = load_policy_agent(name, self.env, self.policy)
         return self._agents[name]
 
     def play(
@@ -253,20 +249,22 @@ class EvaluationInterrupted(KeyboardInterrupt):
         self.summary, self.finished, self.planned, self.written = summary, finished, planned, written
 
 
+def policy_options(config: EvalConfig) -> PolicyOptions:
+    """How an evaluation's trained runs act: its shield and checkpoint settings (None: the run's)."""
+    return PolicyOptions(config.checkpoint, config.shield, config.shield_act_rho, config.shield_screen)
+
+
 def _worker_init(
     grid: GridConfig,
     backend: str,
     action_sets: str | None,
-    shield: int | None = None,
-    checkpoint: str = "last",
+    policy: PolicyOptions | None = None,
 ) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     # Ctrl-C reaches every process of the terminal's group: workers leave it to the parent, which
     # keeps the finished episodes and terminates them (no traceback per worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER["runner"] = EpisodeRunner(
-        grid, backend, action_sets=action_sets, shield=shield, checkpoint=checkpoint
-    )
+    _WORKER["runner"] = EpisodeRunner(grid, backend, action_sets=action_sets, policy=policy)
 
 
 def _worker_play(job: Job) -> EpisodeResult:
@@ -307,8 +305,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
             grid,
             config.backend,
             action_sets=config.action_sets,
-            shield=config.shield,
-            checkpoint=config.checkpoint,
+            policy=policy_options(config),
         )
         if config.workers == 1
         else None
@@ -338,7 +335,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
                     pool = ctx.Pool(
                         min(config.workers, len(jobs)),
                         initializer=_worker_init,
-                        initargs=(grid, config.backend, config.action_sets, config.shield, config.checkpoint),
+                        initargs=(grid, config.backend, config.action_sets, policy_options(config)),
                     )
                 with pool:  # leaving it terminates the workers, also on Ctrl-C
                     for result in pool.imap(_worker_play, jobs):

@@ -68,7 +68,13 @@ def _runs(spec: Any) -> str:
     seeds = f"{spec.seeds} seed{'s' if spec.seeds > 1 else ''}"
     over = "seeds" if spec.seeds > 1 else "episodes"
     checkpoint = "" if spec.checkpoint == "last" else ", each evaluated with its best.pt"
-    return f"{seeds} x {spec.steps} grid steps{checkpoint} (mean ± std over {over})"
+    shield = [
+        f"{name} {value}"
+        for name, value in (("shield_act_rho", spec.shield_act_rho), ("shield_screen", spec.shield_screen))
+        if value is not None
+    ]
+    shielded = f", shielded with {', '.join(shield)}" if shield else ""
+    return f"{seeds} x {spec.steps} grid steps{checkpoint}{shielded} (mean ± std over {over})"
 
 
 def tables_markdown(folder: Path) -> str:

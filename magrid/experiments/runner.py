@@ -63,6 +63,8 @@ class EvalJob:
     reference: bool = False  # a reference agent: needs no training run, so it can start at once
     shield: int | None = None  # trained runs: the shield's K (None: the run's own)
     checkpoint: str = "last"  # trained runs: last.pt or best.pt
+    shield_act_rho: float | None = None  # shielded runs: None is the run's own
+    shield_screen: int | None = None
 
 
 def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJob]]:
@@ -106,6 +108,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         spec.eval_max_steps,
                         shield=k,
                         checkpoint=spec.checkpoint,
+                        shield_act_rho=spec.shield_act_rho if k else None,
+                        shield_screen=spec.shield_screen if k else None,
                     )
                 )
     if spec.kind == "compare":
@@ -157,6 +161,8 @@ def run_eval_job(job: EvalJob) -> str:
             max_steps=job.max_steps,
             shield=job.shield,
             checkpoint=job.checkpoint if not job.reference else "last",
+            shield_act_rho=job.shield_act_rho,
+            shield_screen=job.shield_screen,
         )
     )
     return "evaluated"

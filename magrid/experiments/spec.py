@@ -60,6 +60,12 @@ class ExperimentSpec(_Strict):
     checkpoint: Literal["last", "best"] = Field(
         "last", description="trained runs are evaluated with checkpoints/last.pt or best.pt"
     )
+    shield_act_rho: float | None = Field(
+        None, gt=0, lt=DANGER_RHO_MAX, description="shielded evaluations: keep's forecast loading it acts at"
+    )
+    shield_screen: int | None = Field(
+        None, ge=0, description="shielded evaluations: of the K candidates, how many from the DC screen"
+    )
 
     def eval_labels(self, label: str) -> list[str]:
         """The evaluation labels of one trained label: one per shield value."""

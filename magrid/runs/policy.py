@@ -10,6 +10,7 @@ the safest runs; ``shield_log`` counts the danger decisions and how often the sh
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,21 @@ from magrid.nn.heads import ActionLayout
 from magrid.runs.rundir import RunDir
 
 
+@dataclass(frozen=True)
+class PolicyOptions:
+    """How a run folder acts when it is loaded as an agent; ``None``: the run's own setting.
+
+    ``shield``: the shield's K (0: the pure policy); ``shield_act_rho``: keep's forecast loading at
+    which the shield acts; ``shield_screen``: how many of the K candidates come from the DC screen;
+    ``checkpoint``: ``last`` or ``best``.  None of them changes what the run learned.
+    """
+
+    checkpoint: str = "last"
+    shield: int | None = None
+    shield_act_rho: float | None = None
+    shield_screen: int | None = None
+
+
 class PolicyAgent(BaseAgent):
     def __init__(
         self,
@@ -40,7 +56,7 @@ class PolicyAgent(BaseAgent):
         learner: Learner,
         danger_rho: float | None = None,
         action_sets: ActionSets | None = None,
-        shield: int | None = None,
+        options: PolicyOptions | None = None,
     ) -> None:
         super().__init__(env.action_space)
         grid = resolve_grid(config.grid)
@@ -50,13 +66,15 @@ class PolicyAgent(BaseAgent):
         self.layout = ActionLayout.from_action_sets(self.action_sets)
         safety = SafetyModel(env, grid.voltage_band, config.safety)
         self.graphs = GraphBuilder(env, safety, config.model.frame_stack)
+        options = options or PolicyOptions()
         self.shield = Shield(
             self.action_sets,
             safety,
-            config.shield if shield is None else shield,
-            config.shield_act_rho,
+            config.shield if options.shield is None else options.shield,
+            config.shield_act_rho if options.shield_act_rho is None else options.shield_act_rho,
         )
-        self.shield_screen = min(config.shield_screen, self.shield.k)
+        screen = config.shield_screen if options.shield_screen is None else options.shield_screen
+        self.shield_screen = min(screen, self.shield.k)
         self.screen = DCScreen(env, self.action_sets) if self.shield_screen > 0 else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
@@ -151,10 +169,9 @@ def load_learner(
     return config, learner
 
 
-def load_policy_agent(
-    run_dir: str | Path, env: Any, shield: int | None = None, checkpoint: str = "last"
-) -> PolicyAgent:
-    """A run folder as an agent; ``shield``: the shield's K (default: the run's own)."""
+def load_policy_agent(run_dir: str | Path, env: Any, options: PolicyOptions | None = None) -> PolicyAgent:
+    """A run folder as an agent, acting as ``options`` say (default: as the run was configured)."""
+    options = options or PolicyOptions()
     sets = run_action_sets(Path(run_dir), env, resolve_grid(RunDir(run_dir).config().grid))
-    config, learner = load_learner(run_dir, env, sets, checkpoint)
-    return PolicyAgent(env, config, learner, action_sets=sets, shield=shield)
+    config, learner = load_learner(run_dir, env, sets, options.checkpoint)
+    return PolicyAgent(env, config, learner, action_sets=sets, options=options)
