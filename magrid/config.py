@@ -209,6 +209,17 @@ class EvalConfig(_Strict):
     checkpoint: Literal["last", "best"] = Field(
         "last", description="trained runs: the last checkpoint, or the best evaluation during training"
     )
+    split: Literal["eval", "train"] = Field(
+        "eval",
+        description="the held-out windows (final numbers), or the training windows (to choose an "
+        "execution setting on training data)",
+    )
+    act_rho: float | None = Field(
+        None,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="trained runs: the max loading they act at (default: the run's)",
+    )
     shield_act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="trained runs: keep's forecast loading the shield acts at"
     )

@@ -87,9 +87,19 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     # acting options override the run's own settings, never what it learned
     from magrid.runs.policy import PolicyOptions
 
-    shielded = load_policy_agent(run, env, PolicyOptions(shield=4, shield_act_rho=0.9, shield_screen=2))
-    assert (agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (0, 1.0, 0)
-    assert (shielded.shield.k, shielded.shield.act_rho, shielded.shield_screen) == (4, 0.9, 2)
+    options = PolicyOptions(act_rho=0.7, shield=4, shield_act_rho=0.9, shield_screen=2)
+    shielded = load_policy_agent(run, env, options)
+    assert (agent.danger_rho, agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (0.01, 0, 1.0, 0)
+    assert (shielded.danger_rho, shielded.shield.k, shielded.shield.act_rho, shielded.shield_screen) == (
+        0.7,
+        4,
+        0.9,
+        2,
+    )
+    # an evaluation on the training windows says so (a setting chosen there is not a final number)
+    on_train = evaluate(EvalConfig(grid="ieee14", agents=[str(run)], episodes=2, max_steps=5, split="train"))
+    assert on_train["split"] == "train" and on_train["policy"]["act_rho"] is None
+    assert [e["scenario"] for e in on_train["episodes"]] == ["0000@0", "0001@0"]
     config = EvalConfig(grid="ieee14", agents=[str(run)], episodes=1, seed=0, max_steps=15)
     first, again = evaluate(config), evaluate(config)
     assert 1 <= first["episodes"][0]["survival_steps"] <= 15

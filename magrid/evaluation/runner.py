@@ -6,7 +6,8 @@ episode is reset with its own seed.  Outputs, written atomically into ``--out``:
 
 * ``metrics.md``: a markdown table per agent, per episode and on average;
 * ``results.json``: ``{"grid", "results": {agent: {"episodes": [...], "mean": {...}}}}``, plus
-  top-level ``episodes`` and ``mean`` when one agent was evaluated;
+  top-level ``episodes`` and ``mean`` when one agent was evaluated, the ``split`` played and the
+  trained runs' acting ``policy`` (:class:`~magrid.runs.policy.PolicyOptions`);
 * ``steps.csv``: one row per step (agent, episode, step, reward, max rho, C_v, C_l, C, action).
 """
 
@@ -21,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -251,7 +252,9 @@ class EvaluationInterrupted(KeyboardInterrupt):
 
 def policy_options(config: EvalConfig) -> PolicyOptions:
     """How an evaluation's trained runs act: its shield and checkpoint settings (None: the run's)."""
-    return PolicyOptions(config.checkpoint, config.shield, config.shield_act_rho, config.shield_screen)
+    return PolicyOptions(
+        config.checkpoint, config.act_rho, config.shield, config.shield_act_rho, config.shield_screen
+    )
 
 
 def _worker_init(
@@ -311,7 +314,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
         else None
     )
     env = runner.env if runner else make_env(grid, backend=config.backend)
-    plan = episode_plan(grid, env, config.episodes, config.seed)
+    plan = episode_plan(grid, env, config.episodes, config.seed, config.split)
     jobs: list[Job] = [
         (agent, spec, seed, config.max_steps, config.save_episodes) for agent in agents for spec, seed in plan
     ]
@@ -351,6 +354,10 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
                 written = Path(config.out)
         raise EvaluationInterrupted(summary, len(results), len(jobs), written) from None
     summary = summarise(grid.name, agents, results)
+    # "split": "train" marks a look at training windows (to choose a setting), never a final number;
+    # "policy": how the trained runs acted (None: as each run was configured)
+    summary["split"] = config.split
+    summary["policy"] = asdict(policy_options(config))
     record = dataset_record(grid)
     if record is not None:  # a dataset path: which data and which network were evaluated
         summary["dataset"] = record

@@ -37,12 +37,14 @@ from magrid.runs.rundir import RunDir
 class PolicyOptions:
     """How a run folder acts when it is loaded as an agent; ``None``: the run's own setting.
 
+    ``act_rho``: the max loading at which the agents act (below it: safe mode, as in training);
     ``shield``: the shield's K (0: the pure policy); ``shield_act_rho``: keep's forecast loading at
     which the shield acts; ``shield_screen``: how many of the K candidates come from the DC screen;
     ``checkpoint``: ``last`` or ``best``.  None of them changes what the run learned.
     """
 
     checkpoint: str = "last"
+    act_rho: float | None = None
     shield: int | None = None
     shield_act_rho: float | None = None
     shield_screen: int | None = None
@@ -54,7 +56,6 @@ class PolicyAgent(BaseAgent):
         env: Any,
         config: TrainConfig,
         learner: Learner,
-        danger_rho: float | None = None,
         action_sets: ActionSets | None = None,
         options: PolicyOptions | None = None,
     ) -> None:
@@ -78,9 +79,7 @@ class PolicyAgent(BaseAgent):
         self.screen = DCScreen(env, self.action_sets) if self.shield_screen > 0 else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
-        if danger_rho is None:
-            danger_rho = grid.danger_rho if config.danger_rho is None else config.danger_rho
-        self.danger_rho = danger_rho
+        self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
         self.coordinator = Coordinator(self.action_sets, 1)
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
