@@ -115,3 +115,24 @@ def test_daily_analysis_counts_steps_per_episode_across_seed_runs(tmp_path):
     lines = period_analysis(tmp_path, ["ours"], 288, "day")
     assert lines[2].startswith("| 1 | 194 st,")  # (288 + 100) / 2 episodes
     assert lines[3].startswith("| 2 | 6 st,")  # 12 steps of day 2 in one of the two episodes
+
+
+def test_report_counts_the_episodes_doing_nothing_loses():
+    from magrid.experiments.report import where_doing_nothing_fails
+
+    def episode(scenario: str, seed: int, survival: int) -> dict:
+        return {"scenario": scenario, "seed": seed, "survival_steps": survival, "episode_length": 100}
+
+    res = {
+        "do-nothing": {"episodes": [episode("a", 0, 60), episode("b", 1, 100), episode("a", 2, 80)]},
+        # two seeds' runs, each over the same three episodes: longer on 2 of the 4 lost ones
+        "sac": {
+            "episodes": [episode("a", 0, 70), episode("b", 1, 50), episode("a", 2, 80)]
+            + [episode("a", 0, 60), episode("b", 1, 100), episode("a", 2, 100)]
+        },
+    }
+    spec = ExperimentSpec(**{**TINY, "methods": ["sac"]})
+    table = "\n".join(where_doing_nothing_fails(spec, res))
+    assert "2 of its 3 episodes" in table and "survives 70.0 steps" in table
+    assert "| sac | 77.5 | 2 of 4 (50 %) |" in table
+    assert where_doing_nothing_fails(spec, {"sac": res["sac"]}) == []  # no do-nothing: no table

@@ -115,8 +115,44 @@ def tables_markdown(folder: Path) -> str:
     )
     return "\n".join(
         [head, "", "Reward and survival (paper Tables 2 and 4)", "", *t1, "",
-         "Safety (paper Tables 3 and 5)", "", *t2, "", *decisions]
+         "Safety (paper Tables 3 and 5)", "", *t2, "", *decisions, *where_doing_nothing_fails(spec, res)]
     )  # fmt: skip
+
+
+def where_doing_nothing_fails(spec: Any, res: dict[str, Any]) -> list[str]:
+    """A table of the episodes doing nothing loses: each method's survival on them and the share of
+    them it survives longer than doing nothing (every seed's run plays the same episodes).  Mean
+    survival can hide a method that loses good episodes and saves bad ones; this cannot."""
+    baseline = res.get("do-nothing")
+    if baseline is None:
+        return []
+    lost = {
+        (e["scenario"], e["seed"]): e["survival_steps"]
+        for e in baseline["episodes"]
+        if e["survival_steps"] < e["episode_length"]
+    }
+    if not lost:
+        return []
+    rows = ["| method | survival on them | survives longer than doing nothing |", "|---|---|---|"]
+    for label in _order(spec, res):
+        if label == "do-nothing":
+            continue
+        on_lost = [e for e in res[label]["episodes"] if (e["scenario"], e["seed"]) in lost]
+        if not on_lost:
+            continue
+        longer = sum(e["survival_steps"] > lost[(e["scenario"], e["seed"])] for e in on_lost)
+        survival = np.mean([e["survival_steps"] for e in on_lost])
+        rows.append(
+            f"| {label} | {survival:.1f} | {longer} of {len(on_lost)} ({100 * longer / len(on_lost):.0f} %) |"
+        )
+    doing_nothing = np.mean(list(lost.values()))
+    return [
+        f"Where doing nothing fails ({len(lost)} of its {len(baseline['episodes'])} episodes, where it "
+        f"survives {doing_nothing:.1f} steps on average)",
+        "",
+        *rows,
+        "",
+    ]
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:

@@ -1,0 +1,27 @@
+kind: ablate
+grid: ieee36
+methods:
+- ours
+references:
+- do-nothing
+- greedy
+seeds: 1
+steps: 10000
+episodes: 9
+eval_seed: 0
+eval_max_steps: null
+preset: cpu
+danger_rho: 0.85
+overrides:
+  refine.every: 40
+  llm.temperature: 0.7
+param: llm.samples
+values:
+- 1.0
+- 4.0
+workers: 1
+threads: null
+shields:
+- 0
+teacher: null
+checkpoint: last
