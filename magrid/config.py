@@ -220,6 +220,11 @@ class EvalConfig(_Strict):
         lt=DANGER_RHO_MAX,
         description="trained runs: the max loading they act at (default: the run's)",
     )
+    gate: Literal["reward", "lagrangian"] = Field(
+        "reward",
+        description="trained runs: a proposal runs when it beats keep by the reward critic (the paper's, as "
+        "in training) or by Safety-SAC's Lagrangian Q - lambda Qc",
+    )
     shield_act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="trained runs: keep's forecast loading the shield acts at"
     )

@@ -127,8 +127,10 @@ def test_report_counts_the_episodes_doing_nothing_loses():
         "do-nothing": {"episodes": [episode("a", 0, 60), episode("b", 1, 100), episode("a", 2, 80)]},
         # two seeds' runs, each over the same three episodes: longer on 2 of the 4 lost ones
         "sac": {
-            "episodes": [episode("a", 0, 70), episode("b", 1, 50), episode("a", 2, 80)]
-            + [episode("a", 0, 60), episode("b", 1, 100), episode("a", 2, 100)]
+            "episodes": [
+                *(episode("a", 0, 70), episode("b", 1, 50), episode("a", 2, 80)),
+                *(episode("a", 0, 60), episode("b", 1, 100), episode("a", 2, 100)),
+            ]
         },
     }
     spec = ExperimentSpec(**{**TINY, "methods": ["sac"]})

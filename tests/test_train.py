@@ -107,6 +107,39 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     assert first["episodes"][0]["reward"] == again["episodes"][0]["reward"]
 
 
+def test_lagrangian_gate_lets_the_safety_critic_veto_a_change(tmp_path):
+    """gate=lagrangian: a change the reward critic prefers to keep does not run when lambda_c Q_c
+    makes it worse than keep (the values are set by hand: the gate's arithmetic is what is tested)."""
+    import numpy as np
+
+    from magrid.runs.policy import PolicyOptions
+
+    run = tmp_path / "run"
+    Trainer(tiny(steps=20), run).run()
+    env = make_env("ieee14")
+    obs = env.reset(seed=0)
+    chosen = {}
+    for gate in ("reward", "lagrangian"):
+        agent = load_policy_agent(run, env, PolicyOptions(gate=gate))
+        layout, sets = agent.layout, agent.action_sets
+        sub = next(s for s in layout.sub_ids if sets.legal_mask(obs, s)[1:].any())
+        index = 1 + int(np.flatnonzero(sets.legal_mask(obs, sub)[1:])[0])
+        log_pi = np.full(int(layout.slot_offsets[-1] + layout.sizes[-1]), -1e3)
+        log_pi[layout.slot_offsets] = 0.0  # every agent keeps ...
+        start = int(layout.slot_offsets[layout.sub_ids.index(sub)])
+        log_pi[start] = -1e3
+        log_pi[start + index] = 0.0  # ... but this one, which proposes a legal change
+        joint = layout.joint_of(sub, index)
+        q, qc = np.zeros(len(layout.joint_actions) + 1), np.zeros(len(layout.joint_actions) + 1)
+        q[joint], qc[joint] = 1.0, 1.0  # the reward critic prefers it; the safety critic fears it
+        agent.learner.multiplier.value = 2.0  # Q - lambda Qc: 1 - 2 < 0 = keep's
+        agent.learner.evaluate_state = lambda *_, values=(log_pi, q, qc): values
+        action = agent.act(obs, 0.0)
+        assert agent.last_proposals[sub] == index  # the policy proposed the change either way
+        chosen[gate] = action.as_dict() != {}  # did it run?
+    assert chosen == {"reward": True, "lagrangian": False}
+
+
 def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
     import json
     import subprocess

@@ -253,7 +253,12 @@ class EvaluationInterrupted(KeyboardInterrupt):
 def policy_options(config: EvalConfig) -> PolicyOptions:
     """How an evaluation's trained runs act: its shield and checkpoint settings (None: the run's)."""
     return PolicyOptions(
-        config.checkpoint, config.act_rho, config.shield, config.shield_act_rho, config.shield_screen
+        config.checkpoint,
+        config.act_rho,
+        config.gate,
+        config.shield,
+        config.shield_act_rho,
+        config.shield_screen,
     )
 
 

@@ -38,6 +38,9 @@ class PolicyOptions:
     """How a run folder acts when it is loaded as an agent; ``None``: the run's own setting.
 
     ``act_rho``: the max loading at which the agents act (below it: safe mode, as in training);
+    ``gate``: what a proposal must beat keep by to run: the reward critic's value (``reward``, the
+    paper's coordinator, as in training) or the Lagrangian ``Q - lambda_c Q_c`` Safety-SAC's actor
+    maximises (``lagrangian``: the safety critic vetoes changes it rates riskier than keep);
     ``shield``: the shield's K (0: the pure policy); ``shield_act_rho``: keep's forecast loading at
     which the shield acts; ``shield_screen``: how many of the K candidates come from the DC screen;
     ``checkpoint``: ``last`` or ``best``.  None of them changes what the run learned.
@@ -45,6 +48,7 @@ class PolicyOptions:
 
     checkpoint: str = "last"
     act_rho: float | None = None
+    gate: str = "reward"
     shield: int | None = None
     shield_act_rho: float | None = None
     shield_screen: int | None = None
@@ -80,6 +84,7 @@ class PolicyAgent(BaseAgent):
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
+        self.gate = options.gate
         self.coordinator = Coordinator(self.action_sets, 1)
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
@@ -108,11 +113,13 @@ class PolicyAgent(BaseAgent):
         proposals = self.learner.proposals(log_pi, None, deterministic=True)
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 
+        gate_value = self.learner.candidate_values(q, qc) if self.gate == "lagrangian" else q
+
         def critic(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
-            return np.array([q[self.layout.joint_of(s, i)] for s, i in props])
+            return np.array([gate_value[self.layout.joint_of(s, i)] for s, i in props])
 
         resolution = self.coordinator.resolve(
-            obs, self.last_proposals, masks, scorer=critic, keep_score=float(q[0])
+            obs, self.last_proposals, masks, scorer=critic, keep_score=float(gate_value[0])
         )
         if self.shield.k == 0:
             return self.coordinator.to_action(self.action_space, obs, resolution.executed)
