@@ -48,6 +48,13 @@ def add_compare_ablate(sub: Any) -> None:
                 help="the simulation shield's K each run is evaluated with, comma-separated (0: pure policy)",
             )
             ex.add_argument(
+                "--act-rho",
+                type=float,
+                default=None,
+                help="trained runs act at this max loading in evaluation (default: each run's danger "
+                "threshold); choose it on training windows (magrid evaluate --set split=train)",
+            )
+            ex.add_argument(
                 "--shield-act-rho",
                 type=float,
                 default=None,
@@ -126,6 +133,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["references"] = [r for r in args.references.split(",") if r]
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = args.teacher
+        data["act_rho"] = args.act_rho
         data["shield_act_rho"] = args.shield_act_rho
         data["shield_screen"] = args.shield_screen
     else:

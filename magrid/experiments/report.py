@@ -74,7 +74,8 @@ def _runs(spec: Any) -> str:
         if value is not None
     ]
     shielded = f", shielded with {', '.join(shield)}" if shield else ""
-    return f"{seeds} x {spec.steps} grid steps{checkpoint}{shielded} (mean ± std over {over})"
+    acting = f", acting from max rho {spec.act_rho}" if spec.act_rho is not None else ""
+    return f"{seeds} x {spec.steps} grid steps{checkpoint}{acting}{shielded} (mean ± std over {over})"
 
 
 def tables_markdown(folder: Path) -> str:

@@ -63,6 +63,7 @@ class EvalJob:
     reference: bool = False  # a reference agent: needs no training run, so it can start at once
     shield: int | None = None  # trained runs: the shield's K (None: the run's own)
     checkpoint: str = "last"  # trained runs: last.pt or best.pt
+    act_rho: float | None = None  # trained runs: None is the run's own
     shield_act_rho: float | None = None  # shielded runs: None is the run's own
     shield_screen: int | None = None
 
@@ -108,6 +109,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         spec.eval_max_steps,
                         shield=k,
                         checkpoint=spec.checkpoint,
+                        act_rho=spec.act_rho,
                         shield_act_rho=spec.shield_act_rho if k else None,
                         shield_screen=spec.shield_screen if k else None,
                     )
@@ -161,6 +163,7 @@ def run_eval_job(job: EvalJob) -> str:
             max_steps=job.max_steps,
             shield=job.shield,
             checkpoint=job.checkpoint if not job.reference else "last",
+            act_rho=job.act_rho,
             shield_act_rho=job.shield_act_rho,
             shield_screen=job.shield_screen,
         )

@@ -60,6 +60,9 @@ class ExperimentSpec(_Strict):
     checkpoint: Literal["last", "best"] = Field(
         "last", description="trained runs are evaluated with checkpoints/last.pt or best.pt"
     )
+    act_rho: float | None = Field(
+        None, gt=0, lt=DANGER_RHO_MAX, description="trained runs act at this max loading (None: the run's)"
+    )
     shield_act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="shielded evaluations: keep's forecast loading it acts at"
     )
