@@ -1,6 +1,7 @@
 """Measure the cost of a step and of the experts' decisions, in one run, as ratios to the grid2op step.
 
     python scripts/bench_step.py --env ieee36 [--steps 300] [--states 24] [--slow-states 4] [--out runs/bench]
+        [--run RUN --shield 16 --shield-act-rho 0.85 --shield-screen 8 --checkpoint best]
 
 Measured on the same machine in the same process, one after the other:
 
@@ -15,6 +16,9 @@ Measured on the same machine in the same process, one after the other:
   ``--states`` do-nothing states of the *evaluation* episodes in danger (max loading >= the grid's
   ``danger_rho``), where the experts simulate; ``greedy-exhaustive (obs.simulate)`` is the search as it
   was before the fast look-ahead, timed on ``--slow-states`` of those states;
+* with ``--run`` (repeatable), each trained run's decision on the same danger states, acting as the
+  ``--shield*`` / ``--checkpoint`` options say (:class:`magrid.runs.policy.PolicyOptions`): the
+  shielded agent's cost beside the experts' in one process, so the ratio does not depend on the load;
 * the screen's ranking quality on the danger states: the share where the exhaustive search's best
   configuration is in the screened top N (N = 8, 32, 128), and how often ``greedy`` and
   ``greedy-exhaustive`` take the same action.
@@ -39,6 +43,7 @@ from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import episode_plan, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import DCScreen, simulate
+from magrid.runs.policy import PolicyOptions, load_policy_agent
 
 TOP_N = (8, 32, 128)
 
@@ -175,6 +180,11 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=24, help="danger states of the evaluation episodes")
     parser.add_argument("--slow-states", type=int, default=4, help="danger states timed with obs.simulate")
     parser.add_argument("--out", default="runs/bench")
+    parser.add_argument("--run", action="append", default=[], help="a trained run to time as well")
+    parser.add_argument("--shield", type=int, default=None, help="--run: the shield's K (default: the run's)")
+    parser.add_argument("--shield-act-rho", type=float, default=None)
+    parser.add_argument("--shield-screen", type=int, default=None)
+    parser.add_argument("--checkpoint", choices=["last", "best"], default="last")
     args = parser.parse_args()
 
     grid = resolve_grid(args.env)
@@ -202,6 +212,13 @@ def main() -> None:
         figures[f"DC screen of {look['candidates']} candidates"] = look["screen"]
     for name in REFERENCE_AGENTS:
         figures[f"{name} decision (in danger)"] = time_decisions(runner.agent(name), states)
+    options = PolicyOptions(
+        args.checkpoint, None, "reward", args.shield, args.shield_act_rho, args.shield_screen
+    )
+    for run in args.run:
+        agent = load_policy_agent(run, runner.env, options)
+        name = f"{Path(run).parent.name}/{Path(run).name} (K={agent.shield.k}) decision (in danger)"
+        figures[name] = time_decisions(agent, states)
     slow = _SlowExhaustive(runner.env.action_space, runner.action_sets, grid.danger_rho)
     figures["greedy-exhaustive (obs.simulate) decision (in danger)"] = time_decisions(
         slow, states[: args.slow_states]

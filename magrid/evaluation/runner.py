@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from magrid.agents.references import REFERENCE_AGENTS, make_reference_agent
 from magrid.config import (
@@ -130,6 +131,10 @@ class EpisodeRunner:
     ) -> None:
         self.grid = grid
         self.policy = policy or PolicyOptions()  # how trained runs act (shield, checkpoint)
+        # a trained run's decision is one forward pass over a small graph: one torch thread is the
+        # fastest (ieee36, loaded machine: 7 ms against 44-65 ms with two) and leaves the other core
+        # to the power flows; `magrid compare` evaluates with 1 already (the training runs' count)
+        torch.set_num_threads(1)
         self.env = make_env(grid, backend=backend, reward_class=configured_reward_class(reward))
         self.safety = SafetyModel(self.env, grid.voltage_band, safety or safety_defaults())
         self.action_sets = load_action_sets(self.env, grid.action_sets or grid.name, action_sets)
