@@ -256,7 +256,7 @@ class EvaluationInterrupted(KeyboardInterrupt):
 
 
 def policy_options(config: EvalConfig) -> PolicyOptions:
-    """How an evaluation's trained runs act: its shield and checkpoint settings (None: the run's)."""
+    """How an evaluation's trained runs act: checkpoint, act_rho, gate, shield (None: the run's own)."""
     return PolicyOptions(
         config.checkpoint,
         config.act_rho,
