@@ -213,7 +213,10 @@ def main() -> None:
     for name in REFERENCE_AGENTS:
         figures[f"{name} decision (in danger)"] = time_decisions(runner.agent(name), states)
     options = PolicyOptions(
-        args.checkpoint, None, "reward", args.shield, args.shield_act_rho, args.shield_screen
+        checkpoint=args.checkpoint,
+        shield=args.shield,
+        shield_act_rho=args.shield_act_rho,
+        shield_screen=args.shield_screen,
     )
     for run in args.run:
         agent = load_policy_agent(run, runner.env, options)

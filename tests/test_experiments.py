@@ -32,9 +32,12 @@ def test_plan_validates_methods_and_overrides(tmp_path):
     assert trains[0].config["refine"]["every"] == 20 and trains[0].config["max_episode_steps"] == 100
     assert [j.label for j in evals] == ["sac", "pgrl", "do-nothing"]
     assert [j.reference for j in evals] == [False, False, True]
-    assert [j.checkpoint for j in evals] == ["last"] * 3
+    assert [j.policy.checkpoint for j in evals] == ["last"] * 3
     _, evals = plan(ExperimentSpec(**{**TINY, "checkpoint": "best"}), tmp_path)  # --checkpoint best
-    assert [(j.label, j.checkpoint) for j in evals if not j.reference] == [("sac", "best"), ("pgrl", "best")]
+    assert [(j.label, j.policy.checkpoint) for j in evals if not j.reference] == [
+        ("sac", "best"),
+        ("pgrl", "best"),
+    ]
     spec = ExperimentSpec(**{**TINY, "kind": "ablate", "methods": ["pgrl"], "param": "f", "values": [10, 40]})
     trains, _ = plan(spec, tmp_path)
     assert [j.config["refine"]["every"] for j in trains] == [10, 40] and trains[0].label == "pgrl-f=10"

@@ -22,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -257,14 +257,7 @@ class EvaluationInterrupted(KeyboardInterrupt):
 
 def policy_options(config: EvalConfig) -> PolicyOptions:
     """How an evaluation's trained runs act: checkpoint, act_rho, gate, shield (None: the run's own)."""
-    return PolicyOptions(
-        config.checkpoint,
-        config.act_rho,
-        config.gate,
-        config.shield,
-        config.shield_act_rho,
-        config.shield_screen,
-    )
+    return PolicyOptions(**{f.name: getattr(config, f.name) for f in fields(PolicyOptions)})
 
 
 def _worker_init(

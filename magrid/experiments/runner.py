@@ -16,7 +16,7 @@ import json
 import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,7 @@ from magrid.experiments.spec import (
     spec_file,
 )
 from magrid.io import atomic_write_text
+from magrid.runs.policy import PolicyOptions
 from magrid.runs.rundir import RunDir
 from magrid.runs.trainer import Trainer
 
@@ -61,11 +62,8 @@ class EvalJob:
     out: str
     max_steps: int | None = None
     reference: bool = False  # a reference agent: needs no training run, so it can start at once
-    shield: int | None = None  # trained runs: the shield's K (None: the run's own)
-    checkpoint: str = "last"  # trained runs: last.pt or best.pt
-    act_rho: float | None = None  # trained runs: None is the run's own
-    shield_act_rho: float | None = None  # shielded runs: None is the run's own
-    shield_screen: int | None = None
+    # trained runs: how they act (checkpoint, shield K, ...; None: the run's own); references ignore it
+    policy: PolicyOptions = field(default_factory=PolicyOptions)
 
 
 def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJob]]:
@@ -107,11 +105,13 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         spec.eval_seed,
                         str(out),
                         spec.eval_max_steps,
-                        shield=k,
-                        checkpoint=spec.checkpoint,
-                        act_rho=spec.act_rho,
-                        shield_act_rho=spec.shield_act_rho if k else None,
-                        shield_screen=spec.shield_screen if k else None,
+                        policy=PolicyOptions(
+                            checkpoint=spec.checkpoint,
+                            act_rho=spec.act_rho,
+                            shield=k,
+                            shield_act_rho=spec.shield_act_rho if k else None,
+                            shield_screen=spec.shield_screen if k else None,
+                        ),
                     )
                 )
     if spec.kind == "compare":
@@ -161,11 +161,7 @@ def run_eval_job(job: EvalJob) -> str:
             seed=job.seed,
             out=job.out,
             max_steps=job.max_steps,
-            shield=job.shield,
-            checkpoint=job.checkpoint if not job.reference else "last",
-            act_rho=job.act_rho,
-            shield_act_rho=job.shield_act_rho,
-            shield_screen=job.shield_screen,
+            **asdict(job.policy),
         )
     )
     return "evaluated"
