@@ -220,16 +220,23 @@ class EvalConfig(_Strict):
         lt=DANGER_RHO_MAX,
         description="trained runs: the max loading they act at (default: the run's)",
     )
-    gate: Literal["reward", "lagrangian"] = Field(
+    gate: Literal["reward", "lagrangian", "actor"] = Field(
         "reward",
-        description="trained runs: a proposal runs when it beats keep by the reward critic (the paper's, as "
-        "in training) or by Safety-SAC's Lagrangian Q - lambda Qc",
+        description="trained runs: what picks a proposal and must prefer it to keep: the reward critic (the "
+        "paper's, as in training), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities "
+        "(the shield ranks its candidates by the same)",
     )
     shield_act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="trained runs: keep's forecast loading the shield acts at"
     )
     shield_screen: int | None = Field(
         None, ge=0, description="trained runs: of the shield's K candidates, how many from the DC screen"
+    )
+    shield_unsafe: int | None = Field(
+        None,
+        ge=0,
+        description="trained runs: while the shield's best candidate still overloads a line, DC-screen "
+        "candidates simulated in all",
     )
 
     @field_validator("agents")
@@ -360,8 +367,9 @@ class LLMConfig(_Strict):
     threads: int | None = Field(
         None,
         gt=0,
-        description="embedded: CPU threads of the LLM (default: llamacpp 1, as its waiting threads spin "
-        "and crawl on shared cores; transformers the run's torch threads)",
+        description="embedded: CPU threads of the LLM (default: llamacpp chooses per answer, as many as "
+        "other processes leave cores idle, since its waiting threads spin and crawl on shared cores; "
+        "transformers the run's torch threads)",
     )
     weights: Literal["auto", "as-is", "q8_0"] = Field(
         "auto",
@@ -513,6 +521,12 @@ class TeacherConfig(_Strict):
     pretrain_updates: int = Field(
         500, ge=0, description="gradient updates on the teacher's transitions before the first grid step"
     )
+    actor: Literal["imitate", "sac"] = Field(
+        "imitate",
+        description="how the actor learns in those updates: behaviour cloning alone, through the encoder "
+        "too (imitate), or the usual SAC actor step with its behaviour-cloning term on detached "
+        "embeddings (sac, as before)",
+    )
 
 
 class TrainingEvalConfig(_Strict):
@@ -597,6 +611,12 @@ class TrainConfig(_Strict):
         0,
         ge=0,
         description="evaluation: of the K candidates, how many come from the DC screen, not the critics",
+    )
+    shield_unsafe: int = Field(
+        0,
+        ge=0,
+        description="evaluation: while the best of the K still overloads a line, simulate the DC screen's "
+        "next candidates until this many from the screen in all (the greedy expert's top_unsafe); 0: none",
     )
     danger_rho: float | None = Field(
         None,

@@ -86,10 +86,14 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
     labels = {(job.label, job.policy.shield) for job in eval_jobs}
     assert {("safety-sac", 0), ("safety-sac+shield16", 16), ("safety-sac+guided+shield16", 16)} <= labels
     # --shield-act-rho / --shield-screen reach the shielded evaluations only; the pure policy is the run's
-    spec = spec.model_copy(update={"shield_act_rho": 0.9, "shield_screen": 4, "act_rho": 0.95})
+    spec = spec.model_copy(
+        update={"shield_act_rho": 0.9, "shield_screen": 4, "shield_unsafe": 32, "act_rho": 0.95}
+    )
     _, eval_jobs = plan(spec, tmp_path)
     assert {j.policy.act_rho for j in eval_jobs if not j.reference} == {0.95}  # every trained evaluation
-    shielded = {(j.policy.shield_act_rho, j.policy.shield_screen) for j in eval_jobs if j.policy.shield}
-    assert shielded == {(0.9, 4)} and {
-        (j.policy.shield_act_rho, j.policy.shield_screen) for j in eval_jobs if not j.policy.shield
-    } == {(None, None)}
+
+    def shield_options(job):
+        return (job.policy.shield_act_rho, job.policy.shield_screen, job.policy.shield_unsafe)
+
+    assert {shield_options(j) for j in eval_jobs if j.policy.shield} == {(0.9, 4, 32)}
+    assert {shield_options(j) for j in eval_jobs if not j.policy.shield} == {(None, None, None)}

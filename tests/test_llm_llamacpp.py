@@ -4,16 +4,23 @@ answer when told to; and the answer grammar's exclusion, its GBNF form, the engi
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import time
+
 import numpy as np
 import pytest
 
 from magrid.config import LLMConfig
 from magrid.errors import MagridInputError
 from magrid.llm.backends import (
+    AUTO_THREADS_MAX,
     EmbeddedBackend,
+    IdleCores,
     LlamaCppBackend,
     Request,
     ResponseCache,
+    auto_threads,
     default_threads,
     make_backend,
 )
@@ -26,7 +33,7 @@ pytest.importorskip("llama_cpp", reason="the llamacpp engine needs llama-cpp-pyt
 
 @pytest.fixture(scope="module")
 def llama():
-    """The default engine setting (the embedded model converted to Q8_0), one thread: llama.cpp's
+    """The default engine setting (the embedded model converted to Q8_0), one thread fixed: llama.cpp's
     threads spin while they wait, and two of them on two cores another process uses crawl."""
     backend = LlamaCppBackend(threads=1)
     backend.load()
@@ -160,6 +167,30 @@ def test_engines_have_their_own_identity_and_cache_keys(tmp_path, llama):
     assert cache.key(hf, request) == hashlib.sha256(blob.encode()).hexdigest()
     forbidding = Request(request.prompt, request.allowed_lines, seed=1, forbid=((3, 1),))
     assert cache.key(hf, forbidding) != cache.key(hf, request)
+
+
+SPIN = "import time\nend = time.time() + 3\nwhile time.time() < end: pass"
+
+
+def test_threads_follow_the_cores_other_processes_leave_idle_and_do_not_change_answers(llama, requests_36):
+    assert auto_threads(2, 0.0) == 2 and auto_threads(2, 0.4) == 2 and auto_threads(2, 0.6) == 1
+    assert auto_threads(2, None) == 1 and auto_threads(2, 3.0) == 1
+    assert auto_threads(64, 0.0) == AUTO_THREADS_MAX
+    idle = IdleCores()
+    spinners = [subprocess.Popen([sys.executable, "-c", SPIN]) for _ in range(idle.cores)]
+    try:
+        time.sleep(1.0)
+        others = idle.others_busy()  # every core taken by another process
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
+    if sys.platform.startswith("linux"):
+        assert others is not None and auto_threads(idle.cores, others) == 1
+    requests, _ = requests_36
+    chosen = sampling(llama, temperature=0.0)  # llm.threads unset: chosen per answer
+    assert chosen.complete(requests[0][0]).text == llama.complete(requests[0][0]).text
+    assert 1 <= chosen.last["threads"] <= AUTO_THREADS_MAX and llama.threads == 1  # a set count stays
 
 
 def test_the_embedded_default_is_llama_cpp_and_transformers_stays_selectable():

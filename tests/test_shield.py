@@ -62,6 +62,31 @@ def test_shield_never_runs_what_ends_the_game_or_raises_the_cost_when_keep_does_
             assert decision.overridden
 
 
+def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(tight14, grid14):
+    env, sets, safety = tight14
+    shield = Shield(sets, safety, k=2)
+    widened = 0
+    for obs in _unsafe_states(env, grid14):
+        keep = shield.outcome(obs, env.action_space({}))
+        candidates = _legal(sets, obs)
+        outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)  # the worst first
+        decision = shield.decide(obs, env.action_space, {}, ranked, reserve=ranked[::-1])
+        qualifying = {c for c in candidates if not outcomes[c].game_over and outcomes[c].cost <= keep.cost}
+        first = [outcomes[c].max_rho for c in ranked[:2] if c in qualifying]
+        if first and min(first) < 1.0:
+            assert decision.simulations == 3  # the K were enough: nothing more simulated
+            continue
+        widened += 1
+        assert decision.simulations == 1 + len(candidates)  # the reserve, without repeating the K
+        best = min((outcomes[c].max_rho for c in qualifying), default=np.inf)
+        if decision.executed:
+            assert outcomes[next(iter(decision.executed.items()))].max_rho == best
+        else:
+            assert not best < keep.max_rho
+    assert widened, "some state's two worst candidates still overload a line"
+
+
 def test_shield_keeps_when_keep_is_safe_and_pure_policy_at_k0(env14, grid14):
     sets = load_action_sets(env14, "ieee14")
     safety = SafetyModel(env14, grid14.voltage_band)

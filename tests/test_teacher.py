@@ -59,3 +59,37 @@ def test_teacher_fills_the_buffer_with_expert_transitions_and_pretrains(config, 
     assert len(trainer.buffer) == n and (sources == SOURCES.index("expert")).all()
     assert trainer.learner.updates == 5 and np.isfinite(trainer.last_losses["loss/bc"])
     trainer.close()
+
+
+def test_imitation_pretraining_clones_the_expert_through_the_encoder(config, teacher, tmp_path):
+    import torch
+
+    taught = config.model_copy(
+        update={
+            "steps": 50,
+            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 3}),
+            "sac": config.sac.model_copy(update={"bc_weight": 1.0}),
+        }
+    )
+    assert taught.teacher.actor == "imitate"  # the default
+    trainer = Trainer(taught, tmp_path / "run")
+    # the pre-training updates trained the critics and imitated; no SAC actor step
+    assert trainer.learner.updates == 3 and "loss/bc" in trainer.last_losses
+    assert "loss/actor" not in trainer.last_losses
+    learner, model = trainer.learner, trainer.learner.model
+    batch = trainer.buffer.sample(8, np.random.default_rng(0))
+    assert float(batch.expert.sum()) == 8  # teacher rows are the expert's
+    encoder = [p.detach().clone() for p in model.encoder.parameters()]
+    critic = [p.detach().clone() for p in model.q1.parameters()]
+    first = learner.imitate(batch)["loss/bc"]
+    for _ in range(30):
+        last = learner.imitate(batch)["loss/bc"]
+    assert last < first  # behaviour cloning descends on the expert's decisions ...
+    assert any(not torch.equal(a, b) for a, b in zip(encoder, model.encoder.parameters(), strict=True))
+    # ... and leaves the critics alone
+    assert all(torch.equal(a, b) for a, b in zip(critic, model.q1.parameters(), strict=True))
+    trainer.close()
+    as_before = taught.model_copy(update={"teacher": taught.teacher.model_copy(update={"actor": "sac"})})
+    trainer = Trainer(as_before, tmp_path / "sac")
+    assert trainer.learner.updates == 3 and "loss/actor" in trainer.last_losses
+    trainer.close()

@@ -87,15 +87,17 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     # acting options override the run's own settings, never what it learned
     from magrid.runs.policy import PolicyOptions
 
-    options = PolicyOptions(act_rho=0.7, shield=4, shield_act_rho=0.9, shield_screen=2)
+    options = PolicyOptions(act_rho=0.7, shield=4, shield_act_rho=0.9, shield_screen=2, shield_unsafe=32)
     shielded = load_policy_agent(run, env, options)
     assert (agent.danger_rho, agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (0.01, 0, 1.0, 0)
+    assert agent.shield_unsafe == 0
     assert (shielded.danger_rho, shielded.shield.k, shielded.shield.act_rho, shielded.shield_screen) == (
         0.7,
         4,
         0.9,
         2,
     )
+    assert shielded.shield_unsafe == 32
     # an evaluation on the training windows says so (a setting chosen there is not a final number)
     on_train = evaluate(EvalConfig(grid="ieee14", agents=[str(run)], episodes=2, max_steps=5, split="train"))
     assert on_train["split"] == "train" and on_train["policy"]["act_rho"] is None
@@ -107,9 +109,10 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     assert first["episodes"][0]["reward"] == again["episodes"][0]["reward"]
 
 
-def test_lagrangian_gate_lets_the_safety_critic_veto_a_change(tmp_path):
+def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate_ignores_critics(tmp_path):
     """gate=lagrangian: a change the reward critic prefers to keep does not run when lambda_c Q_c
-    makes it worse than keep (the values are set by hand: the gate's arithmetic is what is tested)."""
+    makes it worse than keep; gate=actor: the actors' preference runs whatever the critics say (the
+    values are set by hand: the gates' arithmetic is what is tested)."""
     import numpy as np
 
     from magrid.runs.policy import PolicyOptions
@@ -119,7 +122,7 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change(tmp_path):
     env = make_env("ieee14")
     obs = env.reset(seed=0)
     chosen = {}
-    for gate in ("reward", "lagrangian"):
+    for gate in ("reward", "lagrangian", "actor"):
         agent = load_policy_agent(run, env, PolicyOptions(gate=gate))
         layout, sets = agent.layout, agent.action_sets
         sub = next(s for s in layout.sub_ids if sets.legal_mask(obs, s)[1:].any())
@@ -137,7 +140,7 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change(tmp_path):
         action = agent.act(obs, 0.0)
         assert agent.last_proposals[sub] == index  # the policy proposed the change either way
         chosen[gate] = action.as_dict() != {}  # did it run?
-    assert chosen == {"reward": True, "lagrangian": False}
+    assert chosen == {"reward": True, "lagrangian": False, "actor": True}
 
 
 def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):

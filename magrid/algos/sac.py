@@ -146,6 +146,12 @@ class Learner:
             ]
         )
         self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=sac.lr_actor)
+        self.imitation_opt = torch.optim.Adam(  # teacher pre-training only (``imitate``)
+            [
+                {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
+                {"params": model.actor.parameters(), "lr": sac.lr_actor},
+            ]
+        )
         n_agents = model.layout.n_agents
         self.device = torch.device(config.device)
         model.to(self.device)
@@ -178,7 +184,10 @@ class Learner:
         ).scatter_add(1, self.slot_agent.unsqueeze(0).expand_as(slot_mask), slot_mask.float())
         return self.config.sac.target_entropy_ratio * torch.log(legal.clamp_min(1.0))
 
-    def update(self, batch: Batch) -> dict[str, float]:
+    def update(self, batch: Batch, train_actor: bool = True) -> dict[str, float]:
+        """One gradient step of the critics, the encoder, the multiplier, the actor and the temperatures
+        (``train_actor=False``: the critics', encoder's and multiplier's only; ``imitate`` trains the
+        actor then)."""
         cfg, m, n_agents = self.config, self.model, self.model.layout.n_agents
         batch = Batch(*(t.to(self.device) for t in batch))
         discount = torch.pow(torch.tensor(cfg.sac.gamma, device=self.device), batch.grid_steps)
@@ -223,8 +232,23 @@ class Learner:
         if self.safe:
             self.multiplier.update(mean_qc, cfg.safety_sac.eps_c)
 
+        losses = {
+            "loss/reward_critic": loss_r.item(),
+            "loss/safety_critic": loss_c.item(),
+            "loss/encoder": loss_enc.item(),
+            "q/reward": float(q1.detach().mean()),
+            "q/safety": mean_qc,
+            "Metrics/LagrangeMultiplier": self.multiplier.value,
+        }
+        if train_actor:
+            losses.update(self._actor_step(batch, h.detach(), g.detach()))
+        self._soft_update()
+        return losses
+
+    def _actor_step(self, batch: Batch, h_d: torch.Tensor, g_d: torch.Tensor) -> dict[str, float]:
+        """The actor and temperature steps of ``update`` on its detached embeddings."""
+        cfg, m, n_agents = self.config, self.model, self.model.layout.n_agents
         # ---- actor (eqs. Lpir, Lpic, Lpi) on the detached embeddings, with the updated critics ----
-        h_d, g_d = h.detach(), g.detach()
         with torch.no_grad():
             q_all = torch.min(m.q1(g_d, h_d), m.q2(g_d, h_d))
             qc_now = m.qc(g_d, h_d)
@@ -248,26 +272,43 @@ class Learner:
         self.alpha_opt.zero_grad()
         loss_alpha.backward()
         self.alpha_opt.step()
-
-        # ---- soft target updates ----
-        with torch.no_grad():
-            for p_t, p_o in zip(self.target.parameters(), m.parameters(), strict=True):
-                p_t.mul_(1 - cfg.sac.tau).add_(p_o, alpha=cfg.sac.tau)
-        self.updates += 1
         return {
-            "loss/reward_critic": loss_r.item(),
-            "loss/safety_critic": loss_c.item(),
-            "loss/encoder": loss_enc.item(),
             "loss/actor": loss_pi.item(),
             "loss/actor_safety": loss_pi_c.item(),
             "loss/alpha": loss_alpha.item(),
             "loss/bc": loss_bc.item(),
-            "q/reward": float(q1.detach().mean()),
-            "q/safety": mean_qc,
-            "Metrics/LagrangeMultiplier": self.multiplier.value,
             "alpha/mean": float(self.alpha.mean()),
             "entropy/mean": float(h_ent.detach().mean()),
         }
+
+    def _soft_update(self) -> None:
+        """Target networks follow: ``theta' <- (1 - tau) theta' + tau theta``; one update counted."""
+        with torch.no_grad():
+            for p_t, p_o in zip(self.target.parameters(), self.model.parameters(), strict=True):
+                p_t.mul_(1 - self.config.sac.tau).add_(p_o, alpha=self.config.sac.tau)
+        self.updates += 1
+
+    def imitate(self, batch: Batch) -> dict[str, float]:
+        """Behaviour cloning through the encoder: teacher pre-training's actor step (not in the paper).
+
+        ``update`` trains the actor on detached embeddings, so the encoder holds only what the critics
+        need -- and critics warm-started on a few hundred expert transitions rank the expert's own
+        choice first almost never (``scripts/decision_agreement.py``).  Before the first grid step the
+        expert's decisions are the reliable signal, so ``L_bc`` (:func:`behaviour_cloning`) trains
+        the encoder and the actor together, and the critics learn on that encoder in ``update``.
+        """
+        m = self.model
+        batch = Batch(*(t.to(self.device) for t in batch))
+        h, _ = m.encode(batch.x, batch.edge_attr)
+        log_pi = m.policy(h, batch.slot_mask)
+        loss_bc = behaviour_cloning(log_pi, batch.joint, batch.expert, self.layout_index)
+        self.imitation_opt.zero_grad()
+        loss_bc.backward()
+        nn.utils.clip_grad_norm_(
+            [p for grp in self.imitation_opt.param_groups for p in grp["params"]], self.config.sac.grad_clip
+        )
+        self.imitation_opt.step()
+        return {"loss/bc": loss_bc.item()}
 
     # -- acting ------------------------------------------------------------------------------------
     @torch.no_grad()

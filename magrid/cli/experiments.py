@@ -55,6 +55,14 @@ def add_compare_ablate(sub: Any) -> None:
                 "threshold); choose it on training windows (magrid evaluate --set split=train)",
             )
             ex.add_argument(
+                "--gate",
+                choices=["reward", "lagrangian", "actor"],
+                default="reward",
+                help="trained runs: what picks among the agents' proposals (and must prefer one to keep) "
+                "and ranks the shield's candidates: the reward critic (the paper's coordinator), "
+                "Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities (default: reward)",
+            )
+            ex.add_argument(
                 "--shield-act-rho",
                 type=float,
                 default=None,
@@ -67,6 +75,14 @@ def add_compare_ablate(sub: Any) -> None:
                 default=None,
                 help="shielded evaluations: of the K candidates, how many come from the DC screen "
                 "(default: the run's shield_screen, 0)",
+            )
+            ex.add_argument(
+                "--shield-unsafe",
+                type=nonnegative_int("--shield-unsafe"),
+                default=None,
+                help="shielded evaluations: while the best candidate still overloads a line, simulate the "
+                "DC screen's next candidates until this many from it in all (the greedy expert's "
+                "top_unsafe, 128; default: the run's shield_unsafe, 0)",
             )
         else:
             ex.add_argument("--method", default="ours", choices=list(METHODS))
@@ -134,8 +150,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = args.teacher
         data["act_rho"] = args.act_rho
+        data["gate"] = args.gate
         data["shield_act_rho"] = args.shield_act_rho
         data["shield_screen"] = args.shield_screen
+        data["shield_unsafe"] = args.shield_unsafe
     else:
         data.update(methods=[args.method], param=args.param, values=number_list("--values", args.values))
     spec = validated(ExperimentSpec, data, f"magrid {args.command}")

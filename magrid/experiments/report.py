@@ -70,11 +70,16 @@ def _runs(spec: Any) -> str:
     checkpoint = "" if spec.checkpoint == "last" else ", each evaluated with its best.pt"
     shield = [
         f"{name} {value}"
-        for name, value in (("shield_act_rho", spec.shield_act_rho), ("shield_screen", spec.shield_screen))
+        for name, value in (
+            ("shield_act_rho", spec.shield_act_rho),
+            ("shield_screen", spec.shield_screen),
+            ("shield_unsafe", spec.shield_unsafe),
+        )
         if value is not None
     ]
     shielded = f", shielded with {', '.join(shield)}" if shield else ""
     acting = f", acting from max rho {spec.act_rho}" if spec.act_rho is not None else ""
+    acting += f", proposals picked by the {spec.gate} gate" if spec.gate != "reward" else ""
     return f"{seeds} x {spec.steps} grid steps{checkpoint}{acting}{shielded} (mean ± std over {over})"
 
 

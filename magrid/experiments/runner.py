@@ -108,9 +108,11 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         policy=PolicyOptions(
                             checkpoint=spec.checkpoint,
                             act_rho=spec.act_rho,
+                            gate=spec.gate,
                             shield=k,
                             shield_act_rho=spec.shield_act_rho if k else None,
                             shield_screen=spec.shield_screen if k else None,
+                            shield_unsafe=spec.shield_unsafe if k else None,
                         ),
                     )
                 )

@@ -63,11 +63,20 @@ class ExperimentSpec(_Strict):
     act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="trained runs act at this max loading (None: the run's)"
     )
+    gate: Literal["reward", "lagrangian", "actor"] = Field(
+        "reward", description="trained runs: what picks a proposal and ranks the shield's candidates"
+    )
     shield_act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="shielded evaluations: keep's forecast loading it acts at"
     )
     shield_screen: int | None = Field(
         None, ge=0, description="shielded evaluations: of the K candidates, how many from the DC screen"
+    )
+    shield_unsafe: int | None = Field(
+        None,
+        ge=0,
+        description="shielded evaluations: while the best candidate still overloads a line, DC-screen "
+        "candidates simulated in all",
     )
 
     def eval_labels(self, label: str) -> list[str]:

@@ -340,12 +340,78 @@ REQUANTIZE = {"q8_0": "LLAMA_FTYPE_MOSTLY_Q8_0"}
 FREE_TOP_K = 50  # free text (reasoning, unconstrained) samples among the 50 likeliest tokens, as transformers
 
 
+AUTO_THREADS_MAX = 4  # a 135M model's matrices are small: more threads mostly wait for each other
+
+
 def default_threads() -> int:
-    """One.  llama.cpp's threads spin while they wait for each other: on this 2-core machine two of them
-    answer about 1.8x faster than one when nothing else runs, but 5-20x slower as soon as another
-    process takes a core (a compare's second worker, a test run), while one thread only shares.  More
-    is ``llm.threads`` (answers do not depend on it)."""
+    """One: what an answer runs with when the machine's load is not known.  llama.cpp's threads spin
+    while they wait for each other: on this 2-core machine two of them answer about 1.8x faster than
+    one when nothing else runs, but 5-20x slower as soon as another process takes a core (a compare's
+    second worker, a test run), while one thread only shares.  Hence :class:`IdleCores`."""
     return 1
+
+
+def auto_threads(cores: int, others_busy: float | None) -> int:
+    """Threads for the next answer: the cores other processes leave idle (a core counts as taken from
+    half its time on), at most ``AUTO_THREADS_MAX``; one while the load is not known."""
+    if others_busy is None:
+        return default_threads()
+    return max(1, min(AUTO_THREADS_MAX, int(cores - others_busy + 0.5)))
+
+
+class IdleCores:
+    """How busy *other* processes kept this process's cores since the last look (Linux ``/proc``).
+
+    The cores this process may run on (``sched_getaffinity``) are read from ``/proc/stat`` (busy
+    time), less this process's own CPU time: a training run's learner between two answers is not
+    someone else.  Elsewhere (no ``/proc``) the load is unknown and :func:`auto_threads` gives one.
+    """
+
+    MIN_WINDOW_S = 0.2  # /proc/stat counts in ticks of 10 ms: a shorter window says little
+
+    def __init__(self) -> None:
+        try:
+            self.cpus = sorted(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            self.cpus = []
+        self.tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+        self._others: float | None = None
+        self._last = self._sample()
+
+    @property
+    def cores(self) -> int:
+        return len(self.cpus) or (os.cpu_count() or 1)
+
+    def _sample(self) -> tuple[float, float, float] | None:
+        """(wall s, busy s of our cores, this process's CPU s), or None without ``/proc/stat``."""
+        try:
+            lines = Path("/proc/stat").read_text().splitlines()
+        except OSError:
+            return None
+        wanted = {f"cpu{i}" for i in self.cpus}
+        busy = 0.0
+        for line in lines:
+            name, *values = line.split()
+            if name in wanted:  # user nice system idle iowait irq softirq steal ...
+                v = [float(x) for x in values[:8]]
+                busy += v[0] + v[1] + v[2] + v[5] + v[6] + v[7]
+        if not wanted or busy == 0.0:
+            return None
+        own = os.times()
+        return time.monotonic(), busy / self.tick, own.user + own.system
+
+    def others_busy(self) -> float | None:
+        """Cores other processes used on average since the last look (None: unknown).  A look less
+        than ``MIN_WINDOW_S`` after the last (a retry, best-of-N's next sample) repeats its figure."""
+        now, last = self._sample(), self._last
+        if now is None or last is None:
+            self._last = now
+            return None
+        if now[0] - last[0] >= self.MIN_WINDOW_S:
+            self._last = now
+            busy = (now[1] - last[1]) - (now[2] - last[2])
+            self._others = max(0.0, busy / (now[0] - last[0]))
+        return self._others
 
 
 class LlamaCppBackend:
@@ -403,7 +469,8 @@ class LlamaCppBackend:
         self.temperature = temperature
         self.constrained = constrained
         self.reasoning_tokens = reasoning_tokens
-        self.threads = threads or default_threads()
+        self.threads = threads or default_threads()  # the next answer's (None: chosen per answer)
+        self._idle = IdleCores() if threads is None else None
         self.weights = weights
         self.n_ctx = n_ctx
         self._llm: Any = None
@@ -544,12 +611,26 @@ class LlamaCppBackend:
         p = np.exp((scores - scores.max()) / self.temperature)
         return ids[int(rng.choice(len(ids), p=p / p.sum()))]
 
+    def _choose_threads(self) -> None:
+        """``llm.threads`` unset: as many threads as other processes left cores idle since the last
+        answer (:class:`IdleCores`); answers do not depend on the count, only their time does."""
+        if self._idle is None:
+            return
+        threads = auto_threads(self._idle.cores, self._idle.others_busy())
+        if threads != self.threads:
+            import llama_cpp
+
+            llama_cpp.llama_set_n_threads(self._llm.ctx, threads, threads)
+            self.threads = threads
+        self.last["threads"] = threads
+
     # -- generation --------------------------------------------------------------------------------
     def complete(self, request: Request) -> Completion:
         t0 = time.perf_counter()
         try:
             self.load()
             self.last = {}
+            self._choose_threads()
             text, new_tokens, prompt_tokens = self._generate(request)
         except Exception as error:  # a failing model never stops training
             self._tokens = []

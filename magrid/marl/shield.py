@@ -12,6 +12,9 @@ per-substation agents, and first of all does no harm:
    actors; the policy's own choice first) are simulated, and the one with the lowest simulated max
    loading runs, among those that neither end the game nor raise the safety cost over keep's and
    that beat keep's max loading;
+   when the best of them still overloads a line, the ``reserve`` (the DC screen's next candidates,
+   ``shield_unsafe`` in all: the greedy expert's ``top_unsafe`` habit) is simulated too, so a hard
+   state gets the expert's wider search and an easy one costs only the K;
 3. when none qualifies, the best reconnection of a disconnected line runs if it beats keep, else keep.
 
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
@@ -75,8 +78,10 @@ class Shield:
         action_space: Any,
         policy_choice: Mapping[int, int],
         ranked: Sequence[tuple[int, int]],
+        reserve: Sequence[tuple[int, int]] = (),
     ) -> ShieldDecision:
-        """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and ``ranked``."""
+        """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and ``ranked``
+        (its first K), and ``reserve`` too when the best of those still overloads a line."""
         choice = dict(policy_choice)
         if self.k == 0:
             return ShieldDecision(choice, reason="pure policy")
@@ -90,13 +95,22 @@ class Shield:
             if {sub_id: index} != choice:
                 candidates.append({sub_id: index})
         best: tuple[float, int, dict[int, int]] | None = None
-        for position, executed in enumerate(candidates):
-            ((sub_id, index),) = executed.items()
-            result = self.outcome(obs, self.sets.to_action(action_space, sub_id, index, obs))
-            if result.game_over or result.cost > keep.cost:
-                continue
-            if best is None or (result.max_rho, position) < best[:2]:
-                best = (result.max_rho, position, executed)
+
+        def try_candidates(first_position: int, batch: Sequence[dict[int, int]]) -> None:
+            nonlocal best
+            for position, executed in enumerate(batch, first_position):
+                ((sub_id, index),) = executed.items()
+                result = self.outcome(obs, self.sets.to_action(action_space, sub_id, index, obs))
+                if result.game_over or result.cost > keep.cost:
+                    continue
+                if best is None or (result.max_rho, position) < best[:2]:
+                    best = (result.max_rho, position, executed)
+
+        try_candidates(0, candidates)
+        if reserve and (best is None or best[0] >= 1.0):  # still overloaded: the expert's wider search
+            more = [{s: i} for s, i in reserve if {s: i} not in candidates]
+            try_candidates(len(candidates), more)
+            candidates += more
         simulations = 1 + len(candidates)
         if best is not None and best[0] < keep.max_rho:
             return ShieldDecision(

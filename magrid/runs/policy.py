@@ -38,11 +38,16 @@ class PolicyOptions:
     """How a run folder acts when it is loaded as an agent; ``None``: the run's own setting.
 
     ``act_rho``: the max loading at which the agents act (below it: safe mode, as in training);
-    ``gate``: what a proposal must beat keep by to run: the reward critic's value (``reward``, the
-    paper's coordinator, as in training) or the Lagrangian ``Q - lambda_c Q_c`` Safety-SAC's actor
-    maximises (``lagrangian``: the safety critic vetoes changes it rates riskier than keep);
+    ``gate``: what picks among the agents' proposals and must prefer one to keep for it to run: the
+    reward critic's value (``reward``, the paper's coordinator, as in training), the Lagrangian
+    ``Q - lambda_c Q_c`` Safety-SAC's actor maximises (``lagrangian``: the safety critic vetoes changes
+    it rates riskier than keep), or the actors (``actor``: the agent whose proposal is likeliest
+    relative to its own keep, as the expert's imitation learned it); a shield ranks its candidates
+    by the same (``actor``: the actors' log-probabilities, ties by the critics);
     ``shield``: the shield's K (0: the pure policy); ``shield_act_rho``: keep's forecast loading at
     which the shield acts; ``shield_screen``: how many of the K candidates come from the DC screen;
+    ``shield_unsafe``: while the best of the K still overloads a line, DC-screen candidates simulated in
+    all (the greedy expert's wider search in hard states);
     ``checkpoint``: ``last`` or ``best``.  None of them changes what the run learned.
     """
 
@@ -52,6 +57,7 @@ class PolicyOptions:
     shield: int | None = None
     shield_act_rho: float | None = None
     shield_screen: int | None = None
+    shield_unsafe: int | None = None
 
 
 class PolicyAgent(BaseAgent):
@@ -80,7 +86,10 @@ class PolicyAgent(BaseAgent):
         )
         screen = config.shield_screen if options.shield_screen is None else options.shield_screen
         self.shield_screen = min(screen, self.shield.k)
-        self.screen = DCScreen(env, self.action_sets) if self.shield_screen > 0 else None
+        unsafe = config.shield_unsafe if options.shield_unsafe is None else options.shield_unsafe
+        self.shield_unsafe = unsafe if self.shield.k else 0
+        screened = self.shield_screen > 0 or self.shield_unsafe > 0
+        self.screen = DCScreen(env, self.action_sets) if screened else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
@@ -113,24 +122,34 @@ class PolicyAgent(BaseAgent):
         proposals = self.learner.proposals(log_pi, None, deterministic=True)
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 
-        gate_value = self.learner.candidate_values(q, qc) if self.gate == "lagrangian" else q
+        if self.gate == "actor":  # a joint action's score: its agent's log-probability over keep's
+            keep_of_agent = self.layout.slot_offsets[self.layout.joint_agent]
+            gate_value = np.concatenate([[0.0], log_pi[self.layout.joint_slot] - log_pi[keep_of_agent]])
+        else:
+            gate_value = self.learner.candidate_values(q, qc) if self.gate == "lagrangian" else q
 
-        def critic(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
+        def scorer(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
             return np.array([gate_value[self.layout.joint_of(s, i)] for s, i in props])
 
         resolution = self.coordinator.resolve(
-            obs, self.last_proposals, masks, scorer=critic, keep_score=float(gate_value[0])
+            obs, self.last_proposals, masks, scorer=scorer, keep_score=float(gate_value[0])
         )
         if self.shield.k == 0:
             return self.coordinator.to_action(self.action_space, obs, resolution.executed)
         value = self.learner.candidate_values(q, qc)[1:]
+        actor = log_pi[self.layout.joint_slot]
         allowed = slot_mask[self.layout.joint_slot]
-        ranked = ranked_candidates(value, log_pi[self.layout.joint_slot], self._joint, allowed)
+        if self.gate == "actor":
+            ranked = ranked_candidates(actor, value, self._joint, allowed)
+        else:
+            ranked = ranked_candidates(value, actor, self._joint, allowed)
+        reserve: list[tuple[int, int]] = []
         if self.screen is not None and self.screen.available:  # part of K from the DC screen: physics too
             legal = [c for c, ok in zip(self._joint, allowed, strict=True) if ok]
-            screened = [(s, i) for s, i, _ in self.screen.rank(obs, legal)[: self.shield_screen]]
-            ranked = interleave(screened, ranked)
-        decision = self.shield.decide(obs, self.action_space, resolution.executed, ranked)
+            order = [(s, i) for s, i, _ in self.screen.rank(obs, legal)]
+            ranked = interleave(order[: self.shield_screen], ranked)
+            reserve = order[self.shield_screen : self.shield_unsafe]
+        decision = self.shield.decide(obs, self.action_space, resolution.executed, ranked, reserve)
         self.shield_log["danger_decisions"] += 1
         self.shield_log["overrides"] += int(decision.overridden)
         self.shield_log["simulations"] += decision.simulations

@@ -175,9 +175,10 @@ class Trainer:
     def _learn_from_teacher(self) -> None:
         """``--teacher DIR``: the expert's transitions fill the buffer, then ``pretrain_updates`` updates.
 
-        The updates are the usual ones (critics on the expert's real outcomes, the actor with its
-        behaviour-cloning term, ``sac.bc_weight``), before the first grid step; they are counted in
-        the learner's updates, not in the run's grid steps.  Part of the run's start: a resumed run
+        The critics learn on the expert's real outcomes; the actor (``teacher.actor``) by behaviour
+        cloning alone, through the encoder too (``imitate``, :meth:`Learner.imitate`), or by the
+        usual SAC step with its behaviour-cloning term (``sac``).  Before the first grid step; they are
+        counted in the learner's updates, not in the run's grid steps.  Part of the run's start: a resumed run
         finds their result in its checkpoint.
         """
         cfg = self.config
@@ -190,8 +191,12 @@ class Trainer:
                 cfg.sac.batch_size,
             )
             return
+        imitate = cfg.teacher.actor == "imitate"
         for _ in range(cfg.teacher.pretrain_updates):
-            self.last_losses = self.learner.update(self.buffer.sample(cfg.sac.batch_size, self.rng))
+            batch = self.buffer.sample(cfg.sac.batch_size, self.rng)
+            self.last_losses = self.learner.update(batch, train_actor=not imitate)
+            if imitate:
+                self.last_losses.update(self.learner.imitate(batch))
 
     # -- acting ------------------------------------------------------------------------------------
     def _critic_scorer(self, obs: Any, proposals: list[tuple[int, int]]) -> np.ndarray:
