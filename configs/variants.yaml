@@ -12,10 +12,16 @@ guided:
 
 # teacher: guided, and the run starts from the compare's teacher data (`magrid compare --teacher DIR`,
 #   made by `magrid teach`): the buffer pre-filled with the expert's transitions and
-#   teacher.pretrain_updates gradient updates on them before the first grid step.
+#   teacher.pretrain_updates gradient updates on them before the first grid step, where the actor
+#   imitates the expert through the encoder (teacher.actor: imitate); every later update clones the
+#   batch's expert transitions through the encoder too (sac.imitate), so SAC's actor step on a critic
+#   that ranks the expert's own choice first almost never does not wash the imitation out
+#   (scripts/decision_agreement.py: the actor's first choice is the expert's on 63 % of held-apart
+#   expert states after 10,000 steps with it, 18 % without).
 teacher:
   explore.mode: guided
   sac.bc_weight: 1.0
+  sac.imitate: true
   teacher.path: $TEACHER
 
 # hard: harder training episodes (curriculum.*): half start a few steps before doing nothing reaches

@@ -342,6 +342,11 @@ class SACConfig(_Strict):
     bc_weight: float = Field(
         0.0, ge=0, description="weight of the actor's imitation of the expert's transitions (0: the paper's)"
     )
+    imitate: bool = Field(
+        False,
+        description="after each update, clone the batch's expert transitions through the encoder too "
+        "(Learner.imitate), so the expert's decisions keep shaping the embeddings (not in the paper)",
+    )
 
 
 class SafetySACConfig(_Strict):

@@ -9,6 +9,7 @@ import pytest
 from magrid.errors import MagridInputError
 from magrid.experiments.runner import plan, run_experiment
 from magrid.experiments.spec import ExperimentSpec, results
+from magrid.runs.rundir import RunDir
 
 TINY = {
     "kind": "compare",
@@ -100,6 +101,13 @@ def test_ablate_and_report(tmp_path):
     stale.parent.mkdir(exist_ok=True)
     stale.write_bytes(b"")
     assert write_report(folder) == report and not stale.exists()
+    # a seed whose decisions never reached a refinement round has no audit: the examples come from
+    # the first seed that refined, and the report is written all the same
+    runs = folder / "runs" / "pgrl-r_thr=0.3"
+    (runs / "seed-0").rename(runs / "seed-1")
+    shutil.copytree(runs / "seed-1", runs / "seed-0")
+    RunDir(runs / "seed-0").refinements_file.unlink()
+    assert "seed-1" in write_report(folder).read_text()
 
 
 def test_daily_analysis_counts_steps_per_episode_across_seed_runs(tmp_path):

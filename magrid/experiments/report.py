@@ -440,7 +440,8 @@ def write_report(folder: str | Path) -> Path:
     ]
     if refining:
         best = "ours" if "ours" in refining else refining[0]
-        run = run_folders(folder, best)[0]
+        # the first seed that refined: a run whose decisions never reached a round has no audit
+        run = next(r for r in run_folders(folder, best) if RunDir(r).refinements_file.exists())
         sub = refinement_report(run, out / "refinements", examples=3)
         lines += [
             "## Refinement examples",

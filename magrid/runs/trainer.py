@@ -366,9 +366,10 @@ class Trainer:
         c.episode_voltage_steps += step.voltage_steps
         if c.decisions > self.config.sac.learning_starts and len(self.buffer) >= self.config.sac.batch_size:
             for _ in range(self.config.sac.updates_per_step):
-                self.last_losses = self.learner.update(
-                    self.buffer.sample(self.config.sac.batch_size, self.rng)
-                )
+                batch = self.buffer.sample(self.config.sac.batch_size, self.rng)
+                self.last_losses = self.learner.update(batch)
+                if self.config.sac.imitate:  # the expert's rows shape the encoder too
+                    self.learner.imitate(batch)
         if self.refiner is not None and c.decisions % self.config.refine.every == 0:
             self.refiner.run_round(
                 self.buffer, progress=self.refine_progress, should_stop=lambda: self.stop_requested
