@@ -93,3 +93,29 @@ def test_imitation_pretraining_clones_the_expert_through_the_encoder(config, tea
     trainer = Trainer(as_before, tmp_path / "sac")
     assert trainer.learner.updates == 3 and "loss/actor" in trainer.last_losses
     trainer.close()
+
+
+def test_sac_imitate_keeps_cloning_the_expert_through_the_encoder_while_training(config, teacher, tmp_path):
+    import torch
+
+    def trained(imitate: bool):
+        cfg = config.model_copy(
+            update={
+                "steps": 60,
+                "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 0}),
+                "sac": config.sac.model_copy(
+                    update={"bc_weight": 1.0, "learning_starts": 2, "imitate": imitate}
+                ),
+            }
+        )
+        trainer = Trainer(cfg, tmp_path / f"imitate-{imitate}")
+        trainer.run()
+        updates = trainer.learner.updates
+        encoder = [p.detach().clone() for p in trainer.learner.model.encoder.parameters()]
+        trainer.close()
+        return updates, encoder
+
+    (updates, with_imitation), (same_updates, without) = trained(True), trained(False)
+    assert updates == same_updates > 0  # the same run, the same updates ...
+    # ... but the expert's rows moved the encoder in the imitating one
+    assert any(not torch.equal(a, b) for a, b in zip(with_imitation, without, strict=True))
