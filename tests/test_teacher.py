@@ -119,3 +119,30 @@ def test_sac_imitate_keeps_cloning_the_expert_through_the_encoder_while_training
     assert updates == same_updates > 0  # the same run, the same updates ...
     # ... but the expert's rows moved the encoder in the imitating one
     assert any(not torch.equal(a, b) for a, b in zip(with_imitation, without, strict=True))
+
+
+def test_a_resumed_imitating_run_ends_where_a_straight_run_ends(config, teacher, tmp_path):
+    import torch
+
+    from magrid.runs.rundir import RunDir
+
+    cfg = config.model_copy(
+        update={
+            "steps": 80,
+            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 3}),
+            "sac": config.sac.model_copy(update={"bc_weight": 1.0, "learning_starts": 2, "imitate": True}),
+        }
+    )
+    straight = Trainer(cfg, tmp_path / "straight")
+    straight.run()
+    half = Trainer(cfg.model_copy(update={"steps": 40}), tmp_path / "half")
+    half.run()
+    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
+    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+    assert 3 < resumed.learner.updates < straight.learner.updates  # imitating updates on both sides
+    resumed.run()
+    assert resumed.learner.updates == straight.learner.updates
+    model, other = resumed.learner.model, straight.learner.model
+    assert all(torch.equal(a, b) for a, b in zip(model.parameters(), other.parameters(), strict=True))
+    for trainer in (straight, half, resumed):
+        trainer.close()

@@ -146,7 +146,7 @@ class Learner:
             ]
         )
         self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=sac.lr_actor)
-        self.imitation_opt = torch.optim.Adam(  # teacher pre-training only (``imitate``)
+        self.imitation_opt = torch.optim.Adam(  # ``imitate``: behaviour cloning through the encoder
             [
                 {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
                 {"params": model.actor.parameters(), "lr": sac.lr_actor},
@@ -289,16 +289,20 @@ class Learner:
         self.updates += 1
 
     def imitate(self, batch: Batch) -> dict[str, float]:
-        """Behaviour cloning through the encoder: teacher pre-training's actor step (not in the paper).
+        """Behaviour cloning through the encoder (not in the paper): the teacher pre-training's actor
+        step (``teacher.actor: imitate``), and after each update with ``sac.imitate``.
 
         ``update`` trains the actor on detached embeddings, so the encoder holds only what the critics
         need -- and critics warm-started on a few hundred expert transitions rank the expert's own
-        choice first almost never (``scripts/decision_agreement.py``).  Before the first grid step the
-        expert's decisions are the reliable signal, so ``L_bc`` (:func:`behaviour_cloning`) trains
-        the encoder and the actor together, and the critics learn on that encoder in ``update``.
+        choice first almost never (``scripts/decision_agreement.py``).  The expert's decisions are the
+        reliable signal, so ``L_bc`` (:func:`behaviour_cloning`) trains the encoder and the actor
+        together, and the critics learn on that encoder in ``update``.  A batch without expert rows
+        changes nothing (no optimiser step: Adam's momentum would move the weights anyway).
         """
         m = self.model
         batch = Batch(*(t.to(self.device) for t in batch))
+        if not bool(batch.expert.any()):
+            return {"loss/bc": 0.0}
         h, _ = m.encode(batch.x, batch.edge_attr)
         log_pi = m.policy(h, batch.slot_mask)
         loss_bc = behaviour_cloning(log_pi, batch.joint, batch.expert, self.layout_index)
@@ -368,6 +372,7 @@ class Learner:
             "target": self.target.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
             "actor_opt": self.actor_opt.state_dict(),
+            "imitation_opt": self.imitation_opt.state_dict(),  # a resumed imitating run continues exactly
             "alpha_opt": self.alpha_opt.state_dict(),
             "log_alpha": self.log_alpha.detach().clone(),
             "multiplier": self.multiplier.state_dict(),
@@ -379,6 +384,8 @@ class Learner:
         self.target.load_state_dict(state["target"])
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.actor_opt.load_state_dict(state["actor_opt"])
+        if "imitation_opt" in state:  # checkpoints written before imitation have none
+            self.imitation_opt.load_state_dict(state["imitation_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])

@@ -391,7 +391,7 @@ class IdleCores:
         wanted = {f"cpu{i}" for i in self.cpus}
         busy = 0.0
         for line in lines:
-            name, *values = line.split()
+            name, *values = line.split() or [""]
             if name in wanted:  # user nice system idle iowait irq softirq steal ...
                 v = [float(x) for x in values[:8]]
                 busy += v[0] + v[1] + v[2] + v[5] + v[6] + v[7]
