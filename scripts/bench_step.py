@@ -1,7 +1,8 @@
 """Measure the cost of a step and of the experts' decisions, in one run, as ratios to the grid2op step.
 
     python scripts/bench_step.py --env ieee36 [--steps 300] [--states 24] [--slow-states 4] [--out runs/bench]
-        [--run RUN --shield 16 --shield-act-rho 0.85 --shield-screen 8 --shield-unsafe 128 --checkpoint best]
+        [--run RUN --shield 16 --shield-act-rho 0.85 --shield-screen 8 --shield-unsafe 128 --gate actor
+         --checkpoint best]
 
 Measured on the same machine in the same process, one after the other:
 
@@ -185,6 +186,7 @@ def main() -> None:
     parser.add_argument("--shield-act-rho", type=float, default=None)
     parser.add_argument("--shield-screen", type=int, default=None)
     parser.add_argument("--shield-unsafe", type=int, default=None)
+    parser.add_argument("--gate", choices=["reward", "lagrangian", "actor"], default="reward")
     parser.add_argument("--checkpoint", choices=["last", "best"], default="last")
     args = parser.parse_args()
 
@@ -219,6 +221,7 @@ def main() -> None:
         shield_act_rho=args.shield_act_rho,
         shield_screen=args.shield_screen,
         shield_unsafe=args.shield_unsafe,
+        gate=args.gate,
     )
     for run in args.run:
         agent = load_policy_agent(run, runner.env, options)
