@@ -2,6 +2,7 @@ kind: compare
 grid: ieee118
 methods:
 - safety-sac+teacher
+- ours+teacher
 references:
 - do-nothing
 - greedy
@@ -17,7 +18,7 @@ overrides:
   refine.every: 40
 param: null
 values: []
-workers: 1
+workers: 2
 threads: null
 shields:
 - 0
