@@ -16,8 +16,8 @@ guided:
 #   imitates the expert through the encoder (teacher.actor: imitate); every later update clones the
 #   batch's expert transitions through the encoder too (sac.imitate), so SAC's actor step on a critic
 #   that ranks the expert's own choice first almost never does not wash the imitation out
-#   (scripts/decision_agreement.py: the actor's first choice is the expert's on 63 % of held-apart
-#   expert states after 10,000 steps with it, 18 % without).
+#   (scripts/decision_agreement.py, ieee36, one seed, 40 teacher episodes: the actor's first choice
+#   is the expert's on 48 % of held-apart expert states after 10,000 steps with it, 18 % without).
 teacher:
   explore.mode: guided
   sac.bc_weight: 1.0
