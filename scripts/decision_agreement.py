@@ -32,7 +32,7 @@ import torch
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env
 from magrid.nn.heads import ActionLayout
-from magrid.runs.policy import load_learner, run_action_sets
+from magrid.runs.policy import gate_values, load_learner, run_action_sets
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import FIELDS, episode_path, load_card
 
@@ -51,22 +51,18 @@ def teacher_rows(folder: Path) -> dict[str, np.ndarray]:
     return {k: np.concatenate(v) for k, v in parts.items()}
 
 
-def decide(
-    log_pi: np.ndarray, values: np.ndarray, layout: ActionLayout, allowed: np.ndarray, gate: str
-) -> int:
-    """The pure policy's joint action: each agent's most probable slot, the best by ``gate`` if it
-    beats keep (0), as :class:`magrid.runs.policy.PolicyAgent` and its coordinator decide."""
-    best, best_score = 0, 0.0 if gate == "actor" else float(values[0])
+def decide(log_pi: np.ndarray, values: np.ndarray, layout: ActionLayout, allowed: np.ndarray) -> int:
+    """The pure policy's joint action: each agent's most probable slot, the best by ``values``
+    (:func:`magrid.runs.policy.gate_values`) if it beats keep's, as
+    :class:`magrid.runs.policy.PolicyAgent` and its coordinator decide."""
+    best, best_score = 0, float(values[0])
     for agent, (start, size) in enumerate(zip(layout.slot_offsets, layout.sizes, strict=True)):
-        slot = start + int(np.argmax(log_pi[start : start + size]))
-        if slot == start:  # keep is slot 0 of every agent
+        index = int(np.argmax(log_pi[start : start + size]))
+        if index == 0:  # keep is slot 0 of every agent
             continue
-        joint = layout.joint_index(agent, slot - start)
-        if not allowed[joint - 1]:
-            continue
-        score = float(log_pi[slot] - log_pi[start]) if gate == "actor" else float(values[joint])
-        if score > best_score:
-            best, best_score = joint, score
+        joint = layout.joint_index(agent, index)
+        if allowed[joint - 1] and float(values[joint]) > best_score:
+            best, best_score = joint, float(values[joint])
     return best
 
 
@@ -94,9 +90,9 @@ def measure(run: Path, checkpoint: str, rows: dict[str, np.ndarray]) -> dict:
         mask = rows["slot_mask"][i].astype(bool)
         log_pi, q, qc = learner.evaluate_state(rows["x"][i], rows["edge_attr"][i], mask)
         allowed = mask[joint_slot]
-        values = {"reward": q, "lagrangian": learner.candidate_values(q, qc), "actor": q}
         for gate in GATES:
-            decided[gate].append(decide(log_pi, values[gate], layout, allowed, gate))
+            values = gate_values(gate, learner, layout, log_pi, q, qc)
+            decided[gate].append(decide(log_pi, values, layout, allowed))
         if expert[i] > 0 and allowed[expert[i] - 1]:
             ranks["value"].append(rank_of(expert[i], learner.candidate_values(q, qc)[1:], allowed))
             ranks["actor"].append(rank_of(expert[i], log_pi[joint_slot], allowed))

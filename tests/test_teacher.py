@@ -25,6 +25,20 @@ def teacher(config, tmp_path_factory):
     return folder
 
 
+def taught(config, teacher, steps: int, pretrain_updates: int, **sac):
+    """``config`` starting from ``teacher``: ``pretrain_updates`` updates, behaviour cloning on, ``sac``
+    overrides."""
+    return config.model_copy(
+        update={
+            "steps": steps,
+            "teacher": config.teacher.model_copy(
+                update={"path": str(teacher), "pretrain_updates": pretrain_updates}
+            ),
+            "sac": config.sac.model_copy(update={"bc_weight": 1.0, **sac}),
+        }
+    )
+
+
 def test_teacher_dataset_has_a_card_and_episodes_of_expert_decisions(teacher):
     card = load_card(teacher)
     assert card["grid"] == "ieee14" and card["episodes"] == 2 and card["danger_rho"] == 0.6
@@ -46,14 +60,7 @@ def test_teach_resumes_without_replaying_finished_episodes(config, teacher):
 
 
 def test_teacher_fills_the_buffer_with_expert_transitions_and_pretrains(config, teacher, tmp_path):
-    taught = config.model_copy(
-        update={
-            "steps": 50,
-            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 5}),
-            "sac": config.sac.model_copy(update={"bc_weight": 1.0}),
-        }
-    )
-    trainer = Trainer(taught, tmp_path / "run")
+    trainer = Trainer(taught(config, teacher, steps=50, pretrain_updates=5), tmp_path / "run")
     n = load_card(teacher)["transitions"]
     sources = trainer.buffer.data["source"][: len(trainer.buffer)]
     assert len(trainer.buffer) == n and (sources == SOURCES.index("expert")).all()
@@ -64,15 +71,9 @@ def test_teacher_fills_the_buffer_with_expert_transitions_and_pretrains(config, 
 def test_imitation_pretraining_clones_the_expert_through_the_encoder(config, teacher, tmp_path):
     import torch
 
-    taught = config.model_copy(
-        update={
-            "steps": 50,
-            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 3}),
-            "sac": config.sac.model_copy(update={"bc_weight": 1.0}),
-        }
-    )
-    assert taught.teacher.actor == "imitate"  # the default
-    trainer = Trainer(taught, tmp_path / "run")
+    imitating = taught(config, teacher, steps=50, pretrain_updates=3)
+    assert imitating.teacher.actor == "imitate"  # the default
+    trainer = Trainer(imitating, tmp_path / "run")
     # the pre-training updates trained the critics and imitated; no SAC actor step
     assert trainer.learner.updates == 3 and "loss/bc" in trainer.last_losses
     assert "loss/actor" not in trainer.last_losses
@@ -89,7 +90,9 @@ def test_imitation_pretraining_clones_the_expert_through_the_encoder(config, tea
     # ... and leaves the critics alone
     assert all(torch.equal(a, b) for a, b in zip(critic, model.q1.parameters(), strict=True))
     trainer.close()
-    as_before = taught.model_copy(update={"teacher": taught.teacher.model_copy(update={"actor": "sac"})})
+    as_before = imitating.model_copy(
+        update={"teacher": imitating.teacher.model_copy(update={"actor": "sac"})}
+    )
     trainer = Trainer(as_before, tmp_path / "sac")
     assert trainer.learner.updates == 3 and "loss/actor" in trainer.last_losses
     trainer.close()
@@ -99,15 +102,7 @@ def test_sac_imitate_keeps_cloning_the_expert_through_the_encoder_while_training
     import torch
 
     def trained(imitate: bool):
-        cfg = config.model_copy(
-            update={
-                "steps": 60,
-                "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 0}),
-                "sac": config.sac.model_copy(
-                    update={"bc_weight": 1.0, "learning_starts": 2, "imitate": imitate}
-                ),
-            }
-        )
+        cfg = taught(config, teacher, steps=60, pretrain_updates=0, learning_starts=2, imitate=imitate)
         trainer = Trainer(cfg, tmp_path / f"imitate-{imitate}")
         trainer.run()
         updates = trainer.learner.updates
@@ -126,13 +121,7 @@ def test_a_resumed_imitating_run_ends_where_a_straight_run_ends(config, teacher,
 
     from magrid.runs.rundir import RunDir
 
-    cfg = config.model_copy(
-        update={
-            "steps": 80,
-            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 3}),
-            "sac": config.sac.model_copy(update={"bc_weight": 1.0, "learning_starts": 2, "imitate": True}),
-        }
-    )
+    cfg = taught(config, teacher, steps=80, pretrain_updates=3, learning_starts=2, imitate=True)
     straight = Trainer(cfg, tmp_path / "straight")
     straight.run()
     half = Trainer(cfg.model_copy(update={"steps": 40}), tmp_path / "half")

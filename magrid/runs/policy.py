@@ -60,6 +60,18 @@ class PolicyOptions:
     shield_unsafe: int | None = None
 
 
+def gate_values(
+    gate: str, learner: Learner, layout: ActionLayout, log_pi: np.ndarray, q: np.ndarray, qc: np.ndarray
+) -> np.ndarray:
+    """Per joint action (keep first, at index 0), the score ``gate`` picks proposals by; one runs only
+    if it scores above keep (see :class:`PolicyOptions`).  ``actor``: its agent's log-probability of
+    it over that agent's keep (keep itself 0)."""
+    if gate == "actor":
+        keep_of_agent = layout.slot_offsets[layout.joint_agent]
+        return np.concatenate([[0.0], log_pi[layout.joint_slot] - log_pi[keep_of_agent]])
+    return learner.candidate_values(q, qc) if gate == "lagrangian" else q
+
+
 class PolicyAgent(BaseAgent):
     def __init__(
         self,
@@ -122,11 +134,7 @@ class PolicyAgent(BaseAgent):
         proposals = self.learner.proposals(log_pi, None, deterministic=True)
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 
-        if self.gate == "actor":  # a joint action's score: its agent's log-probability over keep's
-            keep_of_agent = self.layout.slot_offsets[self.layout.joint_agent]
-            gate_value = np.concatenate([[0.0], log_pi[self.layout.joint_slot] - log_pi[keep_of_agent]])
-        else:
-            gate_value = self.learner.candidate_values(q, qc) if self.gate == "lagrangian" else q
+        gate_value = gate_values(self.gate, self.learner, self.layout, log_pi, q, qc)
 
         def scorer(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
             return np.array([gate_value[self.layout.joint_of(s, i)] for s, i in props])
