@@ -532,6 +532,14 @@ class TeacherConfig(_Strict):
         "too (imitate), or the usual SAC actor step with its behaviour-cloning term on detached "
         "embeddings (sac, as before)",
     )
+    imitate_rho: float | None = Field(
+        None,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="the actor imitates the expert's topology change only where keep's own simulated max "
+        "loading reaches this (a simulated game over counts); elsewhere keep, so the policy learns to act "
+        "where doing nothing would overload, as the shield does (shield_act_rho); None: every change",
+    )
 
 
 class TrainingEvalConfig(_Strict):
@@ -559,6 +567,11 @@ class TrainingEvalConfig(_Strict):
         "validation", description="validation: training windows (best.pt gives final numbers); eval: held-out"
     )
     candidates: int = Field(16, gt=0, description="validation: training windows screened by doing nothing")
+    gate: Literal["reward", "lagrangian", "actor"] = Field(
+        "reward",
+        description="what picks among the proposals, as magrid evaluate's gate (best.pt is chosen for it; "
+        "magrid compare --gate sets it)",
+    )
 
 
 Method = Literal["sac", "safety-sac", "ours", "ace", "ace-safety", "pgrl"]

@@ -97,3 +97,8 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
 
     assert {shield_options(j) for j in eval_jobs if j.policy.shield} == {(0.9, 4, 32)}
     assert {shield_options(j) for j in eval_jobs if not j.policy.shield} == {(None, None, None)}
+    # --gate reaches the evaluations and the runs' own evaluation during training (best.pt's choice)
+    train_jobs, eval_jobs = plan(spec.model_copy(update={"gate": "actor"}), tmp_path)
+    assert {j.policy.gate for j in eval_jobs if not j.reference} == {"actor"}
+    assert {j.config["eval"]["gate"] for j in train_jobs} == {"actor"}
+    assert {j.config["eval"]["gate"] for j in plan(spec, tmp_path)[0]} == {"reward"}

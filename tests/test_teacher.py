@@ -8,7 +8,7 @@ import pytest
 from magrid.algos.replay import SOURCES
 from magrid.config import train_config
 from magrid.errors import MagridInputError
-from magrid.runs.teacher import episode_path, load_card, teach
+from magrid.runs.teacher import episode_path, imitation_targets, load_card, teach
 from magrid.runs.trainer import Trainer
 
 
@@ -66,6 +66,54 @@ def test_teacher_fills_the_buffer_with_expert_transitions_and_pretrains(config, 
     assert len(trainer.buffer) == n and (sources == SOURCES.index("expert")).all()
     assert trainer.learner.updates == 5 and np.isfinite(trainer.last_losses["loss/bc"])
     trainer.close()
+
+
+def test_imitate_rho_teaches_keep_where_doing_nothing_was_safe_and_the_change_elsewhere(
+    config, teacher, tmp_path
+):
+    with np.load(episode_path(teacher, 0)) as data:
+        keep_rho, joint = data["keep_max_rho"], data["joint"]
+    threshold = float(np.median(keep_rho[joint > 0]))  # some changes on each side of it
+    assert (keep_rho[joint > 0] < threshold).any() and (keep_rho[joint > 0] >= threshold).any()
+    around = np.array([threshold - 0.01, threshold, np.inf])
+    assert imitation_targets(around, threshold).tolist() == [0, -1, -1]
+    assert imitation_targets(keep_rho, None).tolist() == [-1] * len(keep_rho)
+
+    cfg = taught(config, teacher, steps=50, pretrain_updates=0)
+    cfg = cfg.model_copy(update={"teacher": cfg.teacher.model_copy(update={"imitate_rho": threshold})})
+    trainer = Trainer(cfg, tmp_path / "run")
+    n = len(joint)  # episode 0's rows come first
+    batch_rows = trainer.buffer.sample(len(trainer.buffer), np.random.default_rng(0))
+    taught_joint = dict(zip(batch_rows.index.tolist(), batch_rows.imitation.tolist(), strict=True))
+    for row in range(n):
+        if row in taught_joint:  # the critics still learn what ran; the actor, keep where keep was safe
+            assert trainer.buffer.data["joint"][row] == joint[row]
+            assert taught_joint[row] == (0 if keep_rho[row] < threshold else joint[row])
+    trainer.close()
+
+
+def test_the_experts_proposals_in_training_teach_keep_where_doing_nothing_was_safe(config, tmp_path):
+    def online_rows(imitate_rho):
+        cfg = config.model_copy(
+            update={
+                "steps": 120,
+                "explore": config.explore.model_copy(update={"mode": "guided", "keep": 0.0, "expert": 1.0}),
+                "sac": config.sac.model_copy(update={"learning_starts": 10_000}),  # the expert proposes
+                "teacher": config.teacher.model_copy(update={"imitate_rho": imitate_rho}),
+            }
+        )
+        trainer = Trainer(cfg, tmp_path / f"run-{imitate_rho}")
+        trainer.run()
+        d = {k: v[: len(trainer.buffer)].copy() for k, v in trainer.buffer.data.items()}
+        trainer.close()
+        return d, d["source"] == SOURCES.index("expert")
+
+    rows, expert = online_rows(None)
+    assert expert.any() and (rows["imitation"] == -1).all()  # every expert row teaches what ran
+    # keep's forecast is below 1.9 wherever the game goes on: the actor is taught keep there
+    rows, expert = online_rows(1.9)
+    assert (rows["imitation"][~expert] == -1).all() and (rows["imitation"][expert] == 0).any()
+    assert set(rows["imitation"][expert].tolist()) <= {0, -1}
 
 
 def test_imitation_pretraining_clones_the_expert_through_the_encoder(config, teacher, tmp_path):

@@ -520,3 +520,20 @@ def test_compare_gives_the_same_numbers_with_one_and_two_workers(tmp_path):
         learners.append(torch.load(run / "checkpoints" / "last.pt", weights_only=False)["learner"])
     assert numbers[0] == numbers[1]
     same(learners[0], learners[1])
+
+
+def test_evaluation_during_training_decides_as_magrid_evaluate_with_the_same_gate(tmp_path):
+    survival = {}
+    for gate in ("reward", "actor"):
+        evaluation = {"every": 60, "episodes": 2, "max_steps": 30, "split": "eval", "seed": 0, "gate": gate}
+        trainer = Trainer(tiny(steps=60, eval=evaluation), tmp_path / gate)
+        trainer.run()
+        trainer.close()
+        agent = evaluate(
+            EvalConfig(
+                agents=[str(tmp_path / gate)], grid="ieee14", episodes=2, seed=0, max_steps=30, gate=gate
+            )
+        )
+        survival[gate] = trainer.evaluations[-1]["survival"]
+        assert survival[gate] == np.mean([e["survival_steps"] for e in agent["episodes"]])
+    assert survival["reward"] != survival["actor"]  # the gate decided (this seed: 4 steps against 1)

@@ -41,6 +41,7 @@ class Batch(NamedTuple):
     terminated: torch.Tensor  # (B,) 1.0 on game over (not on truncation)
     index: torch.Tensor  # (B,) buffer rows
     expert: torch.Tensor  # (B,) 1.0 where the fast greedy expert chose the executed action
+    imitation: torch.Tensor  # (B,) the joint action an expert row teaches the actor (see Transition)
 
 
 @dataclass
@@ -64,6 +65,9 @@ class Transition:
     episode: int = -1  # training episode counter, for re-simulation
     step: int = -1  # decision step within that episode
     parent: int = -1  # row of the original transition of a refined one
+    # what an expert row teaches the actor: -1, the executed joint action; 0, keep (the expert changed
+    # the topology where doing nothing was safe too: ``teacher.imitate_rho``)
+    imitation: int = -1
 
 
 class ReplayBuffer:
@@ -100,6 +104,7 @@ class ReplayBuffer:
             "step": np.full(capacity, -1, np.int64),
             "parent": np.full(capacity, -1, np.int64),
             "refined": np.zeros(capacity, bool),
+            "imitation": np.full(capacity, -1, np.int64),
         }
         self.position = 0
         self.size = 0
@@ -145,6 +150,9 @@ class ReplayBuffer:
             terminated=f("terminated"),
             index=torch.from_numpy(index),
             expert=torch.from_numpy((d["source"][index] == SOURCES.index("expert")).astype(np.float32)),
+            imitation=torch.from_numpy(
+                np.where(d["imitation"][index] < 0, d["joint"][index], d["imitation"][index])
+            ),
         )
 
     def row(self, index: int) -> dict[str, Any]:

@@ -258,7 +258,7 @@ class Learner:
         loss_pi_r = -((p * q_all).sum(1) + (self.alpha * h_ent).sum(1)).mean()  # eq. Lpir
         loss_pi_c = (p * safety_hinge(qc_now, cfg.safety_sac.eps_c)).sum(1).mean()  # eq. Lpic
         loss_pi = loss_pi_r + (cfg.safety_sac.beta * loss_pi_c if self.safe else 0.0)  # eq. Lpi
-        loss_bc = behaviour_cloning(log_pi, batch.joint, batch.expert, self.layout_index)
+        loss_bc = behaviour_cloning(log_pi, batch.imitation, batch.expert, self.layout_index)
         if cfg.sac.bc_weight > 0:  # the expert teaches: L_pi + w_bc L_bc (not in the paper)
             loss_pi = loss_pi + cfg.sac.bc_weight * loss_bc
         self.actor_opt.zero_grad()
@@ -305,7 +305,7 @@ class Learner:
             return {"loss/bc": 0.0}
         h, _ = m.encode(batch.x, batch.edge_attr)
         log_pi = m.policy(h, batch.slot_mask)
-        loss_bc = behaviour_cloning(log_pi, batch.joint, batch.expert, self.layout_index)
+        loss_bc = behaviour_cloning(log_pi, batch.imitation, batch.expert, self.layout_index)
         self.imitation_opt.zero_grad()
         loss_bc.backward()
         nn.utils.clip_grad_norm_(

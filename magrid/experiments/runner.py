@@ -89,6 +89,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                 grid=spec.grid, method=method, steps=spec.steps, seed=seed, preset=spec.preset,
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
+            base["eval"]["gate"] = spec.gate  # best.pt: chosen by the gate the runs are evaluated with
             config = apply_overrides(base, spec.overrides, PARAM_ALIASES)
             config = apply_overrides(config, extra, PARAM_ALIASES)
             validated(TrainConfig, config, f"{label} seed {seed}")

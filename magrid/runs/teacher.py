@@ -11,7 +11,9 @@ loading and its chosen candidate's.
 ``teacher.pretrain_updates`` gradient updates on them before the first grid step: behaviour cloning of
 the shared actor head (``sac.bc_weight``: the changed agent's configuration, keep for the others) and
 the critics' regression on the expert's real outcomes (a warm start).  SAC / Safety-SAC and the
-refiners then run as usual; the report counts the expert's transitions apart (``source``).
+refiners then run as usual; the report counts the expert's transitions apart (``source``).  With
+``teacher.imitate_rho`` the actor imitates the expert's changes only where keep's simulated max loading
+reaches it (:func:`imitation_targets`); the critics still learn from what ran.
 
 On disk (``DIR``)::
 
@@ -253,6 +255,21 @@ def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
     return card
 
 
+def imitation_targets(keep_max_rho: np.ndarray | float, imitate_rho: float | None) -> np.ndarray:
+    """What expert rows teach the actor (``Transition.imitation``): -1, the expert's own action; 0,
+    keep, where keep's simulated max loading stays under ``imitate_rho`` (None: -1 everywhere).
+
+    The greedy expert changes the topology wherever a change lowers the simulated max loading, at
+    most danger steps; an imitator that gets half of those changes wrong ends episodes that doing
+    nothing survives.  Imitating the changes only where doing nothing would overload (or end the
+    game) teaches the shield's rule instead: act when keep is unsafe.
+    """
+    keep = np.atleast_1d(np.asarray(keep_max_rho, dtype=np.float64))
+    if imitate_rho is None:
+        return np.full(keep.shape, -1, np.int64)
+    return np.where(keep < imitate_rho, 0, -1).astype(np.int64)
+
+
 def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConfig) -> int:
     """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many."""
     folder = Path(folder)
@@ -262,6 +279,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
         try:
             with np.load(episode_path(folder, index)) as data:
                 arrays = {k: data[k] for k in FIELDS}
+                keep_rho = data["keep_max_rho"]
         except (OSError, KeyError, ValueError, EOFError) as error:
             raise MagridInputError(
                 f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); rerun magrid teach"
@@ -271,6 +289,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
             or arrays["slot_mask"].shape[1] != buffer.data["slot_mask"].shape[1]
         ):
             raise MagridInputError(f"--teacher {folder}: its states do not fit this run's grid and model")
+        imitation = imitation_targets(keep_rho, config.teacher.imitate_rho)
         for row in range(len(arrays["joint"])):
             buffer.add(
                 Transition(
@@ -278,6 +297,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
                     source="expert",
                     episode=-1 - index,  # not a training episode: never re-simulated by a refiner
                     step=row,
+                    imitation=int(imitation[row]),
                 )
             )
             added += 1

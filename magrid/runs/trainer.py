@@ -65,8 +65,9 @@ from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
+from magrid.runs.policy import gate_values
 from magrid.runs.rundir import RunDir
-from magrid.runs.teacher import load_into_buffer
+from magrid.runs.teacher import imitation_targets, load_into_buffer
 
 # settings that change what a run writes, not what it learns: a resume may change them (evaluation
 # during training draws nothing from the run, tests/test_train.py)
@@ -145,6 +146,7 @@ class Trainer:
         self.last_losses: dict[str, float] = {}
         self._last_q: np.ndarray | None = None
         self._source = "policy"  # who chose the current decision's proposal (replay.SOURCES)
+        self._imitation = -1  # what an expert's proposal teaches the actor (Transition.imitation)
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         # actions of finished training episodes the refiner's pool still refers to (to rebuild it)
         self.episode_logs: dict[int, dict[str, Any]] = {}
@@ -204,7 +206,7 @@ class Trainer:
         return np.array([q[self.layout.joint_of(s, i)] for s, i in proposals])
 
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
-        self._source = "policy"
+        self._source, self._imitation = "policy", -1
         if self.config.explore.mode == "guided":
             guided = self._guided_proposal(slot_mask)
             if guided is not None:
@@ -294,11 +296,12 @@ class Trainer:
 
     def _expert_proposal(self, proposals: np.ndarray) -> np.ndarray:
         """The fast greedy expert's configuration when its simulation beats keep's, else keep."""
-        choice, _, _ = self._expert().topology_choice(self.env.obs)
+        choice, _, keep_rho = self._expert().topology_choice(self.env.obs)
         if choice is not None:
             sub_id, index = choice
             proposals[self._agent_index[sub_id]] = index
         self._source = "expert"  # keep, when it is the expert's choice, is the expert's too
+        self._imitation = int(imitation_targets(keep_rho, self.config.teacher.imitate_rho)[0])
         return proposals
 
     # -- the loop ----------------------------------------------------------------------------------
@@ -330,6 +333,7 @@ class Trainer:
         next_mask = env.slot_mask()
         grid_steps = step.grid_steps
         serial = self.buffer.added
+        source = self._source if joint == self._proposed_joint(to_run) else "policy"
         row = self.buffer.add(
             Transition(
                 x=graph.x,
@@ -347,9 +351,10 @@ class Trainer:
                 next_edge_attr=next_graph.edge_attr,
                 next_slot_mask=next_mask,
                 terminated=terminated,
-                source=self._source if joint == self._proposed_joint(to_run) else "policy",
+                source=source,
                 episode=c.episodes,
                 step=c.episode_decisions,
+                imitation=self._imitation if source == "expert" else -1,
             )
         )
         if refiner is not None:
@@ -587,7 +592,8 @@ class Trainer:
         windows (``eval.split: validation``, :func:`hardest_windows`) or held-out ones (``eval``).
 
         The decisions are those of ``magrid evaluate --agent RUN``: deterministic proposals (each
-        agent's most probable action) and the critic-gated coordinator, safe steps as in training.
+        agent's most probable action) and the coordinator's gate (``eval.gate``, the reward critic by
+        default; :func:`~magrid.runs.policy.gate_values`), safe steps as in training.
         The evaluation has its own environment (no augmentation) and draws no random number, so it
         leaves the training run exactly as it was: a run with evaluation learns what one without
         learns.  A new best (most survival steps, then most reward) is written to ``best.pt``.
@@ -610,13 +616,15 @@ class Trainer:
             total, cost, done, terminated = 0.0, 0.0, False, False
             while not done:
                 graph = env.graph
-                proposals, q = self.learner.act(graph.x, graph.edge_attr, env.slot_mask(), None, True)
+                log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, env.slot_mask())
+                proposals = self.learner.proposals(log_pi, None, deterministic=True)
+                value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
 
-                def scorer(_obs: Any, props: list[tuple[int, int]], q: np.ndarray = q) -> np.ndarray:
-                    return np.array([q[self.layout.joint_of(s, j)] for s, j in props])
+                def scorer(_obs: Any, props: list[tuple[int, int]], v: np.ndarray = value) -> np.ndarray:
+                    return np.array([v[self.layout.joint_of(s, j)] for s, j in props])
 
                 env.coordinator.scorer = scorer
-                env.coordinator.keep_scorer = lambda _obs, q=q: float(q[0])
+                env.coordinator.keep_scorer = lambda _obs, v=value: float(v[0])
                 actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
                 env.step(actions)
                 total += env.last_step.reward
