@@ -1,6 +1,6 @@
 # Method variants: `magrid compare --methods safety-sac,safety-sac+guided` trains `<method>+<variant>` as
-# `<method>` with these config overrides (dotted paths as in --set).  Without a variant a method is
-# the paper's, unchanged.
+# `<method>` with these config overrides (dotted paths as in --set; a --set of the same path wins).
+# Without a variant a method is the paper's, unchanged.
 #
 # guided: exploration that does not wreck the grid and an expert that teaches (docs/methods.md):
 #   before learning_starts a decision proposes keep, the fast greedy expert's choice, or one of the DC

@@ -83,6 +83,12 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
     assert configs["safety-sac+guided"]["explore"]["mode"] == "guided"
     assert configs["safety-sac+guided"]["sac"]["bc_weight"] == 1.0
     assert configs["safety-sac+guided"]["method"] == "safety-sac"
+    # the user's --set wins over a variant's setting (here the variant's bc_weight 1.0)
+    overridden = spec.model_copy(update={"overrides": {"sac.bc_weight": 5.0, "explore.keep": 0.3}})
+    configs = {job.label: job.config for job in plan(overridden, tmp_path)[0]}
+    assert configs["safety-sac+guided"]["sac"]["bc_weight"] == 5.0
+    explore = configs["safety-sac+guided"]["explore"]
+    assert (explore["mode"], explore["keep"]) == ("guided", 0.3)
     labels = {(job.label, job.policy.shield) for job in eval_jobs}
     assert {("safety-sac", 0), ("safety-sac+shield16", 16), ("safety-sac+guided+shield16", 16)} <= labels
     # --shield-act-rho / --shield-screen reach the shielded evaluations only; the pure policy is the run's

@@ -90,8 +90,12 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
             base["eval"]["gate"] = spec.gate  # best.pt: chosen by the gate the runs are evaluated with
-            config = apply_overrides(base, spec.overrides, PARAM_ALIASES)
-            config = apply_overrides(config, extra, PARAM_ALIASES)
+            # a variant's settings, then the user's --set (which wins over a variant's), then the
+            # ablated value (which wins over both)
+            variant, ablated = (extra, {}) if spec.kind == "compare" else ({}, extra)
+            config = apply_overrides(base, variant, PARAM_ALIASES)
+            config = apply_overrides(config, spec.overrides, PARAM_ALIASES)
+            config = apply_overrides(config, ablated, PARAM_ALIASES)
             validated(TrainConfig, config, f"{label} seed {seed}")
             run_dir = run_folder(folder, label, seed)
             train_jobs.append(TrainJob(label, seed, config, str(run_dir)))
