@@ -83,6 +83,8 @@ def test_imitate_rho_teaches_keep_where_doing_nothing_was_safe_and_the_change_el
     cfg = cfg.model_copy(update={"teacher": cfg.teacher.model_copy(update={"imitate_rho": threshold})})
     trainer = Trainer(cfg, tmp_path / "run")
     n = len(joint)  # episode 0's rows come first
+    expected = np.where(keep_rho < threshold, 0, -1)
+    np.testing.assert_array_equal(trainer.buffer.data["imitation"][:n], expected)
     batch_rows = trainer.buffer.sample(len(trainer.buffer), np.random.default_rng(0))
     taught_joint = dict(zip(batch_rows.index.tolist(), batch_rows.imitation.tolist(), strict=True))
     for row in range(n):
