@@ -72,27 +72,27 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
         method_variant(label, spec.teacher)  # a bad method or variant: one line, before any folder is made
     # the thread count is part of each run's result: the spec's, else the preset's, never the machine's
     threads = spec.threads
-    variants: list[tuple[str, str, dict[str, Any]]] = []  # (label, method, overrides)
+    # (label, method, the variant's overrides, the ablated value): a variant's settings go under the
+    # user's --set (which wins over them), the ablated value over both
+    variants: list[tuple[str, str, dict[str, Any], dict[str, Any]]] = []
     if spec.kind == "compare":
-        variants = [(label, *method_variant(label, spec.teacher)) for label in spec.methods]
+        variants = [(label, *method_variant(label, spec.teacher), {}) for label in spec.methods]
     else:
         if not spec.param or not spec.values:
             raise MagridInputError("ablate needs --param and --values")
         method = spec.methods[0]
         variants = [
-            (ablation_label(method, spec.param, v), method, {spec.param: cast_value(v)}) for v in spec.values
+            (ablation_label(method, spec.param, v), method, {}, {spec.param: cast_value(v)})
+            for v in spec.values
         ]
     train_jobs, eval_jobs = [], []
-    for label, method, extra in variants:
+    for label, method, variant, ablated in variants:
         for seed in range(spec.seeds):
             base = train_config(
                 grid=spec.grid, method=method, steps=spec.steps, seed=seed, preset=spec.preset,
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
             base["eval"]["gate"] = spec.gate  # best.pt: chosen by the gate the runs are evaluated with
-            # a variant's settings, then the user's --set (which wins over a variant's), then the
-            # ablated value (which wins over both)
-            variant, ablated = (extra, {}) if spec.kind == "compare" else ({}, extra)
             config = apply_overrides(base, variant, PARAM_ALIASES)
             config = apply_overrides(config, spec.overrides, PARAM_ALIASES)
             config = apply_overrides(config, ablated, PARAM_ALIASES)

@@ -72,6 +72,15 @@ def gate_values(
     return learner.candidate_values(q, qc) if gate == "lagrangian" else q
 
 
+def values_scorer(layout: ActionLayout, values: np.ndarray) -> Any:
+    """The coordinator's scorer of proposals ``(sub_id, index)`` by per-joint-action ``values``."""
+
+    def scorer(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
+        return np.array([values[layout.joint_of(s, i)] for s, i in props])
+
+    return scorer
+
+
 class PolicyAgent(BaseAgent):
     def __init__(
         self,
@@ -135,12 +144,12 @@ class PolicyAgent(BaseAgent):
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 
         gate_value = gate_values(self.gate, self.learner, self.layout, log_pi, q, qc)
-
-        def scorer(_obs: Any, props: list[tuple[int, int]]) -> np.ndarray:
-            return np.array([gate_value[self.layout.joint_of(s, i)] for s, i in props])
-
         resolution = self.coordinator.resolve(
-            obs, self.last_proposals, masks, scorer=scorer, keep_score=float(gate_value[0])
+            obs,
+            self.last_proposals,
+            masks,
+            scorer=values_scorer(self.layout, gate_value),
+            keep_score=float(gate_value[0]),
         )
         if self.shield.k == 0:
             return self.coordinator.to_action(self.action_space, obs, resolution.executed)

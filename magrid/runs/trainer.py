@@ -65,7 +65,7 @@ from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import gate_values
+from magrid.runs.policy import gate_values, values_scorer
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import imitation_targets, load_into_buffer
 
@@ -201,10 +201,6 @@ class Trainer:
                 self.last_losses.update(self.learner.imitate(batch))
 
     # -- acting ------------------------------------------------------------------------------------
-    def _critic_scorer(self, obs: Any, proposals: list[tuple[int, int]]) -> np.ndarray:
-        q = self._last_q
-        return np.array([q[self.layout.joint_of(s, i)] for s, i in proposals])
-
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
         self._source, self._imitation = "policy", -1
         if self.config.explore.mode == "guided":
@@ -239,7 +235,7 @@ class Trainer:
             env.obs,
             {s: int(p) for s, p in zip(layout.sub_ids, proposals, strict=True)},
             masks,
-            scorer=self._critic_scorer,
+            scorer=values_scorer(layout, q),
             keep_score=float(q[0]),
         )
         joint_slot = layout.joint_slot
@@ -316,7 +312,7 @@ class Trainer:
         if learned and self.config.shield > 0:  # the shield decides what runs (it ran its own gate)
             to_run, learned = self._shielded(proposals, slot_mask), False
             self._source = "shield"
-        env.coordinator.scorer = self._critic_scorer if learned else None
+        env.coordinator.scorer = values_scorer(self.layout, self._last_q) if learned else None
         env.coordinator.keep_scorer = (lambda _obs: float(self._last_q[0])) if learned else None
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
         refiner = self.refiner if self.refiner is not None and self.refiner.active else None
@@ -619,11 +615,7 @@ class Trainer:
                 log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, env.slot_mask())
                 proposals = self.learner.proposals(log_pi, None, deterministic=True)
                 value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
-
-                def scorer(_obs: Any, props: list[tuple[int, int]], v: np.ndarray = value) -> np.ndarray:
-                    return np.array([v[self.layout.joint_of(s, j)] for s, j in props])
-
-                env.coordinator.scorer = scorer
+                env.coordinator.scorer = values_scorer(self.layout, value)
                 env.coordinator.keep_scorer = lambda _obs, v=value: float(v[0])
                 actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
                 env.step(actions)
