@@ -31,3 +31,10 @@ hard:
   curriculum.danger_starts: 0.5
   curriculum.lead: 6
   curriculum.priority: 0.3
+
+# forecast: the encoder also learns every line's loading one step after doing nothing (sac.forecast,
+#   its own optimiser step, taught by keep's simulation at each decision and by the teacher data's
+#   keep_rho), so the pure policy can act only where keep would overload without simulating
+#   (`magrid compare --act-forecast 1.0`: the runs of this variant act on it, the others as they are).
+forecast:
+  sac.forecast: true

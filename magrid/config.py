@@ -220,6 +220,12 @@ class EvalConfig(_Strict):
         lt=DANGER_RHO_MAX,
         description="trained runs: the max loading they act at (default: the run's)",
     )
+    act_forecast: float | None = Field(
+        None,
+        gt=0,
+        description="trained runs: act only where their learned forecast of keep's max loading reaches "
+        "this (runs trained with sac.forecast), keep elsewhere",
+    )
     gate: Literal["reward", "lagrangian", "actor"] = Field(
         "reward",
         description="trained runs: what picks a proposal and must prefer it to keep: the reward critic (the "
@@ -341,6 +347,11 @@ class SACConfig(_Strict):
     grad_clip: float = Field(10.0, gt=0)
     bc_weight: float = Field(
         0.0, ge=0, description="weight of the actor's imitation of the expert's transitions (0: the paper's)"
+    )
+    forecast: bool = Field(
+        False,
+        description="the encoder also learns to forecast every line's loading under keep (its own "
+        "optimiser step; taught by keep's simulation at each decision); acting: act_forecast",
     )
     imitate: bool = Field(
         False,

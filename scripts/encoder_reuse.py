@@ -34,6 +34,7 @@ from magrid.grid.graph import GraphBuilder
 from magrid.grid.make import grid_splits, make_env, reset_episode
 from magrid.grid.safety import SafetyModel
 from magrid.nn import GridEncoder
+from magrid.nn.heads import LineLoadingHead
 from magrid.runs.rundir import load_encoder
 
 
@@ -71,28 +72,6 @@ def trajectories(grid_name: str, split: str, horizon: int, max_steps: int) -> di
     }
 
 
-class EdgeHead(nn.Module):
-    """Line loading from the embeddings of both ends and the line's own features."""
-
-    def __init__(self, node_dim: int, edge_dim: int, hidden: int = 64) -> None:
-        super().__init__()
-        self.mlp = nn.Sequential(
-            nn.Linear(2 * node_dim + edge_dim, hidden),
-            nn.ReLU(),
-            nn.Linear(hidden, hidden),
-            nn.ReLU(),
-            nn.Linear(hidden, 1),
-        )
-
-    def forward(
-        self, h: torch.Tensor, e: torch.Tensor, edge_index: torch.Tensor, n_line: int
-    ) -> torch.Tensor:
-        # h: (B, N, d), e: (B, 2m, E); the first m edges are the lines in their or -> ex direction
-        or_sub, ex_sub = edge_index[0, :n_line], edge_index[1, :n_line]
-        feats = torch.cat([h[:, or_sub], h[:, ex_sub], e[:, :n_line]], dim=-1)
-        return self.mlp(feats).squeeze(-1)
-
-
 def embed(
     encoder: GridEncoder | None, x: torch.Tensor, e: torch.Tensor, edge_index: torch.Tensor
 ) -> torch.Tensor:
@@ -119,7 +98,7 @@ def fit(
     torch.manual_seed(seed)
     edge_index = torch.as_tensor(data["edge_index"])
     node_dim = encoder.out_dim if encoder is not None else data["x"].shape[-1]
-    head = EdgeHead(node_dim, data["e"].shape[-1])
+    head = LineLoadingHead(node_dim, data["e"].shape[-1], data["edge_index"])  # rho: edge column 0
     params = list(head.parameters()) + (
         list(encoder.parameters()) if encoder is not None and train_encoder else []
     )
@@ -128,24 +107,21 @@ def fit(
         for p in encoder.parameters():
             p.requires_grad_(train_encoder)
     opt = torch.optim.Adam(params, lr=1e-3)
-    x, e, y, now = (torch.as_tensor(data[k]) for k in ("x", "e", "y", "now"))
+    x, e, y = (torch.as_tensor(data[k]) for k in ("x", "e", "y"))
     rng = np.random.default_rng(seed)
     t0 = time.time()
     for _ in range(epochs):
         for batch in np.array_split(rng.permutation(len(x)), max(1, len(x) // 64)):
-            change = head(
-                embed(encoder, x[batch], e[batch], edge_index), e[batch], edge_index, data["n_line"]
-            )
-            pred = now[batch] + change  # the head forecasts the change over persistence
+            pred = head(embed(encoder, x[batch], e[batch], edge_index), e[batch])  # change over persistence
             loss = nn.functional.mse_loss(pred, y[batch])
             opt.zero_grad()
             loss.backward()
             opt.step()
     with torch.no_grad():
-        tx, te, ty, tnow = (torch.as_tensor(test[k]) for k in ("x", "e", "y", "now"))
+        tx, te, ty = (torch.as_tensor(test[k]) for k in ("x", "e", "y"))
         if encoder is not None:
             encoder.eval()
-        pred = tnow + head(embed(encoder, tx, te, edge_index), te, edge_index, test["n_line"])
+        pred = head(embed(encoder, tx, te, edge_index), te)
         mae = float((pred - ty).abs().mean())
     return {"model": name, "test_mae": mae, "train_seconds": time.time() - t0}
 

@@ -108,3 +108,17 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
     assert {j.policy.gate for j in eval_jobs if not j.reference} == {"actor"}
     assert {j.config["eval"]["gate"] for j in train_jobs} == {"actor"}
     assert {j.config["eval"]["gate"] for j in plan(spec, tmp_path)[0]} == {"reward"}
+
+
+def test_act_forecast_reaches_the_runs_that_learned_a_forecast_and_only_those(tmp_path):
+    spec = ExperimentSpec(
+        grid="ieee14", methods=["safety-sac", "safety-sac+forecast"], references=["do-nothing"], seeds=1,
+        steps=100, episodes=1, act_forecast=1.0,
+    )  # fmt: skip
+    train_jobs, eval_jobs = plan(spec, tmp_path)
+    assert {j.label: j.config["sac"]["forecast"] for j in train_jobs} == {
+        "safety-sac": False,
+        "safety-sac+forecast": True,
+    }
+    acting = {j.label: j.policy.act_forecast for j in eval_jobs if not j.reference}
+    assert acting == {"safety-sac": None, "safety-sac+forecast": 1.0}  # the other has nothing to act on

@@ -48,6 +48,8 @@ def test_teacher_dataset_has_a_card_and_episodes_of_expert_decisions(teacher):
         changed = data["joint"] > 0
         assert (data["expert_max_rho"][changed] < data["keep_max_rho"][changed]).all()
     assert card["transitions"] == sum(len(np.load(episode_path(teacher, i))["joint"]) for i in range(2))
+    # the code that made it: the same command on other code may give other data
+    assert {"git_commit", "command", "magrid_version"} <= set(card["provenance"])
 
 
 def test_teach_resumes_without_replaying_finished_episodes(config, teacher):

@@ -42,6 +42,7 @@ class Batch(NamedTuple):
     index: torch.Tensor  # (B,) buffer rows
     expert: torch.Tensor  # (B,) 1.0 where the fast greedy expert chose the executed action
     imitation: torch.Tensor  # (B,) the joint action an expert row teaches the actor (see Transition)
+    keep_rho: torch.Tensor  # (B, n_line) every line's simulated loading under keep; NaN: not recorded
 
 
 @dataclass
@@ -68,6 +69,9 @@ class Transition:
     # what an expert row teaches the actor: -1, the executed joint action; 0, keep (the expert changed
     # the topology where doing nothing was safe too: ``teacher.imitate_rho``)
     imitation: int = -1
+    # every line's loading one step after doing nothing in s (simulated; what the loading forecast
+    # learns, ``sac.forecast``); None (stored as NaN): not recorded, or keep ends the game
+    keep_rho: np.ndarray | None = None
 
 
 class ReplayBuffer:
@@ -105,6 +109,7 @@ class ReplayBuffer:
             "parent": np.full(capacity, -1, np.int64),
             "refined": np.zeros(capacity, bool),
             "imitation": np.full(capacity, -1, np.int64),
+            "keep_rho": np.full((capacity, n_edges // 2), np.nan, f32),  # two directed edges a line
         }
         self.position = 0
         self.size = 0
@@ -117,7 +122,11 @@ class ReplayBuffer:
         """Append a transition; returns its row."""
         row = self.position
         for key, value in vars(t).items():
-            self.data[key][row] = SOURCES.index(value) if key == "source" else value
+            if key == "source":
+                value = SOURCES.index(value)
+            elif value is None:  # keep_rho not recorded
+                value = np.nan
+            self.data[key][row] = value
         self.data["refined"][row] = False
         self.position = (self.position + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
@@ -153,6 +162,7 @@ class ReplayBuffer:
             imitation=torch.from_numpy(
                 np.where(d["imitation"][index] < 0, d["joint"][index], d["imitation"][index])
             ),
+            keep_rho=torch.from_numpy(d["keep_rho"][index]),
         )
 
     def row(self, index: int) -> dict[str, Any]:

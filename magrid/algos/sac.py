@@ -28,11 +28,12 @@ from magrid.algos.replay import Batch
 from magrid.algos.safety_sac import LagrangeMultiplier, safety_hinge, safety_target
 from magrid.config import TrainConfig
 from magrid.nn.encoder import EncoderConfig, GridEncoder
-from magrid.nn.heads import ActionLayout, ActorHead, CentralCritic, executed_distribution
+from magrid.nn.heads import ActionLayout, ActorHead, CentralCritic, LineLoadingHead, executed_distribution
 
 
 class MultiAgentModel(nn.Module):
-    """Encoder, actor head, twin reward critics and the safety critic of one grid."""
+    """Encoder, actor head, twin reward critics and the safety critic of one grid; with
+    ``sac.forecast`` also the loading forecast (every line's loading under keep)."""
 
     def __init__(
         self,
@@ -55,13 +56,24 @@ class MultiAgentModel(nn.Module):
         self.q1 = CentralCritic(layout, d, gd, m.head_hidden, m.action_dim)
         self.q2 = CentralCritic(layout, d, gd, m.head_hidden, m.action_dim)
         self.qc = CentralCritic(layout, d, gd, m.head_hidden, m.action_dim, sigmoid=True)
+        rho_column = (m.frame_stack - 1) * (edge_dim // m.frame_stack)  # the newest frame's rho
+        self.forecast = (
+            LineLoadingHead(d, edge_dim, edge_index, rho_column, m.head_hidden)
+            if config.sac.forecast
+            else None
+        )
         self.register_buffer("agent_nodes", torch.as_tensor(agent_nodes, dtype=torch.long), persistent=False)
         self.register_buffer("joint_slot", torch.as_tensor(layout.joint_slot), persistent=False)
         self.register_buffer("joint_agent", torch.as_tensor(layout.joint_agent), persistent=False)
         self.register_buffer("keep_slots", torch.as_tensor(layout.slot_offsets), persistent=False)
 
     def encode(self, x: torch.Tensor, edge_attr: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Agent node embeddings (B, N_agents, d) and graph embeddings (B, 2d) of a batch of states.
+        """Agent node embeddings (B, N_agents, d) and graph embeddings (B, 2d) of a batch of states."""
+        h, g = self.encode_nodes(x, edge_attr)
+        return h[:, self.agent_nodes], g
+
+    def encode_nodes(self, x: torch.Tensor, edge_attr: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Every node's embedding (B, n_nodes, d) and graph embeddings (B, 2d) of a batch of states.
 
         The batch is built by index offsets into the grid's fixed edge index (no ``Batch`` objects).
         """
@@ -73,7 +85,7 @@ class MultiAgentModel(nn.Module):
         h, g = self.encoder(
             x.reshape(b * self.n_nodes, -1), index, edge_attr.reshape(-1, edge_attr.shape[-1]), node_batch
         )
-        return h.view(b, self.n_nodes, -1)[:, self.agent_nodes], g
+        return h.view(b, self.n_nodes, -1), g
 
     def policy(self, h_agents: torch.Tensor, slot_mask: torch.Tensor) -> torch.Tensor:
         """Per-agent log-probabilities over slots (B, S)."""
@@ -152,6 +164,16 @@ class Learner:
                 {"params": model.actor.parameters(), "lr": sac.lr_actor},
             ]
         )
+        self.forecast_opt = (  # ``sac.forecast``: the loading forecast through the encoder
+            torch.optim.Adam(
+                [
+                    {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
+                    {"params": model.forecast.parameters(), "lr": sac.lr_critic},
+                ]
+            )
+            if model.forecast is not None
+            else None
+        )
         n_agents = model.layout.n_agents
         self.device = torch.device(config.device)
         model.to(self.device)
@@ -209,7 +231,8 @@ class Learner:
             )  # eq. yc
 
         # ---- critic and encoder (eqs. Lr, Lc, Lenc) ----
-        h, g = m.encode(batch.x, batch.edge_attr)
+        h_nodes, g = m.encode_nodes(batch.x, batch.edge_attr)
+        h = h_nodes[:, m.agent_nodes]
         j = batch.joint.unsqueeze(1)
         q1 = m.q1(g, h).gather(1, j).squeeze(1)
         q2 = m.q2(g, h).gather(1, j).squeeze(1)
@@ -220,12 +243,14 @@ class Learner:
         loss_c = F.mse_loss(qc, y_c)  # eq. Lc
         lam = self.multiplier.value
         loss_enc = loss_r + (lam * loss_c if self.safe else loss_c)  # eq. Lenc: L_r + lambda_c L_c
+        forecast_grads = self._forecast_gradients(h_nodes, batch)  # before backward frees the graph
         self.critic_opt.zero_grad()
         loss_enc.backward()
         nn.utils.clip_grad_norm_(
             [p for grp in self.critic_opt.param_groups for p in grp["params"]], cfg.sac.grad_clip
         )
         self.critic_opt.step()
+        losses_f = self._forecast_step(forecast_grads)
 
         # ---- Lagrange multiplier (Algorithm 1): lambda <- [lambda + eta L_co]_+ ----
         mean_qc = float(qc.detach().mean())
@@ -236,6 +261,7 @@ class Learner:
             "loss/reward_critic": loss_r.item(),
             "loss/safety_critic": loss_c.item(),
             "loss/encoder": loss_enc.item(),
+            **losses_f,
             "q/reward": float(q1.detach().mean()),
             "q/safety": mean_qc,
             "Metrics/LagrangeMultiplier": self.multiplier.value,
@@ -244,6 +270,40 @@ class Learner:
             losses.update(self._actor_step(batch, h.detach(), g.detach()))
         self._soft_update()
         return losses
+
+    def _forecast_gradients(self, h_nodes: torch.Tensor, batch: Batch) -> tuple[float, list[Any]] | None:
+        """``sac.forecast``: the loading forecast's loss and its gradients for the encoder and the head,
+        from the critic step's embeddings (None: no forecast, or no row with keep's simulation).
+
+        ``L_f = mean_{rows, lines} (rho_hat(s, l) - rho_keep(s, l))^2`` (not in the paper), with
+        ``rho_keep`` every line's loading one step after doing nothing in ``s`` (simulated when ``s``
+        was stored).  Keep's max loading decides whether acting is needed at all (the shield asks the
+        simulator; the pure policy can ask this head, ``act_forecast``), and learning it makes the
+        encoder carry the grid's flows, not only what the critics need.  Its own Adam step, as
+        :meth:`imitate`'s: the reward critic's loss is 10^4-10^5 times larger, so a weighted sum would
+        leave the encoder to the critics alone.
+        """
+        m = self.model
+        recorded = torch.isfinite(batch.keep_rho).all(1)
+        if m.forecast is None or not bool(recorded.any()):
+            return None
+        predicted = m.forecast(h_nodes[recorded], batch.edge_attr[recorded])
+        loss_f = F.mse_loss(predicted, batch.keep_rho[recorded])
+        params = [p for group in self.forecast_opt.param_groups for p in group["params"]]
+        return loss_f.item(), list(torch.autograd.grad(loss_f, params, retain_graph=True, allow_unused=True))
+
+    def _forecast_step(self, forecast: tuple[float, list[Any]] | None) -> dict[str, float]:
+        """The forecast's optimiser step on the gradients of :meth:`_forecast_gradients`."""
+        if forecast is None:
+            return {}
+        loss_f, grads = forecast
+        params = [p for group in self.forecast_opt.param_groups for p in group["params"]]
+        for p, g in zip(params, grads, strict=True):
+            p.grad = g
+        nn.utils.clip_grad_norm_(params, self.config.sac.grad_clip)
+        self.forecast_opt.step()
+        self.forecast_opt.zero_grad()
+        return {"loss/forecast": loss_f}
 
     def _actor_step(self, batch: Batch, h_d: torch.Tensor, g_d: torch.Tensor) -> dict[str, float]:
         """The actor and temperature steps of ``update`` on its detached embeddings."""
@@ -333,6 +393,20 @@ class Learner:
         m.train(was_training)
         return log_pi, q, qc
 
+    @torch.no_grad()
+    def forecast_loading(self, x: np.ndarray, edge_attr: np.ndarray) -> np.ndarray | None:
+        """Every line's forecast loading one step after doing nothing (None: the run has no forecast)."""
+        m = self.model
+        if m.forecast is None:
+            return None
+        was_training = m.training
+        m.eval()
+        e = torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device)
+        h_nodes, _ = m.encode_nodes(torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device), e)
+        loading = m.forecast(h_nodes, e)[0].cpu().numpy()
+        m.train(was_training)
+        return loading
+
     def act(
         self,
         x: np.ndarray,
@@ -373,6 +447,7 @@ class Learner:
             "critic_opt": self.critic_opt.state_dict(),
             "actor_opt": self.actor_opt.state_dict(),
             "imitation_opt": self.imitation_opt.state_dict(),  # a resumed imitating run continues exactly
+            **({"forecast_opt": self.forecast_opt.state_dict()} if self.forecast_opt is not None else {}),
             "alpha_opt": self.alpha_opt.state_dict(),
             "log_alpha": self.log_alpha.detach().clone(),
             "multiplier": self.multiplier.state_dict(),
@@ -386,6 +461,8 @@ class Learner:
         self.actor_opt.load_state_dict(state["actor_opt"])
         if "imitation_opt" in state:  # checkpoints written before imitation have none
             self.imitation_opt.load_state_dict(state["imitation_opt"])
+        if self.forecast_opt is not None:
+            self.forecast_opt.load_state_dict(state["forecast_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])

@@ -55,6 +55,14 @@ def add_compare_ablate(sub: Any) -> None:
                 "threshold); choose it on training windows (magrid evaluate --set split=train)",
             )
             ex.add_argument(
+                "--act-forecast",
+                type=float,
+                default=None,
+                help="trained runs act only where their learned forecast of keep's max loading reaches "
+                "this, keep elsewhere (the runs trained with a forecast: the +forecast variant or --set "
+                "sac.forecast=true; the others act as they are)",
+            )
+            ex.add_argument(
                 "--gate",
                 choices=["reward", "lagrangian", "actor"],
                 default="reward",
@@ -150,6 +158,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = args.teacher
         data["act_rho"] = args.act_rho
+        data["act_forecast"] = args.act_forecast
         data["gate"] = args.gate
         data["shield_act_rho"] = args.shield_act_rho
         data["shield_screen"] = args.shield_screen

@@ -108,6 +108,15 @@ def cmd_inspect_policy(args: argparse.Namespace) -> int:
                 "yes" if p["ran"] else "",
             )
         print_table(t2)
+        if "keep_forecast" in st:
+            t3 = Table(title="the run's forecast if nothing is done: the most loaded lines")
+            for column in ("line", "rho now", "rho forecast"):
+                t3.add_column(column)
+            for line in st["keep_forecast"]:
+                t3.add_row(
+                    f"{line['line']} {line['name']}", f"{line['rho_now']:.3f}", f"{line['rho_forecast']:.3f}"
+                )
+            print_table(t3)
     print(
         f"written: {out}/policy.json, {out}/activity.png"
         + (f", {out}/sub_{args.sub}.png" if args.sub is not None else "")

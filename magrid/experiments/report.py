@@ -79,6 +79,8 @@ def _runs(spec: Any) -> str:
     ]
     shielded = f", shielded with {', '.join(shield)}" if shield else ""
     acting = f", acting from max rho {spec.act_rho}" if spec.act_rho is not None else ""
+    if spec.act_forecast is not None:
+        acting += f", runs with a forecast acting where keep's forecast max rho reaches {spec.act_forecast}"
     acting += f", proposals picked by the {spec.gate} gate" if spec.gate != "reward" else ""
     return f"{seeds} x {spec.steps} grid steps{checkpoint}{acting}{shielded} (mean ± std over {over})"
 

@@ -113,6 +113,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         policy=PolicyOptions(
                             checkpoint=spec.checkpoint,
                             act_rho=spec.act_rho,
+                            # a run without the forecast has nothing to act on: it acts as it is
+                            act_forecast=spec.act_forecast if config["sac"]["forecast"] else None,
                             gate=spec.gate,
                             shield=k,
                             shield_act_rho=spec.shield_act_rho if k else None,

@@ -63,6 +63,9 @@ class ExperimentSpec(_Strict):
     act_rho: float | None = Field(
         None, gt=0, lt=DANGER_RHO_MAX, description="trained runs act at this max loading (None: the run's)"
     )
+    act_forecast: float | None = Field(
+        None, gt=0, description="trained runs act only where their forecast of keep's max rho reaches this"
+    )
     gate: Literal["reward", "lagrangian", "actor"] = Field(
         "reward", description="trained runs: what picks a proposal and ranks the shield's candidates"
     )

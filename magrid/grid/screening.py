@@ -60,12 +60,25 @@ def simulate(obs: Any, action: Any) -> tuple[Any, float, bool, dict[str, Any]]:
     return forecast_env.simulate(action)
 
 
-def simulated_max_rho(obs: Any, action: Any) -> float:
-    """Max line loading one step after ``action`` (inf if it ends the episode or is refused)."""
+def simulated_rho(obs: Any, action: Any) -> np.ndarray | None:
+    """Every line's loading one step after ``action`` (None if it ends the episode or is refused)."""
     sim_obs, _, done, info = simulate(obs, action)
     if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
-        return float("inf")
-    return float(sim_obs.rho.max())
+        return None
+    return np.array(sim_obs.rho, dtype=np.float32)  # a copy: grid2op reuses the simulated observation
+
+
+def keep_forecast(obs: Any, action_space: Any) -> np.ndarray:
+    """Every line's loading one step after doing nothing, all NaN where that ends the game: what the
+    learned loading forecast (``sac.forecast``) is taught, from teacher data and training."""
+    rho = simulated_rho(obs, action_space({}))
+    return np.full(int(type(obs).n_line), np.nan, np.float32) if rho is None else rho
+
+
+def simulated_max_rho(obs: Any, action: Any) -> float:
+    """Max line loading one step after ``action`` (inf if it ends the episode or is refused)."""
+    rho = simulated_rho(obs, action)
+    return float("inf") if rho is None else float(rho.max())
 
 
 def branch_susceptances(env: Any) -> np.ndarray | None:

@@ -5,7 +5,8 @@ what each substation agent proposed, with what probability, what the coordinator
 values.  It reports, per agent: how often it proposed a change and how often that change ran, its
 action distribution and mean entropy, the critic's reward and safety values of its preferred
 configurations (described in words); a PNG heat map of activity over the grid; and, for one chosen
-decision state, every agent's proposal beside the coordinator's choice.
+decision state, every agent's proposal beside the coordinator's choice and, for a run trained with the
+loading forecast (``sac.forecast``), the lines it expects most loaded if nothing is done.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from magrid.grid.render import draw_grid, save_figure
 from magrid.runs.policy import PolicyAgent, load_learner
 from magrid.runs.rundir import RunDir
 
+FORECAST_LINES = 5  # lines shown of a state's forecast
+
 
 @dataclass
 class DecisionRecord:
@@ -37,6 +40,8 @@ class DecisionRecord:
     values: dict[int, float]  # sub -> Q_r of its proposal
     safety_values: dict[int, float]
     executed: dict[int, int]
+    # the forecast under keep: (line, forecast rho, rho now) of the most loaded lines (None: no forecast)
+    keep_forecast: list[tuple[int, float, float]] | None = None
 
 
 @dataclass
@@ -95,6 +100,12 @@ def collect(
                     j = layout.joint_index(i, k)
                     record.values[s] = float(q[j])
                     record.safety_values[s] = float(qc[j])
+                loading = learner.forecast_loading(graph.x, graph.edge_attr)
+                if loading is not None:
+                    record.keep_forecast = [
+                        (int(line), float(loading[line]), float(obs.rho[line]))
+                        for line in np.argsort(-loading)[:FORECAST_LINES]
+                    ]
                 _, subs_changed = action.get_topological_impact()
                 for s in np.flatnonzero(subs_changed):
                     if int(s) in agent.last_proposals:
@@ -196,6 +207,11 @@ def write_report(
         save_figure(fig, out / f"sub_{sub}.png")
         report["sub"] = row
     if state is not None:
+        if not inspection.decisions:
+            raise MagridInputError(
+                f"--state {state}: the episodes played had no decision in danger (play more of them: "
+                "--episodes, --max-steps)"
+            )
         if not 0 <= state < len(inspection.decisions):
             raise MagridInputError(
                 f"--state {state}: out of range; valid: 0..{len(inspection.decisions) - 1}"
@@ -218,5 +234,11 @@ def write_report(
                 for s, k in d.proposals.items()
             ],
         }
+        if d.keep_forecast is not None:
+            names = agent.action_sets.env_cls.name_line
+            report["state"]["keep_forecast"] = [
+                {"line": line, "name": str(names[line]), "rho_forecast": rho, "rho_now": now}
+                for line, rho, now in d.keep_forecast
+            ]
     (out / "policy.json").write_text(json.dumps(report, indent=2))
     return report

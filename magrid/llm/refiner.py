@@ -611,6 +611,7 @@ class Refiner:
             episode=snap.episode,
             step=snap.decision_step,
             parent=snap.row,
+            keep_rho=original["keep_rho"],  # the same state s: keep's forecast is the original's
         )
 
     def _write(self, record: dict[str, Any]) -> None:

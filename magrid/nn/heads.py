@@ -13,6 +13,7 @@ substation at a time) form a union ``U = {keep} + all agents' non-keep configura
   ``U``, from the graph embedding ``g``, the embedding of the substation ``j`` touches and a learned
   embedding of ``j``; ``Q(s, keep)`` from ``g`` alone.  ``sigmoid=True`` makes it the safety critic
   ``Q_c`` in (0, 1).
+* :class:`LineLoadingHead`: every line's loading ahead, from the embeddings of its two ends.
 """
 
 from __future__ import annotations
@@ -167,6 +168,34 @@ class CentralCritic(nn.Module):
         q_moves = (per_agent[:, self.joint_agent] * self.joint_embedding.weight).sum(-1) + self.joint_bias
         q = torch.cat([self.keep(g), q_moves], dim=1)
         return torch.sigmoid(q) if self.sigmoid else q
+
+
+class LineLoadingHead(nn.Module):
+    """Every line's loading ahead, from the embeddings of its two ends and its own features.
+
+    ``rho_hat(l) = rho_now(l) + phi([h_or(l) ; h_ex(l) ; e_l])``: the head learns the change over
+    persistence (a line's loading moves little in one step; the change is what carries information).
+    ``e_l`` is the line's edge in its origin -> extremity direction (the first ``n_line`` edges),
+    ``rho_now`` its column ``rho_column`` (the newest frame's loading).  A run's learned one-step
+    forecast of keep (``sac.forecast``), and the encoder-reuse example's head at any horizon
+    (``scripts/encoder_reuse.py``).
+    """
+
+    def __init__(
+        self, node_dim: int, edge_dim: int, edge_index: np.ndarray, rho_column: int = 0, hidden: int = 64
+    ) -> None:
+        super().__init__()
+        n_line = edge_index.shape[1] // 2
+        self.n_line, self.rho_column = n_line, rho_column
+        self.register_buffer("line_or", torch.as_tensor(edge_index[0, :n_line]), persistent=False)
+        self.register_buffer("line_ex", torch.as_tensor(edge_index[1, :n_line]), persistent=False)
+        self.phi = _mlp(2 * node_dim + edge_dim, hidden, 1)
+
+    def forward(self, h_nodes: torch.Tensor, edge_attr: torch.Tensor) -> torch.Tensor:
+        """(B, n_line) from node embeddings (B, N, d) and edge features (B, 2 n_line, E)."""
+        lines = edge_attr[:, : self.n_line]
+        change = self.phi(torch.cat([h_nodes[:, self.line_or], h_nodes[:, self.line_ex], lines], dim=-1))
+        return lines[..., self.rho_column] + change.squeeze(-1)
 
 
 def executed_distribution(

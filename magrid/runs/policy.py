@@ -48,11 +48,14 @@ class PolicyOptions:
     which the shield acts; ``shield_screen``: how many of the K candidates come from the DC screen;
     ``shield_unsafe``: while the best of the K still overloads a line, DC-screen candidates simulated in
     all (the greedy expert's wider search in hard states);
+    ``act_forecast``: the agents act only where the run's learned forecast of keep's max loading
+    (``sac.forecast``) reaches it, and keep elsewhere: the shield's trigger without simulating;
     ``checkpoint``: ``last`` or ``best``.  None of them changes what the run learned.
     """
 
     checkpoint: str = "last"
     act_rho: float | None = None
+    act_forecast: float | None = None
     gate: str = "reward"
     shield: int | None = None
     shield_act_rho: float | None = None
@@ -115,6 +118,11 @@ class PolicyAgent(BaseAgent):
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
         self.gate = options.gate
+        self.act_forecast = options.act_forecast
+        if self.act_forecast is not None and learner.model.forecast is None:
+            raise MagridInputError(
+                "act_forecast: this run has no loading forecast (train it with --set sac.forecast=true)"
+            )
         self.coordinator = Coordinator(self.action_sets, 1)
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
@@ -131,10 +139,17 @@ class PolicyAgent(BaseAgent):
         self._last_step = step
         return graph
 
+    def _keep_forecast_unsafe(self, graph: Any) -> bool:
+        """Whether the learned forecast of keep's max loading reaches ``act_forecast`` (True without one)."""
+        if self.act_forecast is None:
+            return True
+        loading = self.learner.forecast_loading(graph.x, graph.edge_attr)
+        return loading is not None and float(loading.max()) >= self.act_forecast
+
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation
         graph = self.last_graph = self._graph(obs)
-        if float(obs.rho.max()) < self.danger_rho:
+        if float(obs.rho.max()) < self.danger_rho or not self._keep_forecast_unsafe(graph):
             self.last_proposals = {}
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}

@@ -19,11 +19,15 @@ On disk (``DIR``)::
 
     card.yaml                     the dataset card: grid, network fingerprint when a path, danger
                                   threshold, frame stack, expert settings, episodes, transitions,
-                                  decisions that changed the topology, wall time, magrid version
+                                  decisions that changed the topology, wall time, magrid version,
+                                  provenance (git commit, command line, library versions)
     episodes/episode-<i>.npz      episode i's transitions: the ReplayBuffer fields (x, edge_attr,
                                   slot_mask, proposals, joint, reward, cost, cost_sum, cost_voltage,
                                   cost_overload, grid_steps, next_x, next_edge_attr, next_slot_mask,
                                   terminated) plus keep_max_rho and expert_max_rho (simulated)
+                                  and keep_rho, every line's simulated loading under keep (NaN
+                                  where keep's simulation ends the game; data made before
+                                  this field teaches no loading forecast, the rest as before)
 
 Episode ``i`` is the training split's episode ``i`` of the sequence seeded by ``--seed`` (the
 environment's ``reset(options={"episode": i})``), so an interrupted ``teach`` resumes at the first
@@ -47,9 +51,11 @@ from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
+from magrid.grid.screening import keep_forecast
 from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
+from magrid.provenance import provenance
 from magrid.version import __version__
 
 CARD = "card.yaml"
@@ -85,10 +91,11 @@ def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) ->
     agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
     expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
     env.reset(seed=seed, options={"episode": index})
-    rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, "keep_max_rho", "expert_max_rho")}
+    rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, "keep_max_rho", "expert_max_rho", "keep_rho")}
     while env.agents:
         obs, graph, slot_mask = env.obs, env.graph, env.slot_mask()
         choice, chosen_rho, keep_rho = expert.topology_choice(obs)
+        keep_lines = keep_forecast(obs, env.env.action_space)
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
         joint = 0
         if choice is not None:
@@ -118,6 +125,7 @@ def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) ->
             "terminated": step.terminated,
             "keep_max_rho": keep_rho,
             "expert_max_rho": chosen_rho,
+            "keep_rho": keep_lines,
         }
         for key, value in values.items():
             rows[key].append(value)
@@ -225,6 +233,8 @@ def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seco
         "expert": {"name": "greedy", **expert_defaults().model_dump()},
         "wall_seconds": round(float(previous.get("wall_seconds", 0.0)) + seconds, 1),
         "magrid": __version__,
+        # the code that played the episodes: the same command on other code may give other data
+        "provenance": provenance(),
     }
     atomic_write_text(folder / CARD, yaml.safe_dump(card, sort_keys=False))
 
@@ -280,6 +290,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
             with np.load(episode_path(folder, index)) as data:
                 arrays = {k: data[k] for k in FIELDS}
                 keep_rho = data["keep_max_rho"]
+                keep_lines = data["keep_rho"] if "keep_rho" in data.files else None
         except (OSError, KeyError, ValueError, EOFError) as error:
             raise MagridInputError(
                 f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); rerun magrid teach"
@@ -298,6 +309,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
                     episode=-1 - index,  # not a training episode: never re-simulated by a refiner
                     step=row,
                     imitation=int(imitation[row]),
+                    keep_rho=None if keep_lines is None else keep_lines[row],
                 )
             )
             added += 1

@@ -58,6 +58,7 @@ from magrid.algos.sac import Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import with_dataset
+from magrid.grid.screening import keep_forecast
 from magrid.io import atomic_path, atomic_write_text, load_checkpoint
 from magrid.llm.refiner import make_refiner
 from magrid.marl.parallel_env import SubstationParallelEnv
@@ -316,6 +317,10 @@ class Trainer:
         env.coordinator.keep_scorer = (lambda _obs: float(self._last_q[0])) if learned else None
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
         refiner = self.refiner if self.refiner is not None and self.refiner.active else None
+        # what the loading forecast learns: keep's one-step simulation from s (one simulation a decision)
+        keep_rho = (
+            keep_forecast(env.obs, env.env.action_space) if self.learner.model.forecast is not None else None
+        )
         twin = env.fork() if refiner is not None else None  # s_t, kept if the transition turns out poor
         grid_step = env.grid_steps
         # the budget cuts the last decision step's safe stretch: ``steps`` is honoured exactly
@@ -351,6 +356,7 @@ class Trainer:
                 episode=c.episodes,
                 step=c.episode_decisions,
                 imitation=self._imitation if source == "expert" else -1,
+                keep_rho=keep_rho,
             )
         )
         if refiner is not None:
@@ -555,6 +561,7 @@ class Trainer:
             "loss/actor_safety",
             "loss/alpha",
             "loss/bc",
+            "loss/forecast",
             "q/reward",
             "q/safety",
             "entropy/mean",

@@ -1,0 +1,140 @@
+"""The learned loading forecast (``sac.forecast``): its head, its targets, its training, its trigger."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from magrid.agents.references import safe_mode_action
+from magrid.algos.replay import SOURCES
+from magrid.config import train_config
+from magrid.errors import MagridInputError
+from magrid.grid.make import make_env
+from magrid.grid.screening import keep_forecast
+from magrid.nn.heads import LineLoadingHead
+from magrid.runs.policy import PolicyOptions, load_policy_agent
+from magrid.runs.teacher import episode_path, teach
+from magrid.runs.trainer import Trainer
+
+
+@pytest.fixture(scope="module")
+def config():
+    # a low danger threshold and short episodes: many decisions, a quick test
+    return train_config(
+        grid="ieee14", danger_rho=0.6, max_episode_steps=120, sac={"batch_size": 8, "forecast": True}
+    )
+
+
+@pytest.fixture(scope="module")
+def teacher(config, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("teacher")
+    teach(config, folder, episodes=1, seed=1000)
+    return folder
+
+
+def test_the_head_adds_its_change_to_the_newest_frames_loading():
+    edge_index = np.array([[0, 1, 1, 2], [1, 2, 0, 1]])  # two lines, both directions
+    head = LineLoadingHead(node_dim=3, edge_dim=4, edge_index=edge_index, rho_column=2)
+    with torch.no_grad():
+        head.phi[-1].weight.zero_()
+        head.phi[-1].bias.fill_(0.1)
+    edge_attr = torch.arange(16, dtype=torch.float32).view(1, 4, 4)  # frame 2's rho is column 2
+    out = head(torch.randn(1, 3, 3), edge_attr)
+    assert out.shape == (1, 2)
+    torch.testing.assert_close(out, torch.tensor([[2.1, 6.1]]))
+
+
+def test_keeps_forecast_is_a_copy_per_state_and_nan_where_keep_ends_the_game():
+    env = make_env("ieee14")
+    obs = env.reset()
+    first = keep_forecast(obs, env.action_space)
+    obs, *_ = env.step(env.action_space({}))
+    second = keep_forecast(obs, env.action_space)
+    assert first.shape == (env.n_line,) and np.isfinite(first).all()
+    # grid2op reuses its simulated observation: a view would have turned the first into the second
+    assert not np.array_equal(first, second)
+    np.testing.assert_allclose(second, obs.simulate(env.action_space({}))[0].rho, rtol=1e-6)
+
+
+def test_teacher_rows_carry_every_lines_loading_under_keep(teacher):
+    with np.load(episode_path(teacher, 0)) as data:
+        keep_rho, keep_max = data["keep_rho"], data["keep_max_rho"]
+    finite = np.isfinite(keep_rho).all(1)
+    assert finite.any() and keep_rho.shape[1] == 20  # ieee14's lines
+    np.testing.assert_allclose(keep_rho[finite].max(1), keep_max[finite], rtol=1e-5)
+    assert np.isinf(keep_max[~finite]).all()  # a simulated game over: no loadings to learn
+    assert len({row.tobytes() for row in keep_rho[finite]}) == finite.sum()  # one per state
+
+
+def test_the_forecast_learns_keeps_loading_through_the_encoder_and_resumes(config, teacher, tmp_path):
+    cfg = config.model_copy(
+        update={
+            "steps": 60,
+            "teacher": config.teacher.model_copy(update={"path": str(teacher), "pretrain_updates": 0}),
+        }
+    )
+    trainer = Trainer(cfg, tmp_path / "run")
+    learner, model = trainer.learner, trainer.learner.model
+    batch = trainer.buffer.sample(len(trainer.buffer), np.random.default_rng(0))
+    assert torch.isfinite(batch.keep_rho).all()  # every teacher row teaches it
+
+    def error() -> float:
+        with torch.no_grad():
+            h, _ = model.encode_nodes(batch.x, batch.edge_attr)
+            return float(((model.forecast(h, batch.edge_attr) - batch.keep_rho) ** 2).mean())
+
+    encoder = [p.detach().clone() for p in model.encoder.parameters()]
+    before, rng = error(), np.random.default_rng(0)
+    for _ in range(60):
+        losses = learner.update(trainer.buffer.sample(8, rng))
+    assert "loss/forecast" in losses and error() < before / 2
+    assert any(not torch.equal(a, b) for a, b in zip(encoder, model.encoder.parameters(), strict=True))
+    # the forecast's optimiser is part of the learner's state: a resumed run continues it
+    state = learner.state_dict()
+    assert "forecast_opt" in state
+    trainer.run()  # online decisions record keep's simulation too
+    rows = trainer.buffer.data
+    online = rows["keep_rho"][: len(trainer.buffer)][
+        rows["source"][: len(trainer.buffer)] != SOURCES.index("expert")
+    ]
+    assert np.isfinite(online).all(1).any()
+    trainer.close()
+
+
+def test_acting_on_the_forecast_keeps_below_it_and_needs_a_forecasting_run(config, tmp_path):
+    run = tmp_path / "run"
+    Trainer(config.model_copy(update={"steps": 60}), run).run()
+    env = make_env("ieee14")
+    obs = env.reset()
+    never = load_policy_agent(run, env, PolicyOptions(act_rho=0.01, act_forecast=50.0))
+    always = load_policy_agent(run, env, PolicyOptions(act_rho=0.01, act_forecast=1e-6))
+    plain = load_policy_agent(run, env, PolicyOptions(act_rho=0.01))
+    for _ in range(10):
+        # in danger (act_rho 0.01), but keep's forecast is safe: what the agent does out of danger
+        assert never.act(obs, 0.0) == safe_mode_action(obs, env.action_space, never.action_sets, 0.01)
+        assert never.last_proposals == {}
+        assert always.act(obs, 0.0) == plain.act(obs, 0.0)  # above it: the policy decides as without
+        obs, _, done, _ = env.step(env.action_space({}))
+        assert not done
+    without = tmp_path / "plain"
+    Trainer(
+        config.model_copy(update={"steps": 20, "sac": config.sac.model_copy(update={"forecast": False})}),
+        without,
+    ).run()
+    with pytest.raises(MagridInputError, match="no loading forecast"):
+        load_policy_agent(without, env, PolicyOptions(act_forecast=1.0))
+
+
+def test_inspecting_a_forecasting_run_shows_the_lines_it_expects_most_loaded(config, tmp_path):
+    from magrid.inspect.policy import FORECAST_LINES, collect, write_report
+
+    run = tmp_path / "run"
+    Trainer(config.model_copy(update={"steps": 30}), run).run()
+    inspection, agent = collect(run, episodes=1, max_steps=30)
+    report = write_report(inspection, agent, tmp_path / "inspect", state=0)
+    lines = report["state"]["keep_forecast"]
+    assert len(lines) == FORECAST_LINES
+    forecast = [line["rho_forecast"] for line in lines]
+    assert forecast == sorted(forecast, reverse=True) and all(np.isfinite(forecast))
+    assert {line["name"] for line in lines} <= set(agent.action_sets.env_cls.name_line)
