@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -90,9 +92,15 @@ def test_the_forecast_learns_keeps_loading_through_the_encoder_and_resumes(confi
         losses = learner.update(trainer.buffer.sample(8, rng))
     assert "loss/forecast" in losses and error() < before / 2
     assert any(not torch.equal(a, b) for a, b in zip(encoder, model.encoder.parameters(), strict=True))
-    # the forecast's optimiser is part of the learner's state: a resumed run continues it
-    state = learner.state_dict()
-    assert "forecast_opt" in state
+    # the forecast's optimiser is part of the learner's state: a resumed learner steps exactly as it
+    twin = Trainer(cfg, tmp_path / "twin")
+    twin.learner.load_state_dict(copy.deepcopy(learner.state_dict()))  # as through a checkpoint file
+    same = trainer.buffer.sample(8, np.random.default_rng(1))
+    learner.update(same)
+    twin.learner.update(same)
+    pairs = zip(model.forecast.parameters(), twin.learner.model.forecast.parameters(), strict=True)
+    assert all(torch.equal(a, b) for a, b in pairs)
+    twin.close()
     trainer.run()  # online decisions record keep's simulation too
     rows = trainer.buffer.data
     online = rows["keep_rho"][: len(trainer.buffer)][
