@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 import torch
 
-from magrid.agents.references import safe_mode_action
+from magrid.agents.references import make_reference_agent, safe_mode_action
 from magrid.algos.replay import SOURCES
 from magrid.config import train_config
 from magrid.errors import MagridInputError
+from magrid.grid.actions import load_action_sets
 from magrid.grid.make import make_env
-from magrid.grid.screening import keep_forecast
+from magrid.grid.screening import forecast_max, keep_forecast, simulated_max_rho
 from magrid.nn.heads import LineLoadingHead
 from magrid.runs.policy import PolicyOptions, load_policy_agent
 from magrid.runs.teacher import episode_path, teach
@@ -57,6 +58,20 @@ def test_keeps_forecast_is_a_copy_per_state_and_nan_where_keep_ends_the_game():
     # grid2op reuses its simulated observation: a view would have turned the first into the second
     assert not np.array_equal(first, second)
     np.testing.assert_allclose(second, obs.simulate(env.action_space({}))[0].rho, rtol=1e-6)
+
+
+def test_the_experts_one_simulation_of_keep_is_keeps_forecast():
+    """topology_choice hands back keep's per-line simulation (teacher data and training record it as
+    the forecast's target) instead of simulating keep a second time."""
+    env = make_env("ieee14")
+    obs = env.reset(seed=0)
+    expert = make_reference_agent("greedy", env, load_action_sets(env, "ieee14"), danger_rho=0.5)
+    choice, chosen, keep_lines = expert.topology_choice(obs)
+    np.testing.assert_array_equal(keep_lines, keep_forecast(obs, env.action_space))
+    keep = simulated_max_rho(obs, env.action_space({}))
+    assert forecast_max(keep_lines) == pytest.approx(keep)
+    assert (chosen < keep) if choice is not None else (chosen == pytest.approx(keep))
+    assert forecast_max(np.full(3, np.nan, np.float32)) == float("inf")  # keep ends the game
 
 
 def test_teacher_rows_carry_every_lines_loading_under_keep(teacher):

@@ -27,7 +27,7 @@ from grid2op.Agent import BaseAgent
 
 from magrid.config import ExpertConfig, expert_defaults
 from magrid.grid.actions import KEEP, ActionSets
-from magrid.grid.screening import DCScreen, simulated_max_rho
+from magrid.grid.screening import DCScreen, forecast_max, keep_forecast, simulated_max_rho
 
 REFERENCE_AGENTS = ("do-nothing", "reconnect", "greedy", "greedy-exhaustive", "pgrl")
 
@@ -123,15 +123,18 @@ class _TopologyExpert(BaseAgent):
         """The simulated candidates ``(sub_id, index, simulated max loading)``, best (lowest) first."""
         return sorted(self.simulated(obs, self.candidates(obs)), key=lambda f: f[2])
 
-    def topology_choice(self, obs: Any) -> tuple[tuple[int, int] | None, float, float]:
+    def topology_choice(self, obs: Any) -> tuple[tuple[int, int] | None, float, np.ndarray]:
         """The best simulated configuration if it beats keep's simulation, else None; its simulated max
-        loading (keep's when None) and keep's.  The expert's decision as teacher data records it."""
-        keep = simulated_max_rho(obs, self.action_space({}))
+        loading (keep's when None); and every line's loading under keep (:func:`keep_forecast`: all NaN
+        where keep ends the game), so that one simulation of keep serves the expert and the loading
+        forecast's target.  The expert's decision as teacher data records it."""
+        keep_lines = keep_forecast(obs, self.action_space)
+        keep = forecast_max(keep_lines)
         ranked = self.ranked_topologies(obs)
         if ranked and ranked[0][2] < keep:
             sub_id, index, rho = ranked[0]
-            return (sub_id, index), rho, keep
-        return None, keep, keep
+            return (sub_id, index), rho, keep_lines
+        return None, keep, keep_lines
 
     def best_topology(self, obs: Any) -> tuple[Any, float] | None:
         """The candidate with the lowest simulated max loading, and that loading."""

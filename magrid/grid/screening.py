@@ -75,6 +75,12 @@ def keep_forecast(obs: Any, action_space: Any) -> np.ndarray:
     return np.full(int(type(obs).n_line), np.nan, np.float32) if rho is None else rho
 
 
+def forecast_max(rho: np.ndarray) -> float:
+    """The max loading of a :func:`keep_forecast` (inf where it is NaN: keep ends the game), as
+    :func:`simulated_max_rho` gives it."""
+    return float("inf") if np.isnan(rho).any() else float(rho.max())
+
+
 def simulated_max_rho(obs: Any, action: Any) -> float:
     """Max line loading one step after ``action`` (inf if it ends the episode or is refused)."""
     rho = simulated_rho(obs, action)

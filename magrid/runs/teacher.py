@@ -51,7 +51,7 @@ from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
-from magrid.grid.screening import keep_forecast
+from magrid.grid.screening import forecast_max
 from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
@@ -94,8 +94,7 @@ def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) ->
     rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, "keep_max_rho", "expert_max_rho", "keep_rho")}
     while env.agents:
         obs, graph, slot_mask = env.obs, env.graph, env.slot_mask()
-        choice, chosen_rho, keep_rho = expert.topology_choice(obs)
-        keep_lines = keep_forecast(obs, env.env.action_space)
+        choice, chosen_rho, keep_lines = expert.topology_choice(obs)
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
         joint = 0
         if choice is not None:
@@ -123,7 +122,7 @@ def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) ->
             "next_edge_attr": env.graph.edge_attr,
             "next_slot_mask": env.slot_mask(),
             "terminated": step.terminated,
-            "keep_max_rho": keep_rho,
+            "keep_max_rho": forecast_max(keep_lines),
             "expert_max_rho": chosen_rho,
             "keep_rho": keep_lines,
         }

@@ -58,7 +58,7 @@ from magrid.algos.sac import Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import with_dataset
-from magrid.grid.screening import keep_forecast
+from magrid.grid.screening import forecast_max, keep_forecast
 from magrid.io import atomic_path, atomic_write_text, load_checkpoint
 from magrid.llm.refiner import make_refiner
 from magrid.marl.parallel_env import SubstationParallelEnv
@@ -148,6 +148,7 @@ class Trainer:
         self._last_q: np.ndarray | None = None
         self._source = "policy"  # who chose the current decision's proposal (replay.SOURCES)
         self._imitation = -1  # what an expert's proposal teaches the actor (Transition.imitation)
+        self._keep_lines: np.ndarray | None = None  # keep's per-line simulation, when the expert ran it
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         # actions of finished training episodes the refiner's pool still refers to (to rebuild it)
         self.episode_logs: dict[int, dict[str, Any]] = {}
@@ -204,6 +205,7 @@ class Trainer:
     # -- acting ------------------------------------------------------------------------------------
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
         self._source, self._imitation = "policy", -1
+        self._keep_lines = None  # keep's per-line simulation, when the expert made it for this state
         if self.config.explore.mode == "guided":
             guided = self._guided_proposal(slot_mask)
             if guided is not None:
@@ -293,12 +295,13 @@ class Trainer:
 
     def _expert_proposal(self, proposals: np.ndarray) -> np.ndarray:
         """The fast greedy expert's configuration when its simulation beats keep's, else keep."""
-        choice, _, keep_rho = self._expert().topology_choice(self.env.obs)
+        choice, _, self._keep_lines = self._expert().topology_choice(self.env.obs)
         if choice is not None:
             sub_id, index = choice
             proposals[self._agent_index[sub_id]] = index
         self._source = "expert"  # keep, when it is the expert's choice, is the expert's too
-        self._imitation = int(imitation_targets(keep_rho, self.config.teacher.imitate_rho)[0])
+        keep_max = forecast_max(self._keep_lines)
+        self._imitation = int(imitation_targets(keep_max, self.config.teacher.imitate_rho)[0])
         return proposals
 
     # -- the loop ----------------------------------------------------------------------------------
@@ -318,9 +321,13 @@ class Trainer:
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
         refiner = self.refiner if self.refiner is not None and self.refiner.active else None
         # what the loading forecast learns: keep's one-step simulation from s (one simulation a decision)
-        keep_rho = (
-            keep_forecast(env.obs, env.env.action_space) if self.learner.model.forecast is not None else None
-        )
+        keep_rho = None
+        if self.learner.model.forecast is not None:
+            keep_rho = (
+                self._keep_lines
+                if self._keep_lines is not None
+                else keep_forecast(env.obs, env.env.action_space)
+            )
         twin = env.fork() if refiner is not None else None  # s_t, kept if the transition turns out poor
         grid_step = env.grid_steps
         # the budget cuts the last decision step's safe stretch: ``steps`` is honoured exactly
