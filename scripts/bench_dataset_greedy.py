@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from magrid.agents.references import make_reference_agent, simulated_max_rho
+from magrid.errors import run_script
 from magrid.grid.action_builder import find_stressed_states, replay
 from magrid.grid.actions import KEEP, ActionSets, load_action_sets
 from magrid.grid.datasets import resolve_grid
@@ -100,4 +101,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

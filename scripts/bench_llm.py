@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import magrid  # noqa: F401  (quiet grid2op import first)
+from magrid.errors import run_script
 
 
 class Recorder:
@@ -434,4 +435,4 @@ def plot(res: dict[str, Any], path: Path) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

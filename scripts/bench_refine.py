@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 import magrid  # noqa: F401  (quiet grid2op import first)
+from magrid.errors import run_script
 
 
 def train_timed(method: str, args: argparse.Namespace, out: Path) -> tuple[float, Path]:
@@ -167,4 +168,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

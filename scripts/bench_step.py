@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent
+from magrid.errors import run_script
 from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import episode_plan, make_env, reset_episode, sized
@@ -302,4 +303,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from magrid.config import train_config
+from magrid.errors import run_script
 from magrid.runs.trainer import Trainer
 
 
@@ -122,4 +123,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

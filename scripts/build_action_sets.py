@@ -16,6 +16,7 @@ import time
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from magrid.errors import run_script
 from magrid.grid.action_builder import find_stressed_states, reduce_action_sets
 from magrid.grid.actions import ActionSets, shipped_path
 from magrid.grid.datasets import resolve_unbuilt
@@ -79,4 +80,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from magrid.config import VoltageBand
+from magrid.errors import run_script
 from magrid.grid.datasets import resolve_unbuilt
 from magrid.grid.make import grid_splits, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
@@ -93,4 +94,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

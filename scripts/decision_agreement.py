@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from magrid.errors import run_script
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env
 from magrid.nn.heads import ActionLayout
@@ -152,4 +153,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

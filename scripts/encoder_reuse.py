@@ -29,6 +29,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from magrid.errors import run_script
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.graph import GraphBuilder
 from magrid.grid.make import grid_splits, make_env, reset_episode
@@ -179,4 +180,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from magrid.errors import run_script
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env
 from magrid.runs.policy import load_learner
@@ -108,4 +109,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

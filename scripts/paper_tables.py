@@ -16,6 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
+from magrid.errors import run_script
 from magrid.experiments.report import _pm  # the tables' own "mean ± std" cell
 
 # Tables 2-5 of the paper: (survival steps, reward, overload %, voltage %, SafetyCost) per method.
@@ -133,4 +134,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

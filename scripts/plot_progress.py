@@ -12,6 +12,8 @@ import argparse
 import csv
 from pathlib import Path
 
+from magrid.errors import run_script
+
 
 def read(path: Path) -> dict[str, list[float]]:
     path = path / "progress.csv" if path.is_dir() else path
@@ -54,4 +56,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

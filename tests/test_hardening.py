@@ -283,3 +283,20 @@ def test_inspect_says_why_a_run_has_no_refinements(capsys, run_dir, tmp_path):
     (ours / "config.yaml").write_text(config)
     line = one_line_error(capsys, ["inspect", str(ours)])
     assert "no refinement round yet" in line and "refines every" in line
+
+
+@pytest.mark.parametrize(
+    "script, args",
+    [
+        ("decision_agreement.py", ["--teacher", "{missing}", "--run", "{missing}"]),
+        ("forecast_quality.py", ["--teacher", "{missing}", "--run", "{missing}"]),
+    ],
+)
+def test_scripts_answer_bad_input_with_one_line_and_exit_2(tmp_path, script, args):
+    """The measuring scripts treat bad input as ``magrid`` does (magrid.errors.run_script)."""
+    path = Path(__file__).resolve().parents[1] / "scripts" / script
+    argv = [a.format(missing=tmp_path / "nothing-here") for a in args]
+    done = subprocess.run([sys.executable, str(path), *argv], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"{script}: error: ") and "nothing-here" in lines[0], lines
