@@ -214,6 +214,12 @@ class EvalConfig(_Strict):
         description="the held-out windows (final numbers), or the training windows (to choose an "
         "execution setting on training data)",
     )
+    augment: AugmentConfig | None = Field(
+        None,
+        description="split train: perturb the training episodes as a training run's augmentation does "
+        "(the same draws from each episode's seed), for a selection set unlike the windows as they are; "
+        "never the held-out ones",
+    )
     act_rho: float | None = Field(
         None,
         gt=0,
@@ -251,6 +257,14 @@ class EvalConfig(_Strict):
         if not value:
             raise ValueError("at least one agent is needed")
         return value
+
+    @model_validator(mode="after")
+    def _augment_training_episodes_only(self) -> EvalConfig:
+        if self.augment is not None and self.augment.enabled and self.split != "train":
+            raise ValueError(
+                "augment perturbs training episodes only (split=train): held-out ones stay as they are"
+            )
+        return self
 
 
 def _one_line(error: ValidationError, what: str) -> str:

@@ -199,6 +199,48 @@ def test_augmentation_perturbs_training_series_repeatably():
     assert np.abs(first / plain - 1).max() < 0.3
 
 
+def test_offset_jitter_moves_a_window_within_its_whole_series():
+    """grid2op loads only what the current episode reads: the series' length must come from the whole
+    series, not from the data the previous (here: a 50-step) episode left loaded."""
+    from magrid.config import AugmentConfig
+    from magrid.grid.datasets import resolve_grid
+    from magrid.grid.make import augmented_spec, episode_plan, make_env, reset_episode, series_length
+
+    grid = resolve_grid("ieee36")
+    env = make_env(grid)
+    whole = int(env.chronics_handler.real_data.data.load_p.shape[0])  # a fresh env loads it all
+    spec, seed = episode_plan(grid, env, 7, 0, "train")[-1]  # the last training window
+    reset_episode(env, spec, seed, max_steps=50)
+    assert int(env.chronics_handler.real_data.data.load_p.shape[0]) < whole
+    assert series_length(env, spec.chronic) == whole
+    jitter = AugmentConfig(enabled=True, offset_jitter=72)
+    starts = [augmented_spec(spec, jitter, np.random.default_rng(i), env).start for i in range(20)]
+    assert min(starts) < spec.start < max(starts) <= spec.start + 72
+    env.close()
+
+
+def test_an_evaluation_perturbs_training_episodes_as_training_does():
+    """EvalConfig.augment: the evaluation's episode gets the very series a training run's episode gets
+    (same seed, same draws); held-out episodes cannot be perturbed."""
+    from magrid.config import AugmentConfig, EvalConfig
+    from magrid.evaluation.runner import EpisodeRunner
+    from magrid.grid.make import episode_plan
+
+    aug = AugmentConfig(enabled=True, scale=1.05, scale_jitter=0.05, noise=0.02, offset_jitter=20)
+    penv = SubstationParallelEnv("ieee14", skip_safe_steps=False, augment=aug)
+    penv.reset(seed=3, options={"episode": 1})
+    runner = EpisodeRunner(penv.grid.model_copy(update={"augment": AugmentConfig()}), augment=aug)
+    spec, seed = episode_plan(penv.grid, runner.env, 2, 3, "train")[-1]
+    result = runner.play("do-nothing", spec, seed, max_steps=5)
+    assert result.scenario == penv.episode_spec.label and seed == penv.episode_seed
+    trained = penv.env.chronics_handler.real_data.data.load_p
+    evaluated = runner.env.chronics_handler.real_data.data.load_p
+    np.testing.assert_array_equal(evaluated[: len(trained)], trained[: len(evaluated)])
+    with pytest.raises(ValueError, match="training episodes only"):
+        EvalConfig(grid="ieee14", agents=["do-nothing"], episodes=1, augment=aug)
+    penv.close()
+
+
 def test_critic_gate_keeps_when_no_proposal_beats_keep(penv14):
     penv14.reset(seed=0)
     subs = penv14.action_sets.sub_ids

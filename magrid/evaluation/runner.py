@@ -31,6 +31,7 @@ import torch
 
 from magrid.agents.references import REFERENCE_AGENTS, make_reference_agent
 from magrid.config import (
+    AugmentConfig,
     EpisodeSpec,
     EvalConfig,
     GridConfig,
@@ -43,7 +44,14 @@ from magrid.errors import MagridInputError
 from magrid.evaluation.episodes import EpisodeRecorder, agent_folder_name, episode_folder_name
 from magrid.grid.actions import load_action_sets
 from magrid.grid.datasets import resolve_grid
-from magrid.grid.make import episode_length, episode_plan, make_env, reset_episode
+from magrid.grid.make import (
+    augment_time_series,
+    augmented_spec,
+    episode_length,
+    episode_plan,
+    make_env,
+    reset_episode,
+)
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
 from magrid.io import atomic_path, atomic_write_text, check_output_dir
@@ -128,9 +136,12 @@ class EpisodeRunner:
         reward: RewardConfig | None = None,
         action_sets: str | None = None,
         policy: PolicyOptions | None = None,
+        augment: AugmentConfig | None = None,
     ) -> None:
         self.grid = grid
         self.policy = policy or PolicyOptions()  # how trained runs act (shield, checkpoint)
+        # training episodes perturbed as a training run perturbs them (EvalConfig.augment), else None
+        self.augment = augment if augment is not None and augment.enabled else None
         # a trained run's decision is one forward pass over a small graph: one torch thread is the
         # fastest (ieee36, loaded machine: 7 ms against 44-65 ms with two) and leaves the other core
         # to the power flows; `magrid compare` evaluates with 1 already (the training runs' count)
@@ -162,7 +173,13 @@ class EpisodeRunner:
         """Play one episode; with ``save_episodes`` also write it in grid2op's format there."""
         agent = self.agent(agent_name)
         agent.seed(seed)
+        rng = None
+        if self.augment is not None:  # as SubstationParallelEnv.reset: the draws from the episode's seed
+            rng = np.random.default_rng(seed)
+            spec = augmented_spec(spec, self.augment, rng, self.env)
         obs = reset_episode(self.env, spec, seed, max_steps)
+        if rng is not None:
+            augment_time_series(self.env, self.augment, rng)
         recorder = None
         if save_episodes is not None:
             recorder = EpisodeRecorder(
@@ -265,12 +282,13 @@ def _worker_init(
     backend: str,
     action_sets: str | None,
     policy: PolicyOptions | None = None,
+    augment: AugmentConfig | None = None,
 ) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     # Ctrl-C reaches every process of the terminal's group: workers leave it to the parent, which
     # keeps the finished episodes and terminates them (no traceback per worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER["runner"] = EpisodeRunner(grid, backend, action_sets=action_sets, policy=policy)
+    _WORKER["runner"] = EpisodeRunner(grid, backend, action_sets=action_sets, policy=policy, augment=augment)
 
 
 def _worker_play(job: Job) -> EpisodeResult:
@@ -312,6 +330,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
             config.backend,
             action_sets=config.action_sets,
             policy=policy_options(config),
+            augment=config.augment,
         )
         if config.workers == 1
         else None
@@ -341,7 +360,13 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
                     pool = ctx.Pool(
                         min(config.workers, len(jobs)),
                         initializer=_worker_init,
-                        initargs=(grid, config.backend, config.action_sets, policy_options(config)),
+                        initargs=(
+                            grid,
+                            config.backend,
+                            config.action_sets,
+                            policy_options(config),
+                            config.augment,
+                        ),
                     )
                 with pool:  # leaving it terminates the workers, also on Ctrl-C
                     for result in pool.imap(_worker_play, jobs):
@@ -360,6 +385,8 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     # "split": "train" marks a look at training windows (to choose a setting), never a final number;
     # "policy": how the trained runs acted (None: as each run was configured)
     summary["split"] = config.split
+    if config.augment is not None and config.augment.enabled:  # perturbed training episodes
+        summary["augment"] = config.augment.model_dump()
     summary["policy"] = asdict(policy_options(config))
     record = dataset_record(grid)
     if record is not None:  # a dataset path: which data and which network were evaluated

@@ -134,12 +134,27 @@ def episode_length(env: Any) -> int:
     return int(env.max_episode_duration())
 
 
-def augmented_spec(spec: EpisodeSpec, augment: AugmentConfig, rng: Any, series_length: int) -> EpisodeSpec:
+def series_length(env: Any, chronic: str) -> int:
+    """Steps in the whole time series ``chronic`` (one reset onto it the first time, then cached).
+
+    grid2op holds only what the current episode reads (up to its ``max step``), so the data loaded
+    when an episode is planned says how long the *previous* episode was, not how long the series is.
+    The probing reset changes nothing that matters: the episode's own reset follows, with its seed.
+    """
+    lengths = env.__dict__.setdefault("_magrid_series_lengths", {})
+    index = chronic_id(env, chronic)
+    if index not in lengths:
+        env.reset(options={"time serie id": index})
+        lengths[index] = int(env.chronics_handler.real_data.data.load_p.shape[0])
+    return lengths[index]
+
+
+def augmented_spec(spec: EpisodeSpec, augment: AugmentConfig, rng: Any, env: Any) -> EpisodeSpec:
     """``spec`` with its start moved by up to ``augment.offset_jitter`` steps (kept inside the series)."""
     if not augment.enabled or augment.offset_jitter == 0:
         return spec
     start = spec.start + int(rng.integers(-augment.offset_jitter, augment.offset_jitter + 1))
-    longest = series_length - (spec.length or 1)
+    longest = series_length(env, spec.chronic) - (spec.length or 1)
     return spec.model_copy(update={"start": int(min(max(start, 0), max(longest, 0)))})
 
 

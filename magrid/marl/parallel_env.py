@@ -264,9 +264,7 @@ class SubstationParallelEnv(ParallelEnv):
         augment = self.grid.augment if self.split == "train" else None
         if augment is not None and augment.enabled:
             rng = np.random.default_rng(episode_seed)
-            spec = augmented_spec(
-                spec, augment, rng, int(self.env.chronics_handler.real_data.data.load_p.shape[0])
-            )
+            spec = augmented_spec(spec, augment, rng, self.env)
         self.episode_spec, self.episode_seed = spec, episode_seed
         self.obs = reset_episode(self.env, spec, episode_seed, self.max_steps)
         if augment is not None and augment.enabled:
