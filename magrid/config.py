@@ -575,11 +575,12 @@ class TrainingEvalConfig(_Strict):
     ``checkpoints/best.pt``.  It draws no random number of the training run, so it changes nothing
     the run learns.
 
-    Which episodes (``split``): ``validation`` (the default) plays training windows, as they are (no
-    augmentation): the ``episodes`` of at most ``candidates`` evenly spaced training windows on which
-    doing nothing survives least (then: is most often in danger), found by one do-nothing pass at the
-    start.  So ``best.pt`` is chosen on training data only and may give final numbers (``magrid
-    compare --checkpoint best``), and on the windows where decisions matter.  ``eval`` plays the
+    Which episodes (``split``): ``validation`` (the default) plays training windows, as they are
+    unless ``augment`` perturbs them (the run's own training augmentation never applies): the
+    ``episodes`` of at most ``candidates`` evenly spaced training windows on which doing nothing
+    survives least (then: is most often in danger), found by one do-nothing pass at the start.  So
+    ``best.pt`` is chosen on training data only and may give final numbers (``magrid compare
+    --checkpoint best``), and on the windows where decisions matter.  ``eval`` plays the
     held-out windows (episode ``i`` with seed ``seed + i``, as ``magrid evaluate``): a look at
     held-out survival while training, but a ``best.pt`` chosen there is not a final number.
     """
@@ -592,6 +593,11 @@ class TrainingEvalConfig(_Strict):
         "validation", description="validation: training windows (best.pt gives final numbers); eval: held-out"
     )
     candidates: int = Field(16, gt=0, description="validation: training windows screened by doing nothing")
+    augment: AugmentConfig | None = Field(
+        None,
+        description="validation: perturb the training windows as training augmentation does (None: as "
+        "they are); where the windows as they are tie every checkpoint, perturbed ones show harm",
+    )
     gate: Literal["reward", "lagrangian", "actor"] = Field(
         "reward",
         description="what picks among the proposals, as magrid evaluate's gate (best.pt is chosen for it; "

@@ -537,3 +537,32 @@ def test_evaluation_during_training_decides_as_magrid_evaluate_with_the_same_gat
         survival[gate] = trainer.evaluations[-1]["survival"]
         assert survival[gate] == np.mean([e["survival_steps"] for e in agent["episodes"]])
     assert survival["reward"] != survival["actor"]  # the gate decided (this seed: 4 steps against 1)
+
+
+def test_a_training_configs_augmentation_reaches_its_episodes_and_its_validation_its_own():
+    """TrainConfig.augment perturbs the training episodes (it was accepted and ignored before);
+    eval.augment, the validation windows; held-out episodes are never perturbed."""
+    import numpy as np
+
+    from magrid.config import AugmentConfig
+    from magrid.marl.parallel_env import SubstationParallelEnv
+
+    aug = AugmentConfig(enabled=True, scale=1.05, scale_jitter=0.05, noise=0.02)
+    plain = tiny()
+    config = plain.model_copy(update={"augment": aug, "eval": plain.eval.model_copy(update={"augment": aug})})
+
+    def first_loads(cfg, split):
+        env = SubstationParallelEnv.from_config(cfg, split)
+        env.reset(seed=0)
+        env.step({})
+        loads = np.asarray(env.obs.load_p).copy()
+        env.close()
+        return loads, env.grid.augment.enabled
+
+    for split in ("train", "validation"):
+        (before, was), (after, now) = first_loads(plain, split), first_loads(config, split)
+        assert not was and now and not np.allclose(before, after)
+    only_training = plain.model_copy(update={"augment": aug})
+    assert not first_loads(only_training, "validation")[1]  # validation keeps the windows as they are
+    (held_out, _), (held_out_aug, _) = first_loads(plain, "eval"), first_loads(config, "eval")
+    np.testing.assert_array_equal(held_out, held_out_aug)

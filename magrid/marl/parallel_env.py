@@ -113,13 +113,18 @@ class SubstationParallelEnv(ParallelEnv):
     def from_config(
         cls, config: TrainConfig, split: str = "train", max_steps: int | None = None
     ) -> SubstationParallelEnv:
-        """The environment a training configuration trains in (the teacher plays in the same one);
-        ``split="eval"`` (held-out windows) or ``"validation"`` (the training windows as they are, no
-        augmentation) with ``max_steps`` are those its evaluation during training plays."""
+        """The environment a training configuration trains in (the teacher plays in the same one),
+        its training episodes perturbed by ``config.augment`` (None: the grid's own augmentation);
+        ``split="eval"`` (held-out windows) or ``"validation"`` (the training windows, perturbed only by
+        ``config.eval.augment``) with ``max_steps`` are those its evaluation during training plays."""
         validation = split == "validation"
+        if validation:
+            augment = config.eval.augment or AugmentConfig()
+        else:
+            augment = config.augment if split == "train" else None
         return cls(
             resolve_grid(config.grid),
-            augment=AugmentConfig() if validation else None,
+            augment=augment,
             split="train" if validation else split,
             backend=config.backend,
             frame_stack=config.model.frame_stack,
