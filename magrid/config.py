@@ -598,6 +598,19 @@ class TrainingEvalConfig(_Strict):
         description="validation: perturb the training windows as training augmentation does (None: as "
         "they are); where the windows as they are tie every checkpoint, perturbed ones show harm",
     )
+    act_rho: float | None = Field(
+        None,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="the policy acts only where the max loading reaches this, keep elsewhere (as magrid "
+        "evaluate's act_rho; None: at every decision step)",
+    )
+    act_forecast: float | None = Field(
+        None,
+        gt=0,
+        description="the policy acts only where its loading forecast of keep reaches this (as magrid "
+        "evaluate's act_forecast; runs with sac.forecast)",
+    )
     gate: Literal["reward", "lagrangian", "actor"] = Field(
         "reward",
         description="what picks among the proposals, as magrid evaluate's gate (best.pt is chosen for it; "

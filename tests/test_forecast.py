@@ -161,3 +161,34 @@ def test_inspecting_a_forecasting_run_shows_the_lines_it_expects_most_loaded(con
     forecast = [line["rho_forecast"] for line in lines]
     assert forecast == sorted(forecast, reverse=True) and all(np.isfinite(forecast))
     assert {line["name"] for line in lines} <= set(agent.action_sets.env_cls.name_line)
+
+
+def test_the_training_evaluation_acts_only_where_its_trigger_says(config, tmp_path):
+    """eval.act_forecast / eval.act_rho: best.pt is chosen for the policy as it will act (the pure
+    policy's triggers); below the trigger the evaluated policy is not even asked."""
+    base = config.model_copy(update={"steps": 10})
+    held_out = base.eval.model_copy(update={"every": 0, "episodes": 1, "max_steps": 40, "split": "eval"})
+    asked = []
+
+    def evaluation(name, **trigger):
+        trainer = Trainer(
+            base.model_copy(update={"eval": held_out.model_copy(update=trigger)}), tmp_path / name
+        )
+        evaluate_state = trainer.learner.evaluate_state
+        calls = []
+        trainer.learner.evaluate_state = lambda *a, **k: calls.append(1) or evaluate_state(*a, **k)
+        row = trainer.evaluate_now()
+        trainer.close()
+        asked.append(len(calls))
+        return {k: v for k, v in row.items() if k in ("survival", "return", "cost")}
+
+    plain, always = evaluation("plain"), evaluation("always", act_forecast=1e-6)
+    never, never_rho = evaluation("never", act_forecast=50.0), evaluation("never-rho", act_rho=4.0)
+    assert asked[0] > 0 and asked[1] == asked[0] and asked[2] == asked[3] == 0
+    assert always == plain and never == never_rho
+    without = base.model_copy(update={"sac": base.sac.model_copy(update={"forecast": False})})
+    with pytest.raises(MagridInputError, match=r"eval\.act_forecast"):
+        Trainer(
+            without.model_copy(update={"eval": held_out.model_copy(update={"act_forecast": 1.0})}),
+            tmp_path / "x",
+        )

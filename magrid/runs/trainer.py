@@ -132,6 +132,10 @@ class Trainer:
         self.run_dir = Path(run_dir)
         self.files = RunDir(run_dir)
         self.env, self.learner, self.layout = build(config)
+        if config.eval.act_forecast is not None and self.learner.model.forecast is None:
+            raise MagridInputError(
+                "eval.act_forecast: this run learns no loading forecast (add --set sac.forecast=true)"
+            )
         g = self.env.graphs
         self.buffer = ReplayBuffer(
             config.sac.buffer_size,
@@ -597,6 +601,18 @@ class Trainer:
             self._eval_env.close()
 
     # -- evaluation during training ------------------------------------------------------------------
+    def _evaluation_acts(self, env: SubstationParallelEnv) -> bool:
+        """Whether the evaluated policy acts at this decision step: ``eval.act_rho`` and
+        ``eval.act_forecast`` are the pure policy's triggers of :class:`~magrid.runs.policy.PolicyAgent`
+        (there keep also reconnects lines; here the environment's safe mode does on its next safe step)."""
+        ev = self.config.eval
+        if ev.act_rho is not None and float(env.obs.rho.max()) < ev.act_rho:
+            return False
+        if ev.act_forecast is not None:
+            loading = self.learner.forecast_loading(env.graph.x, env.graph.edge_attr)
+            return loading is not None and float(loading.max()) >= ev.act_forecast
+        return True
+
     def evaluate_now(self) -> dict[str, float]:
         """Play ``eval.episodes`` episodes with the current policy, as SB3's EvalCallback does: training
         windows (``eval.split: validation``, :func:`hardest_windows`) or held-out ones (``eval``).
@@ -626,12 +642,14 @@ class Trainer:
             total, cost, done, terminated = 0.0, 0.0, False, False
             while not done:
                 graph = env.graph
-                log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, env.slot_mask())
-                proposals = self.learner.proposals(log_pi, None, deterministic=True)
-                value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
-                env.coordinator.scorer = values_scorer(self.layout, value)
-                env.coordinator.keep_scorer = lambda _obs, v=value: float(v[0])
-                actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
+                actions: dict[str, int] = {}  # keep, where eval.act_rho / act_forecast leave it
+                if self._evaluation_acts(env):
+                    log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, env.slot_mask())
+                    proposals = self.learner.proposals(log_pi, None, deterministic=True)
+                    value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
+                    env.coordinator.scorer = values_scorer(self.layout, value)
+                    env.coordinator.keep_scorer = lambda _obs, v=value: float(v[0])
+                    actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
                 env.step(actions)
                 total += env.last_step.reward
                 cost += env.last_step.cost
