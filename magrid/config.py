@@ -90,7 +90,10 @@ class AugmentConfig(_Strict):
     Loads and renewable productions are scaled by ``scale`` times a per-episode factor drawn in
     ``[1 - scale_jitter, 1 + scale_jitter]`` and get multiplicative Gaussian noise of std ``noise``;
     the start offset moves by up to ``offset_jitter`` steps.  Off by default; applied to training
-    episodes of the ParallelEnv only, never to evaluation (see :func:`magrid.grid.make.augment_time_series`).
+    episodes only (a run's, and where asked its validation windows or ``magrid evaluate --set
+    split=train``), never to held-out ones (see :func:`magrid.grid.make.augment_time_series`).  The
+    draws come from the episode's seed; the noise covers the steps the episode loads, so two episodes
+    perturb alike when they also play the same number of steps.
     """
 
     enabled: bool = False
@@ -617,6 +620,12 @@ class TrainingEvalConfig(_Strict):
         "magrid compare --gate sets it)",
     )
 
+    @model_validator(mode="after")
+    def _augment_validation_only(self) -> TrainingEvalConfig:
+        if self.augment is not None and self.augment.enabled and self.split != "validation":
+            raise ValueError("augment perturbs the validation windows only (split=validation)")
+        return self
+
 
 Method = Literal["sac", "safety-sac", "ours", "ace", "ace-safety", "pgrl"]
 
@@ -655,7 +664,10 @@ class TrainConfig(_Strict):
     safety_sac: SafetySACConfig = SafetySACConfig()
     safety: SafetyConfig = SafetyConfig()
     reward: RewardConfig = RewardConfig()
-    augment: AugmentConfig | None = Field(None, description="perturb training episodes (grid's default: off)")
+    augment: AugmentConfig | None = Field(
+        None,
+        description="perturb training episodes (None: the grid's own augmentation, off unless it sets one)",
+    )
     skip_safe_steps: bool = True
     shield: int = Field(
         0,

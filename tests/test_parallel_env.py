@@ -227,15 +227,19 @@ def test_an_evaluation_perturbs_training_episodes_as_training_does():
     from magrid.grid.make import episode_plan
 
     aug = AugmentConfig(enabled=True, scale=1.05, scale_jitter=0.05, noise=0.02, offset_jitter=20)
-    penv = SubstationParallelEnv("ieee14", skip_safe_steps=False, augment=aug)
+    penv = SubstationParallelEnv("ieee14", skip_safe_steps=False, augment=aug, max_steps=30)
     penv.reset(seed=3, options={"episode": 1})
     runner = EpisodeRunner(penv.grid.model_copy(update={"augment": AugmentConfig()}), augment=aug)
     spec, seed = episode_plan(penv.grid, runner.env, 2, 3, "train")[-1]
-    result = runner.play("do-nothing", spec, seed, max_steps=5)
+    result = runner.play("do-nothing", spec, seed, max_steps=30)  # as long: the noise covers as many steps
     assert result.scenario == penv.episode_spec.label and seed == penv.episode_seed
-    trained = penv.env.chronics_handler.real_data.data.load_p
-    evaluated = runner.env.chronics_handler.real_data.data.load_p
-    np.testing.assert_array_equal(evaluated[: len(trained)], trained[: len(evaluated)])
+    plain = EpisodeRunner(penv.grid)
+    plain.play("do-nothing", penv.episode_spec, seed, max_steps=30)  # the moved start, unperturbed
+    for name in ("load_p", "load_q", "prod_p"):
+        trained = getattr(penv.env.chronics_handler.real_data.data, name)
+        evaluated = getattr(runner.env.chronics_handler.real_data.data, name)
+        np.testing.assert_array_equal(evaluated, trained)
+        assert not np.allclose(evaluated, getattr(plain.env.chronics_handler.real_data.data, name))
     with pytest.raises(ValueError, match="training episodes only"):
         EvalConfig(grid="ieee14", agents=["do-nothing"], episodes=1, augment=aug)
     penv.close()

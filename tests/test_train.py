@@ -566,3 +566,22 @@ def test_a_training_configs_augmentation_reaches_its_episodes_and_its_validation
     assert not first_loads(only_training, "validation")[1]  # validation keeps the windows as they are
     (held_out, _), (held_out_aug, _) = first_loads(plain, "eval"), first_loads(config, "eval")
     np.testing.assert_array_equal(held_out, held_out_aug)
+
+
+def test_a_resume_refuses_evaluations_unlike_the_ones_best_pt_was_chosen_on(tmp_path):
+    """Only eval.every may change on resume: other episodes, perturbations or triggers would make the
+    evaluations incomparable with the best so far."""
+    from magrid.config import AugmentConfig
+
+    run = tmp_path / "run"
+    config = tiny(steps=20)
+    Trainer(config, run).run()
+    longer = config.model_copy(update={"steps": 30})
+    Trainer(longer.model_copy(update={"eval": config.eval.model_copy(update={"every": 5})}), run, resume=True)
+    perturbed = config.eval.model_copy(update={"augment": AugmentConfig(enabled=True, noise=0.02)})
+    with pytest.raises(MagridInputError, match=r"eval\.augment differ"):
+        Trainer(longer.model_copy(update={"eval": perturbed}), run, resume=True)
+    with pytest.raises(ValueError, match="validation windows only"):
+        config.eval.model_copy(update={"split": "eval"}).model_validate(
+            {**perturbed.model_dump(), "split": "eval"}
+        )

@@ -154,7 +154,7 @@ def augmented_spec(spec: EpisodeSpec, augment: AugmentConfig, rng: Any, env: Any
     if not augment.enabled or augment.offset_jitter == 0:
         return spec
     start = spec.start + int(rng.integers(-augment.offset_jitter, augment.offset_jitter + 1))
-    longest = series_length(env, spec.chronic) - (spec.length or 1)
+    longest = series_length(env, spec.chronic) - (spec.length or 1) - 1  # grid2op reads length + 1 rows
     return spec.model_copy(update={"start": int(min(max(start, 0), max(longest, 0)))})
 
 

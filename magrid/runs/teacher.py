@@ -51,6 +51,7 @@ from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.screening import forecast_max
 from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv
@@ -173,6 +174,7 @@ def teach(
             "frame_stack": config.model.frame_stack,
             "danger_rho": config.danger_rho,
             "max_episode_steps": config.max_episode_steps,
+            "augment": _augment_record(config),
         }
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         if other:
@@ -209,6 +211,12 @@ def teach(
     return folder
 
 
+def _augment_record(config: TrainConfig) -> dict[str, Any] | None:
+    """How the episodes were perturbed (None: as they are), as the card records it."""
+    augment = resolve_grid(config.grid).augment if config.augment is None else config.augment
+    return augment.model_dump() if augment.enabled else None
+
+
 def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float) -> None:
     lengths, changes, survival = [], [], []
     for index in range(episodes):
@@ -229,6 +237,7 @@ def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seco
         "danger_rho": config.danger_rho,
         "frame_stack": config.model.frame_stack,
         "max_episode_steps": config.max_episode_steps,
+        "augment": _augment_record(config),
         "expert": {"name": "greedy", **expert_defaults().model_dump()},
         "wall_seconds": round(float(previous.get("wall_seconds", 0.0)) + seconds, 1),
         "magrid": __version__,

@@ -620,7 +620,8 @@ class Trainer:
         The decisions are those of ``magrid evaluate --agent RUN``: deterministic proposals (each
         agent's most probable action) and the coordinator's gate (``eval.gate``, the reward critic by
         default; :func:`~magrid.runs.policy.gate_values`), safe steps as in training.
-        The evaluation has its own environment (no augmentation) and draws no random number, so it
+        The evaluation has its own environment (perturbed only by ``eval.augment``) and draws no random
+        number of the run, so it
         leaves the training run exactly as it was: a run with evaluation learns what one without
         learns.  A new best (most survival steps, then most reward) is written to ``best.pt``.
         """
@@ -810,6 +811,14 @@ class Trainer:
                 )
             raise MagridInputError(
                 f"--resume {self.run_dir}: settings differ from the run's config.yaml: {', '.join(keys)}"
+            )
+        # evaluations may come more or less often; on other episodes or acting otherwise they would not
+        # be comparable with the best so far (best.pt)
+        evaluated = {k for k, v in self.config.eval if k != "every" and v != getattr(recorded.eval, k)}
+        if evaluated:
+            raise MagridInputError(
+                f"--resume {self.run_dir}: eval.{', eval.'.join(sorted(evaluated))} differ from the run's "
+                "config.yaml (only eval.every may change: best.pt was chosen on its evaluations)"
             )
 
     def _load_checkpoint(self) -> None:
