@@ -45,12 +45,10 @@ from magrid.evaluation.episodes import EpisodeRecorder, agent_folder_name, episo
 from magrid.grid.actions import load_action_sets
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import (
-    augment_time_series,
-    augmented_spec,
     episode_length,
     episode_plan,
     make_env,
-    reset_episode,
+    reset_augmented_episode,
 )
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
@@ -173,13 +171,7 @@ class EpisodeRunner:
         """Play one episode; with ``save_episodes`` also write it in grid2op's format there."""
         agent = self.agent(agent_name)
         agent.seed(seed)
-        rng = None
-        if self.augment is not None:  # as SubstationParallelEnv.reset: the draws from the episode's seed
-            rng = np.random.default_rng(seed)
-            spec = augmented_spec(spec, self.augment, rng, self.env)
-        obs = reset_episode(self.env, spec, seed, max_steps)
-        if rng is not None:
-            augment_time_series(self.env, self.augment, rng)
+        obs, spec = reset_augmented_episode(self.env, spec, seed, max_steps, self.augment)
         recorder = None
         if save_episodes is not None:
             recorder = EpisodeRecorder(

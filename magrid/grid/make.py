@@ -158,6 +158,24 @@ def augmented_spec(spec: EpisodeSpec, augment: AugmentConfig, rng: Any, env: Any
     return spec.model_copy(update={"start": int(min(max(start, 0), max(longest, 0)))})
 
 
+def reset_augmented_episode(
+    env: Any, spec: EpisodeSpec, seed: int, max_steps: int | None, augment: AugmentConfig | None
+) -> tuple[Any, EpisodeSpec]:
+    """Reset ``env`` onto ``spec`` perturbed by ``augment`` (None or disabled: as it is); returns the
+    first observation and the episode actually played (its start moved by the offset jitter).
+
+    The draws come from ``seed`` in one order (the start, then the factor and the noise), so the
+    ParallelEnv's training episodes and ``magrid evaluate``'s perturbed training episodes are the same.
+    """
+    if augment is None or not augment.enabled:
+        return reset_episode(env, spec, seed, max_steps), spec
+    rng = np.random.default_rng(seed)
+    spec = augmented_spec(spec, augment, rng, env)
+    obs = reset_episode(env, spec, seed, max_steps)
+    augment_time_series(env, augment, rng)
+    return obs, spec
+
+
 def augment_time_series(env: Any, augment: AugmentConfig, rng: Any) -> None:
     """Scale and perturb the loads and productions of the episode ``env`` just reset onto.
 

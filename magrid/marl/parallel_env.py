@@ -44,12 +44,10 @@ from magrid.grid.actions import ActionSets, load_action_sets
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.graph import GraphBuilder, GridGraph
 from magrid.grid.make import (
-    augment_time_series,
-    augmented_spec,
     episode_plan,
     grid_splits,
     make_env,
-    reset_episode,
+    reset_augmented_episode,
 )
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import SafetyModel
@@ -267,13 +265,8 @@ class SubstationParallelEnv(ParallelEnv):
             length = max(spec.length - shift, 1) if spec.length is not None else None
             spec = spec.model_copy(update={"start": spec.start + shift, "length": length})
         augment = self.grid.augment if self.split == "train" else None
-        if augment is not None and augment.enabled:
-            rng = np.random.default_rng(episode_seed)
-            spec = augmented_spec(spec, augment, rng, self.env)
+        self.obs, spec = reset_augmented_episode(self.env, spec, episode_seed, self.max_steps, augment)
         self.episode_spec, self.episode_seed = spec, episode_seed
-        self.obs = reset_episode(self.env, spec, episode_seed, self.max_steps)
-        if augment is not None and augment.enabled:
-            augment_time_series(self.env, augment, rng)
         for agent in self.possible_agents:
             self.action_space(agent).seed(episode_seed + self.sub_of[agent])
         self.graph = self.graphs.reset(self.obs)
