@@ -63,6 +63,23 @@ class PolicyOptions:
     shield_unsafe: int | None = None
 
 
+def require_forecast(learner: Learner, act_forecast: float | None, name: str) -> None:
+    """A trigger on the learned loading forecast needs a run that learned one: a one-line error."""
+    if act_forecast is not None and learner.model.forecast is None:
+        raise MagridInputError(
+            f"{name}: this run has no loading forecast (train it with --set sac.forecast=true)"
+        )
+
+
+def forecast_reaches(learner: Learner, graph: Any, act_forecast: float | None) -> bool:
+    """Whether the learned forecast of keep's max loading in ``graph`` reaches ``act_forecast`` (True
+    when None): the pure policy's trigger, in ``magrid evaluate`` and in the training evaluation."""
+    if act_forecast is None:
+        return True
+    loading = learner.forecast_loading(graph.x, graph.edge_attr)
+    return loading is not None and float(loading.max()) >= act_forecast
+
+
 def gate_values(
     gate: str, learner: Learner, layout: ActionLayout, log_pi: np.ndarray, q: np.ndarray, qc: np.ndarray
 ) -> np.ndarray:
@@ -119,10 +136,7 @@ class PolicyAgent(BaseAgent):
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
         self.gate = options.gate
         self.act_forecast = options.act_forecast
-        if self.act_forecast is not None and learner.model.forecast is None:
-            raise MagridInputError(
-                "act_forecast: this run has no loading forecast (train it with --set sac.forecast=true)"
-            )
+        require_forecast(learner, self.act_forecast, "act_forecast")
         self.coordinator = Coordinator(self.action_sets, 1)
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
@@ -139,17 +153,11 @@ class PolicyAgent(BaseAgent):
         self._last_step = step
         return graph
 
-    def _keep_forecast_unsafe(self, graph: Any) -> bool:
-        """Whether the learned forecast of keep's max loading reaches ``act_forecast`` (True without one)."""
-        if self.act_forecast is None:
-            return True
-        loading = self.learner.forecast_loading(graph.x, graph.edge_attr)
-        return loading is not None and float(loading.max()) >= self.act_forecast
-
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation
         graph = self.last_graph = self._graph(obs)
-        if float(obs.rho.max()) < self.danger_rho or not self._keep_forecast_unsafe(graph):
+        in_danger = float(obs.rho.max()) >= self.danger_rho
+        if not in_danger or not forecast_reaches(self.learner, graph, self.act_forecast):
             self.last_proposals = {}
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}

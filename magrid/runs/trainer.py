@@ -66,7 +66,7 @@ from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import gate_values, values_scorer
+from magrid.runs.policy import forecast_reaches, gate_values, require_forecast, values_scorer
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import imitation_targets, load_into_buffer
 
@@ -132,10 +132,7 @@ class Trainer:
         self.run_dir = Path(run_dir)
         self.files = RunDir(run_dir)
         self.env, self.learner, self.layout = build(config)
-        if config.eval.act_forecast is not None and self.learner.model.forecast is None:
-            raise MagridInputError(
-                "eval.act_forecast: this run learns no loading forecast (add --set sac.forecast=true)"
-            )
+        require_forecast(self.learner, config.eval.act_forecast, "eval.act_forecast")
         g = self.env.graphs
         self.buffer = ReplayBuffer(
             config.sac.buffer_size,
@@ -608,10 +605,7 @@ class Trainer:
         ev = self.config.eval
         if ev.act_rho is not None and float(env.obs.rho.max()) < ev.act_rho:
             return False
-        if ev.act_forecast is not None:
-            loading = self.learner.forecast_loading(env.graph.x, env.graph.edge_attr)
-            return loading is not None and float(loading.max()) >= ev.act_forecast
-        return True
+        return forecast_reaches(self.learner, env.graph, ev.act_forecast)
 
     def evaluate_now(self) -> dict[str, float]:
         """Play ``eval.episodes`` episodes with the current policy, as SB3's EvalCallback does: training
