@@ -87,6 +87,30 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
     assert widened, "some state's two worst candidates still overload a line"
 
 
+def test_candidates_given_as_a_function_are_ranked_only_when_keep_is_unsafe(tight14, grid14, env14):
+    env, sets, safety = tight14
+    shield = Shield(sets, safety, k=3)
+    calls = []
+
+    def lazy(ranked, reserve):
+        def candidates():
+            calls.append(1)
+            return ranked, reserve
+
+        return candidates
+
+    for obs in _unsafe_states(env, grid14, n=2):  # keep unsafe: the function runs, the same decision
+        ranked = _legal(sets, obs)
+        eager = shield.decide(obs, env.action_space, {}, ranked, reserve=ranked[::-1])
+        assert shield.decide(obs, env.action_space, {}, lazy(ranked, ranked[::-1])) == eager
+    assert len(calls) == 2
+    safe_obs = reset_episode(env14, grid14.splits.train[0], seed=0)  # keep safe: nothing ranked
+    decision = Shield(sets, SafetyModel(env14, grid14.voltage_band), k=3).decide(
+        safe_obs, env14.action_space, {}, lazy(_legal(sets, safe_obs), [])
+    )
+    assert decision.reason == "keep is safe" and len(calls) == 2
+
+
 def test_shield_keeps_when_keep_is_safe_and_pure_policy_at_k0(env14, grid14):
     sets = load_action_sets(env14, "ieee14")
     safety = SafetyModel(env14, grid14.voltage_band)

@@ -28,16 +28,24 @@ is already split is first merged (its own DC base state), then split again.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from magrid.grid.actions import KEEP, ActionSets
 
 _ISLAND = 1e-9  # |D| below this (relative to sum b_k): the moved busbar is cut off from the grid
+
+
+@cache
+def _blas() -> ThreadpoolController:
+    """The loaded BLAS libraries, found once: ``threadpool_limits`` looks for them at every call
+    (0.8 ms here, a tenth of a screen of every configuration)."""
+    return ThreadpoolController()
 
 
 def simulate(obs: Any, action: Any) -> tuple[Any, float, bool, dict[str, Any]]:
@@ -284,7 +292,7 @@ class DCScreen:
         BLAS is held to one thread: these are small matrices, and on a busy machine multi-threaded
         OpenBLAS turned a 0.8 ms inverse into 120 ms.
         """
-        with threadpool_limits(1, "blas"):
+        with _blas().limit(limits=1, user_api="blas"):
             return self._estimate(obs, candidates)
 
     def _estimate(self, obs: Any, candidates: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
@@ -322,12 +330,10 @@ class DCScreen:
         the candidates' order, so the ranking is deterministic.
         """
         estimate, unchanged = self.estimated_max_rho(obs, candidates)
-        ranked = []
-        for i in np.argsort(estimate, kind="stable"):
-            sub_id, index = candidates[int(i)]
-            if index != KEEP and not unchanged[i]:
-                ranked.append((sub_id, index, float(estimate[i])))
-        return ranked
+        order = np.argsort(estimate, kind="stable")
+        changes = np.array([index != KEEP for _, index in candidates], dtype=bool) & ~unchanged
+        ranked = zip(order.tolist(), estimate[order].tolist(), strict=True)
+        return [(*candidates[i], value) for i, value in ranked if changes[i]]
 
 
 def _line_mask(sub: Any) -> np.ndarray:

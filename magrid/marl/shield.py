@@ -23,8 +23,9 @@ whether it overrode the policy, so evaluations can report how often the shield s
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from itertools import zip_longest
 from typing import Any
 
 import numpy as np
@@ -33,6 +34,11 @@ from magrid.agents.references import best_reconnection
 from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import simulate
+
+Candidate = tuple[int, int]  # (sub_id, action index)
+# the candidates to simulate, or what computes them: called only when keep's forecast is unsafe, so a
+# state where keep is safe costs one simulation and no ranking (a DC screen of every configuration)
+Candidates = Sequence[Candidate] | Callable[[], tuple[Sequence[Candidate], Sequence[Candidate]]]
 
 
 @dataclass(frozen=True)
@@ -77,44 +83,52 @@ class Shield:
         obs: Any,
         action_space: Any,
         policy_choice: Mapping[int, int],
-        ranked: Sequence[tuple[int, int]],
-        reserve: Sequence[tuple[int, int]] = (),
+        ranked: Candidates,
+        reserve: Sequence[Candidate] = (),
     ) -> ShieldDecision:
         """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and ``ranked``
-        (its first K), and ``reserve`` too when the best of those still overloads a line."""
+        (its first K), and ``reserve`` too when the best of those still overloads a line.  ``ranked``
+        may be a function returning ``(ranked, reserve)``, called only when keep is unsafe."""
         choice = dict(policy_choice)
         if self.k == 0:
             return ShieldDecision(choice, reason="pure policy")
         keep = self.outcome(obs, action_space({}))
         if keep.safe(self.act_rho):
             return ShieldDecision({}, overridden=bool(choice), simulations=1, reason="keep is safe")
-        candidates: list[dict[int, int]] = [choice] if choice else []
-        for sub_id, index in ranked:
+        if callable(ranked):
+            ranked, reserve = ranked()
+        candidates: list[Candidate] = []
+        if choice:
+            (proposed,) = choice.items()  # the coordinator changes one substation at a time
+            candidates.append(proposed)
+        seen = set(candidates)
+        for candidate in ranked:
             if len(candidates) >= self.k:
                 break
-            if {sub_id: index} != choice:
-                candidates.append({sub_id: index})
-        best: tuple[float, int, dict[int, int]] | None = None
+            if candidate not in seen:
+                seen.add(candidate)
+                candidates.append(candidate)
+        best: tuple[float, int, Candidate] | None = None
 
-        def try_candidates(first_position: int, batch: Sequence[dict[int, int]]) -> None:
+        def try_candidates(first_position: int, batch: Sequence[Candidate]) -> None:
             nonlocal best
-            for position, executed in enumerate(batch, first_position):
-                ((sub_id, index),) = executed.items()
+            for position, (sub_id, index) in enumerate(batch, first_position):
                 result = self.outcome(obs, self.sets.to_action(action_space, sub_id, index, obs))
                 if result.game_over or result.cost > keep.cost:
                     continue
                 if best is None or (result.max_rho, position) < best[:2]:
-                    best = (result.max_rho, position, executed)
+                    best = (result.max_rho, position, (sub_id, index))
 
         try_candidates(0, candidates)
         if reserve and (best is None or best[0] >= 1.0):  # still overloaded: the expert's wider search
-            more = [{s: i} for s, i in reserve if {s: i} not in candidates]
+            more = [c for c in reserve if c not in seen]
             try_candidates(len(candidates), more)
             candidates += more
         simulations = 1 + len(candidates)
         if best is not None and best[0] < keep.max_rho:
+            executed = dict([best[2]])
             return ShieldDecision(
-                best[2], overridden=best[2] != choice, simulations=simulations, reason="safest candidate"
+                executed, overridden=executed != choice, simulations=simulations, reason="safest candidate"
             )
         found = best_reconnection(obs, action_space)
         if found is not None and found[1] < keep.max_rho:
@@ -125,21 +139,21 @@ class Shield:
 
 
 def ranked_candidates(
-    score: np.ndarray, tie_break: np.ndarray, joint: Sequence[tuple[int, int]], allowed: np.ndarray
-) -> list[tuple[int, int]]:
+    score: np.ndarray, tie_break: np.ndarray, joint: Sequence[Candidate], allowed: np.ndarray
+) -> list[Candidate]:
     """The allowed joint candidates ``(sub_id, index)``, best ``score`` first, ties by ``tie_break``."""
     order = np.lexsort((-tie_break, -score))
     return [joint[i] for i in order if allowed[i]]
 
 
-def interleave(first: Sequence[tuple[int, int]], second: Sequence[tuple[int, int]]) -> list[tuple[int, int]]:
-    """``first[0], second[0], first[1], ...`` without repeats: two rankings shared fairly."""
-    merged: list[tuple[int, int]] = []
-    for pair in zip(first, second, strict=False):
+def interleave(first: Sequence[Candidate], second: Sequence[Candidate]) -> list[Candidate]:
+    """``first[0], second[0], first[1], ...`` without repeats: two rankings shared fairly.  Linear
+    time: ``second`` is often every legal configuration of the grid."""
+    merged: list[Candidate] = []
+    seen: set[Candidate] = set()
+    for pair in zip_longest(first, second):
         for candidate in pair:
-            if candidate not in merged:
+            if candidate is not None and candidate not in seen:
+                seen.add(candidate)
                 merged.append(candidate)
-    for candidate in [*first[len(second) :], *second[len(first) :]]:
-        if candidate not in merged:
-            merged.append(candidate)
     return merged

@@ -179,17 +179,22 @@ class PolicyAgent(BaseAgent):
         value = self.learner.candidate_values(q, qc)[1:]
         actor = log_pi[self.layout.joint_slot]
         allowed = slot_mask[self.layout.joint_slot]
-        if self.gate == "actor":
-            ranked = ranked_candidates(actor, value, self._joint, allowed)
-        else:
-            ranked = ranked_candidates(value, actor, self._joint, allowed)
-        reserve: list[tuple[int, int]] = []
-        if self.screen is not None and self.screen.available:  # part of K from the DC screen: physics too
+
+        def candidates() -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
+            """The shield's ranking (and reserve): only wanted when keep's forecast is unsafe."""
+            if self.gate == "actor":
+                ranked = ranked_candidates(actor, value, self._joint, allowed)
+            else:
+                ranked = ranked_candidates(value, actor, self._joint, allowed)
+            if self.screen is None or not self.screen.available:
+                return ranked, []
+            # part of K from the DC screen: physics too
             legal = [c for c, ok in zip(self._joint, allowed, strict=True) if ok]
             order = [(s, i) for s, i, _ in self.screen.rank(obs, legal)]
-            ranked = interleave(order[: self.shield_screen], ranked)
             reserve = order[self.shield_screen : self.shield_unsafe]
-        decision = self.shield.decide(obs, self.action_space, resolution.executed, ranked, reserve)
+            return interleave(order[: self.shield_screen], ranked), reserve
+
+        decision = self.shield.decide(obs, self.action_space, resolution.executed, candidates)
         self.shield_log["danger_decisions"] += 1
         self.shield_log["overrides"] += int(decision.overridden)
         self.shield_log["simulations"] += decision.simulations
