@@ -13,7 +13,10 @@ from magrid.algos.replay import SOURCES
 from magrid.config import train_config
 from magrid.errors import MagridInputError
 from magrid.grid.actions import load_action_sets
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.graph import GraphBuilder
 from magrid.grid.make import make_env
+from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import forecast_max, keep_forecast, simulated_max_rho
 from magrid.nn.heads import LineLoadingHead
 from magrid.runs.policy import PolicyOptions, load_policy_agent
@@ -133,11 +136,27 @@ def test_acting_on_the_forecast_keeps_below_it_and_needs_a_forecasting_run(confi
     never = load_policy_agent(run, env, PolicyOptions(act_rho=0.01, act_forecast=50.0))
     always = load_policy_agent(run, env, PolicyOptions(act_rho=0.01, act_forecast=1e-6))
     plain = load_policy_agent(run, env, PolicyOptions(act_rho=0.01))
-    for _ in range(10):
+    safety = SafetyModel(env, resolve_grid(config.grid).voltage_band, config.safety)
+    graphs = GraphBuilder(env, safety, config.model.frame_stack)
+    encoded = []
+    encode_state = always.learner.encode_state
+    always.learner.encode_state = lambda *a: encoded.append(1) or encode_state(*a)
+    for step in range(10):
         # in danger (act_rho 0.01), but keep's forecast is safe: what the agent does out of danger
         assert never.act(obs, 0.0) == safe_mode_action(obs, env.action_space, never.action_sets, 0.01)
         assert never.last_proposals == {}
+        encoded.clear()
         assert always.act(obs, 0.0) == plain.act(obs, 0.0)  # above it: the policy decides as without
+        assert len(encoded) == 1  # the trigger and the decision read one pass of the encoder
+        graph = graphs.push(obs) if step else graphs.reset(obs)  # the state the agent saw
+        mask = np.concatenate([always.action_sets.legal_mask(obs, s) for s in always.layout.sub_ids])
+        one_pass = always.learner.evaluate_encoded(always.last_encoded, mask)
+        for a, b in zip(one_pass, always.learner.evaluate_state(graph.x, graph.edge_attr, mask), strict=True):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(
+            always.learner.forecast_encoded(always.last_encoded),
+            always.learner.forecast_loading(graph.x, graph.edge_attr),
+        )
         obs, _, done, _ = env.step(env.action_space({}))
         assert not done
     without = tmp_path / "plain"
@@ -174,9 +193,9 @@ def test_the_training_evaluation_acts_only_where_its_trigger_says(config, tmp_pa
         trainer = Trainer(
             base.model_copy(update={"eval": held_out.model_copy(update=trigger)}), tmp_path / name
         )
-        evaluate_state = trainer.learner.evaluate_state
+        evaluate = trainer.learner.evaluate_encoded
         calls = []
-        trainer.learner.evaluate_state = lambda *a, **k: calls.append(1) or evaluate_state(*a, **k)
+        trainer.learner.evaluate_encoded = lambda *a, **k: calls.append(1) or evaluate(*a, **k)
         row = trainer.evaluate_now()
         trainer.close()
         asked.append(len(calls))

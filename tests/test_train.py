@@ -136,7 +136,7 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate
         q, qc = np.zeros(len(layout.joint_actions) + 1), np.zeros(len(layout.joint_actions) + 1)
         q[joint], qc[joint] = 1.0, 1.0  # the reward critic prefers it; the safety critic fears it
         agent.learner.multiplier.value = 2.0  # Q - lambda Qc: 1 - 2 < 0 = keep's
-        agent.learner.evaluate_state = lambda *_, values=(log_pi, q, qc): values
+        agent.learner.evaluate_encoded = lambda *_, values=(log_pi, q, qc): values
         action = agent.act(obs, 0.0)
         assert agent.last_proposals[sub] == index  # the policy proposed the change either way
         chosen[gate] = action.as_dict() != {}  # did it run?

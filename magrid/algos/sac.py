@@ -17,7 +17,7 @@ logging, but neither the encoder nor the actors see it, and lambda stays 0.
 from __future__ import annotations
 
 import copy
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -29,6 +29,15 @@ from magrid.algos.safety_sac import LagrangeMultiplier, safety_hinge, safety_tar
 from magrid.config import TrainConfig
 from magrid.nn.encoder import EncoderConfig, GridEncoder
 from magrid.nn.heads import ActionLayout, ActorHead, CentralCritic, LineLoadingHead, executed_distribution
+
+
+class EncodedState(NamedTuple):
+    """One state through the encoder (a batch of one): what the actor, the critics and the loading
+    forecast all read, so a decision that needs several of them runs the encoder once."""
+
+    nodes: torch.Tensor  # (1, n_nodes, d): every node's embedding
+    graph: torch.Tensor  # (1, 2d)
+    edge_attr: torch.Tensor  # (1, n_edges, edge_dim): the forecast reads the lines' features too
 
 
 class MultiAgentModel(nn.Module):
@@ -376,17 +385,25 @@ class Learner:
 
     # -- acting ------------------------------------------------------------------------------------
     @torch.no_grad()
-    def evaluate_state(
-        self, x: np.ndarray, edge_attr: np.ndarray, slot_mask: np.ndarray
+    def encode_state(self, x: np.ndarray, edge_attr: np.ndarray) -> EncodedState:
+        """One state's embeddings (eval mode), for :meth:`evaluate_encoded` and :meth:`forecast_encoded`."""
+        m = self.model
+        was_training = m.training
+        m.eval()
+        e = torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device)
+        nodes, graph = m.encode_nodes(torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device), e)
+        m.train(was_training)
+        return EncodedState(nodes, graph, e)
+
+    @torch.no_grad()
+    def evaluate_encoded(
+        self, state: EncodedState, slot_mask: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Slot log-probabilities (S,), reward values ``min(Q1, Q2)`` and safety values (n_joint,)."""
         m = self.model
         was_training = m.training
         m.eval()
-        h, g = m.encode(
-            torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device),
-            torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device),
-        )
+        h, g = state.nodes[:, m.agent_nodes], state.graph
         log_pi = m.policy(h, torch.from_numpy(slot_mask[None]).to(self.device))[0].cpu().numpy()
         q = torch.min(m.q1(g, h), m.q2(g, h))[0].cpu().numpy()
         qc = m.qc(g, h)[0].cpu().numpy()
@@ -394,18 +411,28 @@ class Learner:
         return log_pi, q, qc
 
     @torch.no_grad()
-    def forecast_loading(self, x: np.ndarray, edge_attr: np.ndarray) -> np.ndarray | None:
+    def forecast_encoded(self, state: EncodedState) -> np.ndarray | None:
         """Every line's forecast loading one step after doing nothing (None: the run has no forecast)."""
         m = self.model
         if m.forecast is None:
             return None
         was_training = m.training
         m.eval()
-        e = torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device)
-        h_nodes, _ = m.encode_nodes(torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device), e)
-        loading = m.forecast(h_nodes, e)[0].cpu().numpy()
+        loading = m.forecast(state.nodes, state.edge_attr)[0].cpu().numpy()
         m.train(was_training)
         return loading
+
+    def evaluate_state(
+        self, x: np.ndarray, edge_attr: np.ndarray, slot_mask: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`evaluate_encoded` of a state given as arrays."""
+        return self.evaluate_encoded(self.encode_state(x, edge_attr), slot_mask)
+
+    def forecast_loading(self, x: np.ndarray, edge_attr: np.ndarray) -> np.ndarray | None:
+        """:meth:`forecast_encoded` of a state given as arrays."""
+        if self.model.forecast is None:
+            return None
+        return self.forecast_encoded(self.encode_state(x, edge_attr))
 
     def act(
         self,

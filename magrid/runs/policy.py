@@ -18,7 +18,7 @@ import numpy as np
 from grid2op.Agent import BaseAgent
 
 from magrid.agents.references import safe_mode_action
-from magrid.algos.sac import Learner, build_model
+from magrid.algos.sac import EncodedState, Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.actions import ActionSets, load_action_sets
@@ -71,12 +71,13 @@ def require_forecast(learner: Learner, act_forecast: float | None, name: str) ->
         )
 
 
-def forecast_reaches(learner: Learner, graph: Any, act_forecast: float | None) -> bool:
-    """Whether the learned forecast of keep's max loading in ``graph`` reaches ``act_forecast`` (True
-    when None): the pure policy's trigger, in ``magrid evaluate`` and in the training evaluation."""
+def forecast_reaches(learner: Learner, state: EncodedState, act_forecast: float | None) -> bool:
+    """Whether the learned forecast of keep's max loading in ``state`` reaches ``act_forecast`` (True
+    when None): the pure policy's trigger, in ``magrid evaluate`` and in the training evaluation.
+    The state comes encoded: the decision that follows reads the same embeddings."""
     if act_forecast is None:
         return True
-    loading = learner.forecast_loading(graph.x, graph.edge_attr)
+    loading = learner.forecast_encoded(state)
     return loading is not None and float(loading.max()) >= act_forecast
 
 
@@ -141,7 +142,7 @@ class PolicyAgent(BaseAgent):
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
         self.last_proposals: dict[int, int] = {}
-        self.last_graph: Any = None
+        self.last_encoded: EncodedState | None = None  # the last decision's embeddings (inspect-policy)
 
     def _graph(self, obs: Any) -> Any:
         step = int(obs.current_step)
@@ -155,14 +156,17 @@ class PolicyAgent(BaseAgent):
 
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation
-        graph = self.last_graph = self._graph(obs)
-        in_danger = float(obs.rho.max()) >= self.danger_rho
-        if not in_danger or not forecast_reaches(self.learner, graph, self.act_forecast):
-            self.last_proposals = {}
+        graph = self._graph(obs)  # every step: the frame stack follows the episode
+        self.last_proposals, self.last_encoded = {}, None
+        if float(obs.rho.max()) < self.danger_rho:
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
+        encoded = self.learner.encode_state(graph.x, graph.edge_attr)
+        if not forecast_reaches(self.learner, encoded, self.act_forecast):
+            return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
+        self.last_encoded = encoded
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
-        log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
+        log_pi, q, qc = self.learner.evaluate_encoded(encoded, slot_mask)
         proposals = self.learner.proposals(log_pi, None, deterministic=True)
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 

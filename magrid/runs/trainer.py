@@ -54,7 +54,7 @@ import yaml
 
 from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_sum
-from magrid.algos.sac import Learner, build_model
+from magrid.algos.sac import EncodedState, Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import with_dataset
@@ -598,14 +598,16 @@ class Trainer:
             self._eval_env.close()
 
     # -- evaluation during training ------------------------------------------------------------------
-    def _evaluation_acts(self, env: SubstationParallelEnv) -> bool:
-        """Whether the evaluated policy acts at this decision step: ``eval.act_rho`` and
-        ``eval.act_forecast`` are the pure policy's triggers of :class:`~magrid.runs.policy.PolicyAgent`
-        (there keep also reconnects lines; here the environment's safe mode does on its next safe step)."""
+    def _evaluation_state(self, env: SubstationParallelEnv) -> EncodedState | None:
+        """The encoded state where the evaluated policy acts at this decision step, None where it keeps:
+        ``eval.act_rho`` and ``eval.act_forecast`` are the pure policy's triggers of
+        :class:`~magrid.runs.policy.PolicyAgent` (there keep also reconnects lines; here the
+        environment's safe mode does on its next safe step)."""
         ev = self.config.eval
         if ev.act_rho is not None and float(env.obs.rho.max()) < ev.act_rho:
-            return False
-        return forecast_reaches(self.learner, env.graph, ev.act_forecast)
+            return None
+        encoded = self.learner.encode_state(env.graph.x, env.graph.edge_attr)
+        return encoded if forecast_reaches(self.learner, encoded, ev.act_forecast) else None
 
     def evaluate_now(self) -> dict[str, float]:
         """Play ``eval.episodes`` episodes with the current policy, as SB3's EvalCallback does: training
@@ -636,10 +638,10 @@ class Trainer:
                 env.reset(seed=cfg.eval.seed) if i == 0 else env.reset()
             total, cost, done, terminated = 0.0, 0.0, False, False
             while not done:
-                graph = env.graph
                 actions: dict[str, int] = {}  # keep, where eval.act_rho / act_forecast leave it
-                if self._evaluation_acts(env):
-                    log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, env.slot_mask())
+                encoded = self._evaluation_state(env)
+                if encoded is not None:
+                    log_pi, q, qc = self.learner.evaluate_encoded(encoded, env.slot_mask())
                     proposals = self.learner.proposals(log_pi, None, deterministic=True)
                     value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
                     env.coordinator.scorer = values_scorer(self.layout, value)
