@@ -216,6 +216,12 @@ def test_offset_jitter_moves_a_window_within_its_whole_series():
     jitter = AugmentConfig(enabled=True, offset_jitter=72)
     starts = [augmented_spec(spec, jitter, np.random.default_rng(i), env).start for i in range(20)]
     assert min(starts) < spec.start < max(starts) <= spec.start + 72
+    chunked = make_env(grid)  # chronics read in chunks: the loaded data is one chunk of the series
+    chunked.chronics_handler.set_chunk_size(100)
+    reset_episode(chunked, spec, seed)
+    assert int(chunked.chronics_handler.real_data.data.load_p.shape[0]) == 100
+    assert series_length(chunked, spec.chronic) == whole
+    chunked.close()
     env.close()
 
 

@@ -134,27 +134,33 @@ def episode_length(env: Any) -> int:
     return int(env.max_episode_duration())
 
 
-def series_length(env: Any, chronic: str) -> int:
-    """Steps in the whole time series ``chronic`` (one reset onto it the first time, then cached).
+def series_length(env: Any, chronic: str) -> int | None:
+    """Rows in the whole time series ``chronic`` (one reset onto it the first time, then cached);
+    None where the chronics cannot tell (handlers reading in chunks without a max step).
 
-    grid2op holds only what the current episode reads (up to its ``max step``), so the data loaded
-    when an episode is planned says how long the *previous* episode was, not how long the series is.
+    grid2op holds only what the current episode reads (up to its ``max step``, or a chunk when the
+    chronics are read in chunks), so the data loaded says little about the series; the chronics'
+    ``max_timestep`` after a reset without a max step counts the whole series, from its files.
     The probing reset changes nothing that matters: the episode's own reset follows, with its seed.
     """
     lengths = env.__dict__.setdefault("_magrid_series_lengths", {})
     index = chronic_id(env, chronic)
     if index not in lengths:
-        env.reset(options={"time serie id": index})
-        lengths[index] = int(env.chronics_handler.real_data.data.load_p.shape[0])
+        env.reset(options={"time serie id": index})  # no "max step": the whole series
+        last = int(env.chronics_handler.max_timestep())  # the initial state is row 0
+        lengths[index] = last + 1 if last >= 0 else None
     return lengths[index]
 
 
 def augmented_spec(spec: EpisodeSpec, augment: AugmentConfig, rng: Any, env: Any) -> EpisodeSpec:
-    """``spec`` with its start moved by up to ``augment.offset_jitter`` steps (kept inside the series)."""
+    """``spec`` with its start moved by up to ``augment.offset_jitter`` steps (kept inside the series;
+    never later than planned where the series' length is unknown)."""
     if not augment.enabled or augment.offset_jitter == 0:
         return spec
     start = spec.start + int(rng.integers(-augment.offset_jitter, augment.offset_jitter + 1))
-    longest = series_length(env, spec.chronic) - (spec.length or 1) - 1  # grid2op reads length + 1 rows
+    rows = series_length(env, spec.chronic)
+    # grid2op reads length + 1 rows
+    longest = spec.start if rows is None else rows - (spec.length or 1) - 1
     return spec.model_copy(update={"start": int(min(max(start, 0), max(longest, 0)))})
 
 
