@@ -157,6 +157,11 @@ def test_acting_on_the_forecast_keeps_below_it_and_needs_a_forecasting_run(confi
             always.learner.forecast_encoded(always.last_encoded),
             always.learner.forecast_loading(graph.x, graph.edge_attr),
         )
+        model = always.learner.model
+        with torch.no_grad():  # the embeddings the model's own batch encoding gives
+            h, g = model.encode(torch.from_numpy(graph.x[None]), torch.from_numpy(graph.edge_attr[None]))
+        np.testing.assert_array_equal(always.last_encoded.nodes[:, model.agent_nodes].numpy(), h.numpy())
+        np.testing.assert_array_equal(always.last_encoded.graph.numpy(), g.numpy())
         obs, _, done, _ = env.step(env.action_space({}))
         assert not done
     without = tmp_path / "plain"
@@ -193,12 +198,15 @@ def test_the_training_evaluation_acts_only_where_its_trigger_says(config, tmp_pa
         trainer = Trainer(
             base.model_copy(update={"eval": held_out.model_copy(update=trigger)}), tmp_path / name
         )
-        evaluate = trainer.learner.evaluate_encoded
-        calls = []
+        evaluate, encode = trainer.learner.evaluate_encoded, trainer.learner.encode_state
+        calls, passes = [], []
         trainer.learner.evaluate_encoded = lambda *a, **k: calls.append(1) or evaluate(*a, **k)
+        trainer.learner.encode_state = lambda *a, **k: passes.append(1) or encode(*a, **k)
         row = trainer.evaluate_now()
         trainer.close()
         asked.append(len(calls))
+        if calls:  # one encoder pass per decision, the trigger's and the decision's together
+            assert len(passes) == len(calls)
         return {k: v for k, v in row.items() if k in ("survival", "return", "cost")}
 
     plain, always = evaluation("plain"), evaluation("always", act_forecast=1e-6)

@@ -199,7 +199,7 @@ def test_augmentation_perturbs_training_series_repeatably():
     assert np.abs(first / plain - 1).max() < 0.3
 
 
-def test_offset_jitter_moves_a_window_within_its_whole_series():
+def test_offset_jitter_moves_a_window_within_its_whole_series(monkeypatch):
     """grid2op loads only what the current episode reads: the series' length must come from the whole
     series, not from the data the previous (here: a 50-step) episode left loaded."""
     from magrid.config import AugmentConfig
@@ -222,6 +222,11 @@ def test_offset_jitter_moves_a_window_within_its_whole_series():
     assert int(chunked.chronics_handler.real_data.data.load_p.shape[0]) == 100
     assert series_length(chunked, spec.chronic) == whole
     chunked.close()
+    import magrid.grid.make
+
+    monkeypatch.setattr(magrid.grid.make, "series_length", lambda *_: None)  # chronics that cannot tell
+    starts = [augmented_spec(spec, jitter, np.random.default_rng(i), env).start for i in range(20)]
+    assert min(starts) < spec.start == max(starts)  # moved earlier only: never past the data
     env.close()
 
 

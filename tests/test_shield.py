@@ -109,6 +109,13 @@ def test_candidates_given_as_a_function_are_ranked_only_when_keep_is_unsafe(tigh
         safe_obs, env14.action_space, {}, lazy(_legal(sets, safe_obs), [])
     )
     assert decision.reason == "keep is safe" and len(calls) == 2
+    obs = _unsafe_states(env, grid14, n=1)[0]
+    ranked = _legal(sets, obs)
+    repeated = [ranked[0], *ranked]  # a repeat takes no slot of the K
+    once = shield.decide(obs, env.action_space, {}, ranked)
+    assert shield.decide(obs, env.action_space, {}, repeated) == once
+    with pytest.raises(ValueError, match="reserve"):
+        shield.decide(obs, env.action_space, {}, lazy(ranked, []), reserve=ranked)
 
 
 def test_shield_keeps_when_keep_is_safe_and_pure_policy_at_k0(env14, grid14):
@@ -135,6 +142,7 @@ def test_interleave_shares_two_rankings_without_repeats():
     critic = [(2, 2), (4, 4), (5, 5), (6, 6)]
     assert interleave(screen, critic) == [(1, 1), (2, 2), (4, 4), (3, 3), (5, 5), (6, 6)]
     assert interleave([], critic) == critic
+    assert interleave(critic, screen[:1]) == [(2, 2), (1, 1), (4, 4), (5, 5), (6, 6)]  # the longer first
 
 
 def test_configuration_equal_to_the_current_topology_is_masked_and_never_reaches_grid2op(env14, grid14):
@@ -179,3 +187,16 @@ def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_sta
     # before learning_starts the paper's exploration, afterwards only the shield's choices run
     assert sources[:5] == ["policy"] * 5 and set(sources[6:]) == {"shield"}, (sources, steps)
     trainer.close()
+    # evaluated, the agent ranks (the DC screen of every configuration) only where keep is unsafe
+    from magrid.runs.policy import PolicyOptions, load_policy_agent
+
+    env = make_env("ieee14")
+    obs = env.reset(seed=0)
+    for shield_act_rho, rankings in ((5.0, 0), (1e-3, 1)):  # keep's forecast safe / unsafe
+        options = PolicyOptions(act_rho=0.01, shield=4, shield_screen=2, shield_act_rho=shield_act_rho)
+        agent = load_policy_agent(tmp_path / "run", env, options)
+        rank, calls = agent.screen.rank, []
+        agent.screen.rank = lambda *a, rank=rank, calls=calls: calls.append(1) or rank(*a)
+        agent.act(obs, 0.0)
+        assert len(calls) == rankings and agent.shield_log["danger_decisions"] == 1
+    env.close()

@@ -140,8 +140,10 @@ def series_length(env: Any, chronic: str) -> int | None:
 
     grid2op holds only what the current episode reads (up to its ``max step``, or a chunk when the
     chronics are read in chunks), so the data loaded says little about the series; the chronics'
-    ``max_timestep`` after a reset without a max step counts the whole series, from its files.
-    The probing reset changes nothing that matters: the episode's own reset follows, with its seed.
+    ``max_timestep`` after a reset without a max step counts the whole series as grid2op does (the
+    rows of its maintenance file, else hazards, else the injections), capped by an
+    ``env.set_max_iter`` if one was set (magrid sets none).  The probing reset changes nothing that
+    matters: the episode's own reset follows, with its seed.
     """
     lengths = env.__dict__.setdefault("_magrid_series_lengths", {})
     index = chronic_id(env, chronic)

@@ -44,7 +44,8 @@ _ISLAND = 1e-9  # |D| below this (relative to sum b_k): the moved busbar is cut 
 @cache
 def _blas() -> ThreadpoolController:
     """The loaded BLAS libraries, found once: ``threadpool_limits`` looks for them at every call
-    (0.8 ms here, a tenth of a screen of every configuration)."""
+    (0.8 ms here, a tenth of a screen of every configuration).  Those loaded at the first screen:
+    numpy's, which the screen's inverses use, is loaded with numpy."""
     return ThreadpoolController()
 
 

@@ -87,8 +87,11 @@ class Shield:
         reserve: Sequence[Candidate] = (),
     ) -> ShieldDecision:
         """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and ``ranked``
-        (its first K), and ``reserve`` too when the best of those still overloads a line.  ``ranked``
-        may be a function returning ``(ranked, reserve)``, called only when keep is unsafe."""
+        (its first K, a repeat counted once), and ``reserve`` too when the best of those still
+        overloads a line.  ``ranked`` may be a function returning ``(ranked, reserve)``, called only
+        when keep is unsafe; the reserve then comes from it alone."""
+        if callable(ranked) and reserve:
+            raise ValueError("the shield's reserve comes from the candidates' function, not beside it")
         choice = dict(policy_choice)
         if self.k == 0:
             return ShieldDecision(choice, reason="pure policy")
