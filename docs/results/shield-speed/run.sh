@@ -19,7 +19,9 @@ for unsafe in 0 128; do
     --run experiments/fc-ieee36/runs/safety-sac+teacher/seed-0 \
     --run experiments/fc-ieee36/runs/safety-sac+teacher+forecast/seed-0 --out $out/bench-unsafe$unsafe
 done
-# the same bench on the code before this session's mends (0adcf34), for the before/after ratio
+# the same bench on the code before this session's mends (0adcf34), for the before/after ratio.
+# decision-times.md's ieee36 "no reserve" and "before" rows: these two benches (unsafe 0, then
+# before) run again one after the other on the idle machine; the first runs shared it with a CI run.
 git worktree add --detach /tmp/before 0adcf34 2>/dev/null || true
 PYTHONPATH=/tmp/before .venv/bin/python /tmp/before/scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
   --shield 16 --shield-act-rho 0.85 --shield-screen 8 --shield-unsafe 0 \
