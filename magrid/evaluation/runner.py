@@ -138,8 +138,9 @@ class EpisodeRunner:
     ) -> None:
         self.grid = grid
         self.policy = policy or PolicyOptions()  # how trained runs act (shield, checkpoint)
-        # training episodes perturbed as a training run perturbs them (EvalConfig.augment), else None
-        self.augment = augment if augment is not None and augment.enabled else None
+        # training episodes perturbed as a training run perturbs them (EvalConfig.augment; None or
+        # disabled: as they are, reset_augmented_episode)
+        self.augment = augment
         # a trained run's decision is one forward pass over a small graph: one torch thread is the
         # fastest (ieee36, loaded machine: 7 ms against 44-65 ms with two) and leaves the other core
         # to the power flows; `magrid compare` evaluates with 1 already (the training runs' count)

@@ -84,10 +84,8 @@ def collect(
             if progress is not None and step % 100 == 0 and step:
                 progress(number + 1, episodes, step, len(inspection.decisions))
             action = agent.act(obs, 0.0, False)
-            if agent.last_proposals and agent.last_encoded is not None:
-                encoded = agent.last_encoded  # the embeddings the decision read: no second encoder pass
-                masks = np.concatenate([agent.action_sets.legal_mask(obs, s) for s in layout.sub_ids])
-                log_pi, q, qc = learner.evaluate_encoded(encoded, masks)
+            if agent.last_proposals and agent.last_evaluation is not None:
+                log_pi, q, qc = agent.last_evaluation  # what the decision read: nothing evaluated again
                 record = DecisionRecord(
                     step, float(obs.rho.max()), dict(agent.last_proposals), {}, {}, {}, {}, {}
                 )
@@ -100,7 +98,7 @@ def collect(
                     j = layout.joint_index(i, k)
                     record.values[s] = float(q[j])
                     record.safety_values[s] = float(qc[j])
-                loading = learner.forecast_encoded(encoded)
+                loading = learner.forecast_encoded(agent.last_encoded)
                 if loading is not None:
                     record.keep_forecast = [
                         (int(line), float(loading[line]), float(obs.rho[line]))

@@ -71,14 +71,20 @@ def require_forecast(learner: Learner, act_forecast: float | None, name: str) ->
         )
 
 
-def forecast_reaches(learner: Learner, state: EncodedState, act_forecast: float | None) -> bool:
-    """Whether the learned forecast of keep's max loading in ``state`` reaches ``act_forecast`` (True
-    when None): the pure policy's trigger, in ``magrid evaluate`` and in the training evaluation.
-    The state comes encoded: the decision that follows reads the same embeddings."""
+def acting_state(
+    learner: Learner, obs: Any, graph: Any, act_rho: float | None, act_forecast: float | None
+) -> EncodedState | None:
+    """The encoded state where the pure policy acts, None where it keeps: the max loading reaches
+    ``act_rho`` and the learned forecast of keep's max loading reaches ``act_forecast`` (None: no such
+    trigger).  The triggers of ``magrid evaluate`` (:class:`PolicyAgent`) and of the training
+    evaluation; the decision that follows reads the same embeddings."""
+    if act_rho is not None and float(obs.rho.max()) < act_rho:
+        return None
+    encoded = learner.encode_state(graph.x, graph.edge_attr)
     if act_forecast is None:
-        return True
-    loading = learner.forecast_encoded(state)
-    return loading is not None and float(loading.max()) >= act_forecast
+        return encoded
+    loading = learner.forecast_encoded(encoded)
+    return encoded if loading is not None and float(loading.max()) >= act_forecast else None
 
 
 def gate_values(
@@ -142,7 +148,9 @@ class PolicyAgent(BaseAgent):
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
         self.last_proposals: dict[int, int] = {}
-        self.last_encoded: EncodedState | None = None  # the last decision's embeddings (inspect-policy)
+        # the last decision's embeddings and (log_pi, q, qc), for inspect-policy; None out of danger
+        self.last_encoded: EncodedState | None = None
+        self.last_evaluation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def _graph(self, obs: Any) -> Any:
         step = int(obs.current_step)
@@ -157,16 +165,15 @@ class PolicyAgent(BaseAgent):
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         obs = observation
         graph = self._graph(obs)  # every step: the frame stack follows the episode
-        self.last_proposals, self.last_encoded = {}, None
-        if float(obs.rho.max()) < self.danger_rho:
+        self.last_proposals, self.last_evaluation = {}, None
+        encoded = self.last_encoded = acting_state(
+            self.learner, obs, graph, self.danger_rho, self.act_forecast
+        )
+        if encoded is None:
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
-        encoded = self.learner.encode_state(graph.x, graph.edge_attr)
-        if not forecast_reaches(self.learner, encoded, self.act_forecast):
-            return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
-        self.last_encoded = encoded
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
-        log_pi, q, qc = self.learner.evaluate_encoded(encoded, slot_mask)
+        log_pi, q, qc = self.last_evaluation = self.learner.evaluate_encoded(encoded, slot_mask)
         proposals = self.learner.proposals(log_pi, None, deterministic=True)
         self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
 

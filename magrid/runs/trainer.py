@@ -54,7 +54,7 @@ import yaml
 
 from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_sum
-from magrid.algos.sac import EncodedState, Learner, build_model
+from magrid.algos.sac import Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import with_dataset
@@ -66,7 +66,7 @@ from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import forecast_reaches, gate_values, require_forecast, values_scorer
+from magrid.runs.policy import acting_state, gate_values, require_forecast, values_scorer
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import imitation_targets, load_into_buffer
 
@@ -598,17 +598,6 @@ class Trainer:
             self._eval_env.close()
 
     # -- evaluation during training ------------------------------------------------------------------
-    def _evaluation_state(self, env: SubstationParallelEnv) -> EncodedState | None:
-        """The encoded state where the evaluated policy acts at this decision step, None where it keeps:
-        ``eval.act_rho`` and ``eval.act_forecast`` are the pure policy's triggers of
-        :class:`~magrid.runs.policy.PolicyAgent` (there keep also reconnects lines; here the
-        environment's safe mode does on its next safe step)."""
-        ev = self.config.eval
-        if ev.act_rho is not None and float(env.obs.rho.max()) < ev.act_rho:
-            return None
-        encoded = self.learner.encode_state(env.graph.x, env.graph.edge_attr)
-        return encoded if forecast_reaches(self.learner, encoded, ev.act_forecast) else None
-
     def evaluate_now(self) -> dict[str, float]:
         """Play ``eval.episodes`` episodes with the current policy, as SB3's EvalCallback does: training
         windows (``eval.split: validation``, :func:`hardest_windows`) or held-out ones (``eval``).
@@ -638,8 +627,11 @@ class Trainer:
                 env.reset(seed=cfg.eval.seed) if i == 0 else env.reset()
             total, cost, done, terminated = 0.0, 0.0, False, False
             while not done:
-                actions: dict[str, int] = {}  # keep, where eval.act_rho / act_forecast leave it
-                encoded = self._evaluation_state(env)
+                # keep where eval.act_rho / act_forecast say the pure policy would (PolicyAgent there
+                # also reconnects lines; here the environment's safe mode does on its next safe step)
+                actions: dict[str, int] = {}
+                ev = cfg.eval
+                encoded = acting_state(self.learner, env.obs, env.graph, ev.act_rho, ev.act_forecast)
                 if encoded is not None:
                     log_pi, q, qc = self.learner.evaluate_encoded(encoded, env.slot_mask())
                     proposals = self.learner.proposals(log_pi, None, deterministic=True)
