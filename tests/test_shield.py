@@ -9,7 +9,7 @@ from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator
-from magrid.marl.shield import Shield, interleave, ranked_candidates
+from magrid.marl.shield import Shield, given, interleave, ranked_candidates
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_shield_never_runs_what_ends_the_game_or_raises_the_cost_when_keep_does_
         # the policy's worst choice first, the rest in reverse physical order: the shield must not follow it
         worst = max(candidates, key=lambda c: outcomes[c].max_rho)
         ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)
-        decision = shield.decide(obs, env.action_space, {worst[0]: worst[1]}, ranked)
+        decision = shield.decide(obs, env.action_space, {worst[0]: worst[1]}, given(ranked))
         if decision.executed:
             ran = outcomes[next(iter(decision.executed.items()))]
             if not keep.game_over:
@@ -71,7 +71,7 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
         candidates = _legal(sets, obs)
         outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
         ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)  # the worst first
-        decision = shield.decide(obs, env.action_space, {}, ranked, reserve=ranked[::-1])
+        decision = shield.decide(obs, env.action_space, {}, given(ranked, ranked[::-1]))
         qualifying = {c for c in candidates if not outcomes[c].game_over and outcomes[c].cost <= keep.cost}
         first = [outcomes[c].max_rho for c in ranked[:2] if c in qualifying]
         if first and min(first) < 1.0:
@@ -87,35 +87,34 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
     assert widened, "some state's two worst candidates still overload a line"
 
 
-def test_candidates_given_as_a_function_are_ranked_only_when_keep_is_unsafe(tight14, grid14, env14):
+def test_candidates_are_ranked_only_when_keep_is_unsafe(tight14, grid14, env14):
     env, sets, safety = tight14
     shield = Shield(sets, safety, k=3)
     calls = []
 
-    def lazy(ranked, reserve):
+    def counted(ranked, reserve):
         def candidates():
             calls.append(1)
             return ranked, reserve
 
         return candidates
 
-    for obs in _unsafe_states(env, grid14, n=2):  # keep unsafe: the function runs, the same decision
+    for obs in _unsafe_states(env, grid14, n=2):  # keep unsafe: the ranking is asked for
         ranked = _legal(sets, obs)
-        eager = shield.decide(obs, env.action_space, {}, ranked, reserve=ranked[::-1])
-        assert shield.decide(obs, env.action_space, {}, lazy(ranked, ranked[::-1])) == eager
+        decision = shield.decide(obs, env.action_space, {}, counted(ranked, ranked[::-1]))
+        assert decision.simulations > 1
     assert len(calls) == 2
     safe_obs = reset_episode(env14, grid14.splits.train[0], seed=0)  # keep safe: nothing ranked
     decision = Shield(sets, SafetyModel(env14, grid14.voltage_band), k=3).decide(
-        safe_obs, env14.action_space, {}, lazy(_legal(sets, safe_obs), [])
+        safe_obs, env14.action_space, {}, counted(_legal(sets, safe_obs), [])
     )
-    assert decision.reason == "keep is safe" and len(calls) == 2
+    assert decision.reason == "keep is safe" and decision.simulations == 1 and len(calls) == 2
     obs = _unsafe_states(env, grid14, n=1)[0]
     ranked = _legal(sets, obs)
     repeated = [ranked[0], *ranked]  # a repeat takes no slot of the K
-    once = shield.decide(obs, env.action_space, {}, ranked)
-    assert shield.decide(obs, env.action_space, {}, repeated) == once
-    with pytest.raises(ValueError, match="reserve"):
-        shield.decide(obs, env.action_space, {}, lazy(ranked, []), reserve=ranked)
+    once = shield.decide(obs, env.action_space, {}, given(ranked))
+    assert shield.decide(obs, env.action_space, {}, given(repeated)) == once
+    assert once.simulations == 4
 
 
 def test_shield_keeps_when_keep_is_safe_and_pure_policy_at_k0(env14, grid14):
@@ -124,9 +123,9 @@ def test_shield_keeps_when_keep_is_safe_and_pure_policy_at_k0(env14, grid14):
     obs = reset_episode(env14, grid14.splits.train[0], seed=0)
     assert float(obs.rho.max()) < 1.0
     choice = {_legal(sets, obs)[0][0]: _legal(sets, obs)[0][1]}
-    decision = Shield(sets, safety, k=4).decide(obs, env14.action_space, choice, _legal(sets, obs))
+    decision = Shield(sets, safety, k=4).decide(obs, env14.action_space, choice, given(_legal(sets, obs)))
     assert decision.executed == {} and decision.overridden and decision.simulations == 1
-    assert Shield(sets, safety, k=0).decide(obs, env14.action_space, choice, []).executed == choice
+    assert Shield(sets, safety, k=0).decide(obs, env14.action_space, choice, given([])).executed == choice
 
 
 def test_ranked_candidates_order_by_value_then_actor_and_drop_disallowed():

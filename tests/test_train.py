@@ -109,6 +109,26 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     assert first["episodes"][0]["reward"] == again["episodes"][0]["reward"]
 
 
+def test_shielded_training_ranks_the_policys_own_evaluation_and_is_repeatable(tmp_path):
+    """shield = K > 0 in training: the shield decides from the evaluation the proposals came from (one
+    encoder pass a decision), its decisions are stored as its own, and a seed repeats the run."""
+    from magrid.algos.replay import SOURCES
+
+    config = tiny(steps=40, shield=4, shield_act_rho=0.01)  # keep is never safe: the shield ranks always
+    a = Trainer(config, tmp_path / "a")
+    passes = []
+    encode = a.learner.encode_state
+    a.learner.encode_state = lambda *args: passes.append(1) or encode(*args)
+    a.run()
+    policy_decisions = int((a.buffer.data["source"][: a.buffer.size] == SOURCES.index("shield")).sum())
+    assert policy_decisions == a.counters.decisions - 5  # every decision after learning_starts
+    assert len(passes) == policy_decisions
+    b = Trainer(config, tmp_path / "b")
+    b.run()
+    np.testing.assert_array_equal(a.buffer.data["joint"], b.buffer.data["joint"])
+    assert torch.equal(params(a), params(b))
+
+
 def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate_ignores_critics(tmp_path):
     """gate=lagrangian: a change the reward critic prefers to keep does not run when lambda_c Q_c
     makes it worse than keep; gate=actor: the actors' preference runs whatever the critics say (the

@@ -54,6 +54,12 @@ from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator, Scorer
 
 
+def training_augment(config: TrainConfig) -> AugmentConfig:
+    """How a training configuration's episodes are perturbed: its own ``augment``, else the grid's (the
+    environment applies it; the teacher's card records it)."""
+    return resolve_grid(config.grid).augment if config.augment is None else config.augment
+
+
 @dataclass(frozen=True)
 class DecisionStep:
     """What one decision step did, for the trainer, the teacher and the refiner (the PettingZoo
@@ -119,7 +125,7 @@ class SubstationParallelEnv(ParallelEnv):
         if validation:
             augment = config.eval.augment or AugmentConfig()
         else:
-            augment = config.augment if split == "train" else None
+            augment = training_augment(config) if split == "train" else None
         return cls(
             resolve_grid(config.grid),
             augment=augment,

@@ -36,9 +36,15 @@ from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import simulate
 
 Candidate = tuple[int, int]  # (sub_id, action index)
-# the candidates to simulate, or what computes them: called only when keep's forecast is unsafe, so a
-# state where keep is safe costs one simulation and no ranking (a DC screen of every configuration)
-Candidates = Sequence[Candidate] | Callable[[], tuple[Sequence[Candidate], Sequence[Candidate]]]
+# what computes the candidates to simulate and the reserve, ``() -> (ranked, reserve)``: called only when
+# keep's forecast is unsafe, so a state where keep is safe costs one simulation and no ranking (a DC
+# screen of every configuration)
+Candidates = Callable[[], tuple[Sequence[Candidate], Sequence[Candidate]]]
+
+
+def given(ranked: Sequence[Candidate], reserve: Sequence[Candidate] = ()) -> Candidates:
+    """Candidates already ranked (and a reserve), as :meth:`Shield.decide` takes them."""
+    return lambda: (ranked, reserve)
 
 
 @dataclass(frozen=True)
@@ -83,23 +89,18 @@ class Shield:
         obs: Any,
         action_space: Any,
         policy_choice: Mapping[int, int],
-        ranked: Candidates,
-        reserve: Sequence[Candidate] = (),
+        candidates_of: Candidates,
     ) -> ShieldDecision:
-        """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and ``ranked``
-        (its first K, a repeat counted once), and ``reserve`` too when the best of those still
-        overloads a line.  ``ranked`` may be a function returning ``(ranked, reserve)``, called only
-        when keep is unsafe; the reserve then comes from it alone."""
-        if callable(ranked) and reserve:
-            raise ValueError("the shield's reserve comes from the candidates' function, not beside it")
+        """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and the first K
+        of the ranking ``candidates_of()`` returns (a repeat counted once), and its reserve too when the
+        best of those still overloads a line; ``candidates_of`` is called only when keep is unsafe."""
         choice = dict(policy_choice)
         if self.k == 0:
             return ShieldDecision(choice, reason="pure policy")
         keep = self.outcome(obs, action_space({}))
         if keep.safe(self.act_rho):
             return ShieldDecision({}, overridden=bool(choice), simulations=1, reason="keep is safe")
-        if callable(ranked):
-            ranked, reserve = ranked()
+        ranked, reserve = candidates_of()
         candidates: list[Candidate] = []
         if choice:
             (proposed,) = choice.items()  # the coordinator changes one substation at a time

@@ -51,10 +51,9 @@ from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
-from magrid.grid.datasets import resolve_grid
 from magrid.grid.screening import forecast_max
 from magrid.io import atomic_path, atomic_write_text
-from magrid.marl.parallel_env import SubstationParallelEnv
+from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.version import __version__
@@ -213,7 +212,7 @@ def teach(
 
 def _augment_record(config: TrainConfig) -> dict[str, Any] | None:
     """How the episodes were perturbed (None: as they are), as the card records it."""
-    augment = resolve_grid(config.grid).augment if config.augment is None else config.augment
+    augment = training_augment(config)
     return augment.model_dump() if augment.enabled else None
 
 

@@ -146,7 +146,8 @@ class Trainer:
         self.rng = np.random.default_rng(config.seed)
         self.counters = Counters()
         self.last_losses: dict[str, float] = {}
-        self._last_q: np.ndarray | None = None
+        # the policy's (log_pi, q, qc) of the current decision; None when the proposal was not the policy's
+        self._last_evaluation: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._source = "policy"  # who chose the current decision's proposal (replay.SOURCES)
         self._imitation = -1  # what an expert's proposal teaches the actor (Transition.imitation)
         self._keep_lines: np.ndarray | None = None  # keep's per-line simulation, when the expert ran it
@@ -210,17 +211,18 @@ class Trainer:
         if self.config.explore.mode == "guided":
             guided = self._guided_proposal(slot_mask)
             if guided is not None:
-                self._last_q = None  # the coordinator runs it: no critic gate on a guided proposal
+                self._last_evaluation = None  # the coordinator runs it: no critic gate on a guided proposal
                 return guided
         if self.counters.decisions < self.config.sac.learning_starts:
-            self._last_q = None
+            self._last_evaluation = None
             proposals = np.zeros(self.layout.n_agents, dtype=np.int64)
             for i, (start, size) in enumerate(zip(self.layout.slot_offsets, self.layout.sizes, strict=True)):
                 proposals[i] = int(self.rng.choice(np.flatnonzero(slot_mask[start : start + size])))
             return proposals
         graph = self.env.graph
-        proposals, self._last_q = self.learner.act(graph.x, graph.edge_attr, slot_mask, self.rng)
-        return proposals
+        # kept: the coordinator's gate and the shield read the same evaluation (one encoder pass)
+        self._last_evaluation = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
+        return self.learner.proposals(self._last_evaluation[0], self.rng)
 
     def _shielded(self, proposals: np.ndarray, slot_mask: np.ndarray) -> np.ndarray:
         """``shield = K > 0``: the policy's proposals checked by the simulation shield (one changed agent).
@@ -232,8 +234,8 @@ class Trainer:
         if getattr(self, "_shield", None) is None:
             self._shield = Shield(env.action_sets, env.safety, self.config.shield, self.config.shield_act_rho)
             self._joint = layout.joint_actions
-        graph = env.graph
-        log_pi, q, qc = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
+        assert self._last_evaluation is not None  # the shield checks the policy's own proposals
+        log_pi, q, qc = self._last_evaluation
         masks = env.all_masks()
         policy = env.coordinator.resolve(
             env.obs,
@@ -243,10 +245,12 @@ class Trainer:
             keep_score=float(q[0]),
         )
         joint_slot = layout.joint_slot
-        ranked = ranked_candidates(
-            self.learner.candidate_values(q, qc)[1:], log_pi[joint_slot], self._joint, slot_mask[joint_slot]
-        )
-        decision = self._shield.decide(env.obs, env.env.action_space, policy.executed, ranked)
+
+        def candidates() -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
+            value = self.learner.candidate_values(q, qc)[1:]
+            return ranked_candidates(value, log_pi[joint_slot], self._joint, slot_mask[joint_slot]), []
+
+        decision = self._shield.decide(env.obs, env.env.action_space, policy.executed, candidates)
         to_run = np.zeros_like(proposals)
         for sub_id, index in decision.executed.items():
             to_run[self._agent_index[sub_id]] = index
@@ -312,13 +316,14 @@ class Trainer:
         slot_mask = env.slot_mask()
         graph = env.graph
         proposals = self._propose(slot_mask)
-        learned = self._last_q is not None
+        learned = self._last_evaluation is not None
         to_run = proposals
         if learned and self.config.shield > 0:  # the shield decides what runs (it ran its own gate)
             to_run, learned = self._shielded(proposals, slot_mask), False
             self._source = "shield"
-        env.coordinator.scorer = values_scorer(self.layout, self._last_q) if learned else None
-        env.coordinator.keep_scorer = (lambda _obs: float(self._last_q[0])) if learned else None
+        q = self._last_evaluation[1] if learned else None
+        env.coordinator.scorer = values_scorer(self.layout, q) if learned else None
+        env.coordinator.keep_scorer = (lambda _obs: float(q[0])) if learned else None
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
         refiner = self.refiner if self.refiner is not None and self.refiner.active else None
         # what the loading forecast learns: keep's one-step simulation from s (one simulation a decision)
