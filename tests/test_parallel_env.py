@@ -123,6 +123,30 @@ def test_without_skipping_every_grid_step_is_a_decision():
     env.close()
 
 
+def test_cached_masks_follow_the_topology_a_change_leaves():
+    """After a split and its cooldown the split configuration is the no-op (masked) and the merged one
+    a real change: the environment's cached masks must say what the uncached rule says, every step."""
+    env = SubstationParallelEnv("ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False)
+    obs, _ = env.reset(seed=0)
+    sets = env.action_sets
+    agent = next(a for a, o in obs.items() if o["action_mask"][1:].any())
+    sub_id = env.sub_of[agent]
+    split = int(np.flatnonzero(obs[agent]["action_mask"])[-1])
+    _, _, _, _, infos = env.step({agent: split})
+    assert infos[agent]["executed"] == split
+    checked = 0
+    while env.agents and checked < 20:
+        truth = {s: sets.legal_mask(env.obs, s).astype(np.int8) for s in sets.sub_ids}
+        masks = env.all_masks()
+        for s in sets.sub_ids:
+            np.testing.assert_array_equal(masks[s], truth[s], err_msg=f"substation {s}, step {checked}")
+        env.step({})
+        checked += 1
+    assert checked == 20 and int(env.obs.time_before_cooldown_sub[sub_id]) == 0
+    assert not env.all_masks()[sub_id][split]  # the split is where the substation is now
+    env.close()
+
+
 @pytest.mark.parametrize("grid", ["ieee14", "ieee36", "ieee118"])
 def test_random_masked_policy_never_sends_an_illegal_action(grid):
     env = SubstationParallelEnv(grid, max_steps=150 if grid != "ieee14" else 300, skip_safe_steps=False)

@@ -224,20 +224,21 @@ class SubstationParallelEnv(ParallelEnv):
     def all_masks(self) -> dict[int, np.ndarray]:
         """Every substation's legal mask (int8), cached by what masks depend on.
 
-        Masks change only with the connected elements and the cooldowns, which most steps leave alone:
-        one key for the whole grid skips all work then, and a per-substation cache the rest.
+        A mask depends on the substation's elements' buses (which are connected, and the current
+        topology, masked as a no-op change) and on its cooldown, which most steps leave alone: one key
+        for the whole grid skips all work then, and a per-substation cache the rest.
         """
         obs = self.obs
-        connected = np.asarray(obs.topo_vect) > 0
+        buses = np.asarray(obs.topo_vect, dtype=np.int8)  # -1 disconnected, else the busbar
         cooling = np.asarray(obs.time_before_cooldown_sub) > 0
-        key = connected.tobytes() + cooling.tobytes()
+        key = buses.tobytes() + cooling.tobytes()
         if key == self._masks_key:
             return self._masks
         masks = {}
         for sub_id, sub in self.action_sets.subs.items():
             sub_key = (
                 sub_id,
-                connected[sub.start : sub.start + len(sub.elements)].tobytes(),
+                buses[sub.start : sub.start + len(sub.elements)].tobytes(),
                 bool(cooling[sub_id]),
             )
             cached = self._mask_cache.get(sub_key)
