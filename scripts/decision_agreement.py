@@ -44,11 +44,15 @@ TOP = (1, 8, 16)
 def teacher_rows(folder: Path) -> dict[str, np.ndarray]:
     """Every transition of a teacher dataset, the fields stacked."""
     card = load_card(folder)
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in FIELDS}
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in (*FIELDS, "expert_joint")}
     for index in range(int(card["episodes"])):
         with np.load(episode_path(folder, index)) as data:
             for k in FIELDS:
                 parts[k].append(data[k])
+            # the expert's choice (with a --policy roll-in, what ran may be the policy's)
+            parts["expert_joint"].append(
+                data["expert_joint"] if "expert_joint" in data.files else data["joint"]
+            )
     return {k: np.concatenate(v) for k, v in parts.items()}
 
 
@@ -83,7 +87,7 @@ def measure(run: Path, checkpoint: str, rows: dict[str, np.ndarray]) -> dict:
     env.close()
     layout = ActionLayout.from_action_sets(sets)
     joint_slot = layout.joint_slot
-    expert = rows["joint"].astype(int)
+    expert = rows["expert_joint"].astype(int)
     decided = {g: [] for g in GATES}
     ranks: dict[str, list[int]] = {"value": [], "actor": []}
     torch.set_num_threads(1)

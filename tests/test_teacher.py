@@ -8,7 +8,7 @@ import pytest
 from magrid.algos.replay import SOURCES
 from magrid.config import train_config
 from magrid.errors import MagridInputError
-from magrid.runs.teacher import episode_path, imitation_targets, load_card, teach
+from magrid.runs.teacher import RollIn, episode_path, imitation_targets, load_card, teach
 from magrid.runs.trainer import Trainer
 
 
@@ -85,7 +85,7 @@ def test_imitate_rho_teaches_keep_where_doing_nothing_was_safe_and_the_change_el
     cfg = cfg.model_copy(update={"teacher": cfg.teacher.model_copy(update={"imitate_rho": threshold})})
     trainer = Trainer(cfg, tmp_path / "run")
     n = len(joint)  # episode 0's rows come first
-    expected = np.where(keep_rho < threshold, 0, -1)
+    expected = np.where(keep_rho < threshold, 0, joint)  # the expert's choice, stored as it is
     np.testing.assert_array_equal(trainer.buffer.data["imitation"][:n], expected)
     batch_rows = trainer.buffer.sample(len(trainer.buffer), np.random.default_rng(0))
     taught_joint = dict(zip(batch_rows.index.tolist(), batch_rows.imitation.tolist(), strict=True))
@@ -187,3 +187,41 @@ def test_a_resumed_imitating_run_ends_where_a_straight_run_ends(config, teacher,
     assert all(torch.equal(a, b) for a, b in zip(model.parameters(), other.parameters(), strict=True))
     for trainer in (straight, half, resumed):
         trainer.close()
+
+
+def test_a_policy_roll_in_runs_the_policy_on_its_share_and_teaches_the_experts_choice(
+    config, teacher, tmp_path
+):
+    """DAgger (``teach --policy``): the run's policy decides about half the steps, the expert labels
+    every one; the critics learn what ran, the actor what the expert chose; a roll-in is a setting of
+    the data (a folder made without one refuses to go on with one)."""
+    run = tmp_path / "run"
+    Trainer(taught(config, teacher, steps=30, pretrain_updates=2), run).run()
+    folder = tmp_path / "dagger"
+    roll_in = RollIn(str(run), expert_share=0.5)
+    teach(config, folder, episodes=2, seed=1000, roll_in=roll_in)
+    card = load_card(folder)
+    ran, joint, expert_joint = [], [], []
+    for index in range(2):
+        with np.load(episode_path(folder, index)) as data:
+            ran.append(data["policy_ran"])
+            joint.append(data["joint"])
+            expert_joint.append(data["expert_joint"])
+    ran, joint, expert_joint = (np.concatenate(v) for v in (ran, joint, expert_joint))
+    assert card["roll_in"] == {**roll_in.record(), "decisions": int(ran.sum())}
+    assert 0.25 < ran.mean() < 0.75  # about half the decisions, drawn from the episode's seed
+    # where the expert decided, its choice is what ran (or keep, when the coordinator refused it)
+    assert ((joint[~ran] == expert_joint[~ran]) | (joint[~ran] == 0)).all()
+    assert (joint[ran] != expert_joint[ran]).any()  # the policy did not always agree: its own states
+    trainer = Trainer(taught(config, folder, steps=50, pretrain_updates=0), tmp_path / "taught")
+    n = len(joint)
+    np.testing.assert_array_equal(trainer.buffer.data["joint"][:n], joint)  # the critics: what ran
+    np.testing.assert_array_equal(trainer.buffer.data["imitation"][:n], expert_joint)  # the actor: the expert
+    trainer.close()
+    with pytest.raises(MagridInputError, match="other settings"):
+        teach(config, teacher, episodes=3, seed=1000, roll_in=roll_in)  # expert-only data goes on without one
+    again = tmp_path / "again"
+    teach(config, again, episodes=1, seed=1000, roll_in=roll_in)
+    with np.load(episode_path(folder, 0)) as a, np.load(episode_path(again, 0)) as b:
+        np.testing.assert_array_equal(a["joint"], b["joint"])  # the same draws: repeatable
+        np.testing.assert_array_equal(a["policy_ran"], b["policy_ran"])

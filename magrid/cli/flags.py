@@ -54,6 +54,23 @@ def nonnegative_int(name: str):
     return parse
 
 
+def share(name: str):
+    """A share in [0, 1]."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} {text!r}: not a number; give a share in [0, 1]"
+            ) from None
+        if not 0.0 <= value <= 1.0:
+            raise argparse.ArgumentTypeError(f"{name} {value}: give a share in [0, 1]")
+        return value
+
+    return parse
+
+
 def integer(name: str):
     def parse(text: str) -> int:
         try:

@@ -17,6 +17,7 @@ from magrid.cli.flags import (
     resolve_env,
     section,
     set_flag,
+    share,
     with_overrides,
 )
 from magrid.config import METHODS, TrainingEvalConfig
@@ -157,6 +158,21 @@ def add_teach(sub: Any) -> None:
         "--max-episode-steps", type=positive_int("--max-episode-steps"), default=None, help="cut episodes"
     )
     te.add_argument("--out", required=True, help="the teacher dataset folder (resumed when it exists)")
+    te.add_argument(
+        "--policy",
+        default=None,
+        metavar="RUN",
+        help="DAgger: this trained run's pure policy decides part of the steps, the expert labels every one",
+    )
+    te.add_argument(
+        "--expert-share",
+        type=share("--expert-share"),
+        default=0.5,
+        help="with --policy: the share of decisions the expert's own choice runs (drawn per decision)",
+    )
+    te.add_argument(
+        "--checkpoint", choices=["last", "best"], default="last", help="with --policy: its checkpoint"
+    )
     set_flag(te, "model.frame_stack=6")
 
 
@@ -294,7 +310,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
     import time
 
     from magrid.config import TrainConfig, train_config
-    from magrid.runs.teacher import card_line, teach
+    from magrid.runs.rundir import RunDir
+    from magrid.runs.teacher import RollIn, card_line, teach
 
     resolve_env(args.env, args.split)
     config = train_config(
@@ -304,11 +321,22 @@ def cmd_teach(args: argparse.Namespace) -> int:
         max_episode_steps=args.max_episode_steps,
     )
     config = with_overrides(TrainConfig, config, args.set)  # the settings of the runs it will teach
+    roll_in = None
+    if args.policy is not None:  # a bad run is one line, before any episode
+        run = RunDir(args.policy).check(f"--policy {args.policy}")
+        trained = run.config()
+        if (trained.grid, trained.model.frame_stack) != (config.grid, config.model.frame_stack):
+            raise MagridInputError(
+                f"--policy {args.policy}: trained on {trained.grid} with frame stack "
+                f"{trained.model.frame_stack}, not {config.grid} with {config.model.frame_stack}"
+            )
+        run.checkpoint(args.checkpoint)
+        roll_in = RollIn(str(args.policy), args.expert_share, args.checkpoint)
     t0 = time.perf_counter()
 
     def progress(done: int, total: int) -> None:
         say(f"teach {config.grid}: {done}/{total} episodes ({time.perf_counter() - t0:.0f} s)")
 
-    folder = teach(config, args.out, args.episodes, args.seed, args.workers, progress)
+    folder = teach(config, args.out, args.episodes, args.seed, args.workers, progress, roll_in)
     print(f"teacher data: {folder} {card_line(folder)}")
     return 0

@@ -27,11 +27,22 @@ On disk (``DIR``)::
                                   terminated) plus keep_max_rho and expert_max_rho (simulated)
                                   and keep_rho, every line's simulated loading under keep (NaN
                                   where keep's simulation ends the game; data made before
-                                  this field teaches no loading forecast, the rest as before)
+                                  this field teaches no loading forecast, the rest as before),
+                                  expert_joint (the expert's choice, 0 = keep; what the actor
+                                  imitates; data made before it: joint) and policy_ran (the
+                                  ``--policy`` run decided this step)
 
 Episode ``i`` is the training split's episode ``i`` of the sequence seeded by ``--seed`` (the
 environment's ``reset(options={"episode": i})``), so an interrupted ``teach`` resumes at the first
 missing episode, and ``--workers W`` splits the episodes between processes with the same result.
+
+``--policy RUN`` (DAgger, Ross et al. 2011: what binbinchen's junior / senior and CurriculumAgent do
+with their experts' labels): the expert still labels every decision, but the run's pure policy (its
+deterministic proposals, picked by its reward critic as ``magrid evaluate`` does by default) decides
+what runs at a share ``1 - expert_share`` of them (drawn per decision from the episode's seed), so the
+data holds the states the policy's own mistakes lead to, each with the expert's answer.  ``joint``,
+``reward`` and the next state are then what ran (the critics learn from them), ``expert_joint`` what
+the expert chose (the actor imitates it) and ``policy_ran`` who decided.
 """
 
 from __future__ import annotations
@@ -41,6 +52,7 @@ import multiprocessing as mp
 import signal
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +61,7 @@ import yaml
 
 from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
+from magrid.algos.sac import Learner
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
 from magrid.grid.screening import forecast_max
@@ -56,6 +69,7 @@ from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
+from magrid.runs.policy import load_learner, values_scorer
 from magrid.version import __version__
 
 CARD = "card.yaml"
@@ -78,33 +92,71 @@ FIELDS = (
     "next_slot_mask",
     "terminated",
 )
+# beside the transition: what the expert saw and chose, and who decided
+EXPERT_FIELDS = ("keep_max_rho", "expert_max_rho", "keep_rho", "expert_joint", "policy_ran")
 
 
 def episode_path(folder: Path, index: int) -> Path:
     return folder / EPISODES / f"episode-{index:05d}.npz"
 
 
-def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) -> dict[str, np.ndarray]:
-    """Episode ``index`` of the training sequence seeded by ``seed``, played by the fast expert."""
+@dataclass(frozen=True)
+class RollIn:
+    """``--policy``: a run's pure policy decides a share ``1 - expert_share`` of the decisions."""
+
+    run: str
+    expert_share: float = 0.5
+    checkpoint: str = "last"
+
+    def record(self) -> dict[str, Any]:
+        return {"run": self.run, "expert_share": self.expert_share, "checkpoint": self.checkpoint}
+
+
+def roll_in_learner(roll_in: RollIn | None, env: SubstationParallelEnv) -> Learner | None:
+    if roll_in is None:
+        return None
+    _, learner = load_learner(roll_in.run, env.env, env.action_sets, roll_in.checkpoint)
+    return learner
+
+
+def play_episode(
+    config: TrainConfig,
+    index: int,
+    seed: int,
+    env: Any = None,
+    roll_in: RollIn | None = None,
+    learner: Learner | None = None,
+) -> dict[str, np.ndarray]:
+    """Episode ``index`` of the training sequence seeded by ``seed``, labelled by the fast expert and
+    played by it (or, with ``roll_in``, by it and ``learner``, the roll-in run's policy)."""
     env = env or SubstationParallelEnv.from_config(config)
     layout = ActionLayout.from_action_sets(env.action_sets)
     agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
     expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
+    if roll_in is not None and learner is None:
+        learner = roll_in_learner(roll_in, env)
+    who = np.random.default_rng([seed, index])  # who decides each step: the same in any worker
     env.reset(seed=seed, options={"episode": index})
-    rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, "keep_max_rho", "expert_max_rho", "keep_rho")}
+    rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, *EXPERT_FIELDS)}
     while env.agents:
         obs, graph, slot_mask = env.obs, env.graph, env.slot_mask()
         choice, chosen_rho, keep_lines = expert.topology_choice(obs)
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
-        joint = 0
+        expert_joint = 0
         if choice is not None:
             sub_id, action = choice
             proposals[agent_of[sub_id]] = action
-            joint = layout.joint_index(agent_of[sub_id], action)
+            expert_joint = layout.joint_index(agent_of[sub_id], action)
+        policy_runs = roll_in is not None and float(who.random()) >= roll_in.expert_share
+        env.coordinator.scorer = env.coordinator.keep_scorer = None  # the expert's choice runs as it is
+        if policy_runs:  # the pure policy as magrid evaluate runs it: the reward critic picks and gates
+            log_pi, q, _ = learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
+            proposals = learner.proposals(log_pi, None, deterministic=True)
+            env.coordinator.scorer = values_scorer(layout, q)
+            env.coordinator.keep_scorer = lambda _obs, keep=float(q[0]): keep
         env.step({f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)})
         step = env.last_step
-        if (joint == 0) != (not step.executed):  # the coordinator refused it: record what ran
-            joint = 0
+        joint = layout.joint_of(*next(iter(step.executed.items()))) if step.executed else 0  # what ran
         steps = step.grid_steps
         values = {
             "x": graph.x,
@@ -125,6 +177,8 @@ def play_episode(config: TrainConfig, index: int, seed: int, env: Any = None) ->
             "keep_max_rho": forecast_max(keep_lines),
             "expert_max_rho": chosen_rho,
             "keep_rho": keep_lines,
+            "expert_joint": expert_joint,
+            "policy_ran": policy_runs,
         }
         for key, value in values.items():
             rows[key].append(value)
@@ -143,14 +197,18 @@ def _save_episode(folder: Path, index: int, data: dict[str, np.ndarray]) -> None
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(config: TrainConfig) -> None:
+def _worker_init(config: TrainConfig, roll_in: RollIn | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
-    _WORKER["env"], _WORKER["config"] = SubstationParallelEnv.from_config(config), config
+    env = SubstationParallelEnv.from_config(config)
+    _WORKER.update(env=env, config=config, roll_in=roll_in, learner=roll_in_learner(roll_in, env))
 
 
 def _worker_play(job: tuple[int, int, str]) -> int:
     index, seed, folder = job
-    _save_episode(Path(folder), index, play_episode(_WORKER["config"], index, seed, _WORKER["env"]))
+    w = _WORKER
+    _save_episode(
+        Path(folder), index, play_episode(w["config"], index, seed, w["env"], w["roll_in"], w["learner"])
+    )
     return index
 
 
@@ -161,8 +219,10 @@ def teach(
     seed: int,
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    roll_in: RollIn | None = None,
 ) -> Path:
-    """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable."""
+    """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable.  ``roll_in``:
+    a run's policy decides part of the steps (module docstring)."""
     folder = Path(out)
     card_path = folder / CARD
     if card_path.exists():
@@ -174,6 +234,7 @@ def teach(
             "danger_rho": config.danger_rho,
             "max_episode_steps": config.max_episode_steps,
             "augment": _augment_record(config),
+            "roll_in": None if roll_in is None else roll_in.record(),
         }
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         if other:
@@ -187,10 +248,12 @@ def teach(
     if progress:
         progress(done, episodes)
     if workers == 1 or len(todo) <= 1:
-        env = None
+        env, learner = None, None
         for index in todo:
-            env = env or SubstationParallelEnv.from_config(config)
-            _save_episode(folder, index, play_episode(config, index, seed, env))
+            if env is None:
+                env = SubstationParallelEnv.from_config(config)
+                learner = roll_in_learner(roll_in, env)
+            _save_episode(folder, index, play_episode(config, index, seed, env, roll_in, learner))
             done += 1
             if progress:
                 progress(done, episodes)
@@ -198,7 +261,7 @@ def teach(
         ctx = mp.get_context("spawn")
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # workers start deaf to Ctrl-C: no tracebacks
         try:
-            pool = ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(config,))
+            pool = ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(config, roll_in))
         finally:
             signal.signal(signal.SIGINT, previous)
         with pool:
@@ -206,7 +269,7 @@ def teach(
                 done += 1
                 if progress:
                     progress(done, episodes)
-    write_card(folder, config, episodes, seed, time.perf_counter() - t0)
+    write_card(folder, config, episodes, seed, time.perf_counter() - t0, roll_in)
     return folder
 
 
@@ -216,13 +279,16 @@ def _augment_record(config: TrainConfig) -> dict[str, Any] | None:
     return augment.model_dump() if augment.enabled else None
 
 
-def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float) -> None:
-    lengths, changes, survival = [], [], []
+def write_card(
+    folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float, roll_in: RollIn | None = None
+) -> None:
+    lengths, changes, survival, policy_steps = [], [], [], []
     for index in range(episodes):
         with np.load(episode_path(folder, index)) as data:
             lengths.append(len(data["joint"]))
             changes.append(int((data["joint"] > 0).sum()))
             survival.append(int(data["survival"]))
+            policy_steps.append(int(data["policy_ran"].sum()) if "policy_ran" in data.files else 0)
     previous = load_card(folder) if (folder / CARD).exists() else {}
     card = {
         "format": FORMAT,
@@ -238,6 +304,8 @@ def write_card(folder: Path, config: TrainConfig, episodes: int, seed: int, seco
         "max_episode_steps": config.max_episode_steps,
         "augment": _augment_record(config),
         "expert": {"name": "greedy", **expert_defaults().model_dump()},
+        # DAgger: the run whose policy decided part of the steps (None: the expert decided every one)
+        "roll_in": None if roll_in is None else {**roll_in.record(), "decisions": int(sum(policy_steps))},
         "wall_seconds": round(float(previous.get("wall_seconds", 0.0)) + seconds, 1),
         "magrid": __version__,
         # the code that played the episodes: the same command on other code may give other data
@@ -298,6 +366,8 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
                 arrays = {k: data[k] for k in FIELDS}
                 keep_rho = data["keep_max_rho"]
                 keep_lines = data["keep_rho"] if "keep_rho" in data.files else None
+                # what the expert chose; data made before the roll-in: what ran, which the expert chose
+                expert_joint = data["expert_joint"] if "expert_joint" in data.files else arrays["joint"]
         except (OSError, KeyError, ValueError, EOFError) as error:
             raise MagridInputError(
                 f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); rerun magrid teach"
@@ -308,6 +378,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
         ):
             raise MagridInputError(f"--teacher {folder}: its states do not fit this run's grid and model")
         imitation = imitation_targets(keep_rho, config.teacher.imitate_rho)
+        imitation = np.where(imitation < 0, expert_joint, imitation)  # the expert's choice, not what ran
         for row in range(len(arrays["joint"])):
             buffer.add(
                 Transition(
