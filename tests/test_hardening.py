@@ -99,6 +99,14 @@ def test_bad_run_folders_say_what_is_wrong(capsys, run_dir, tmp_path):
     empty.mkdir()
     assert "no config.yaml" in one_line_error(capsys, ["inspect-policy", str(empty)])
 
+    # teach --policy: the run is checked before any episode is played
+    teach = ["teach", "--env", "ieee14", "--episodes", "1", "--out", str(tmp_path / "teacher"), "--policy"]
+    assert "no checkpoint" in one_line_error(capsys, [*teach, str(no_checkpoint)])
+    assert "trained on ieee14" in one_line_error(capsys, [*teach[:2], "ieee36", *teach[3:], str(run_dir)])
+    done = cli(*teach, str(run_dir), "--expert-share", "1.5")  # argparse's own check: exit 2, one line
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "[0, 1]" in done.stderr
+    assert not (tmp_path / "teacher").exists()
+
 
 @pytest.mark.parametrize(
     "argv",
@@ -290,6 +298,7 @@ def test_inspect_says_why_a_run_has_no_refinements(capsys, run_dir, tmp_path):
     [
         ("decision_agreement.py", ["--teacher", "{missing}", "--run", "{missing}"]),
         ("forecast_quality.py", ["--teacher", "{missing}", "--run", "{missing}"]),
+        ("encoder_reuse.py", ["--run", "{missing}"]),
     ],
 )
 def test_scripts_answer_bad_input_with_one_line_and_exit_2(tmp_path, script, args):

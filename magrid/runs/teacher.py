@@ -147,6 +147,8 @@ def play_episode(
             sub_id, action = choice
             proposals[agent_of[sub_id]] = action
             expert_joint = layout.joint_index(agent_of[sub_id], action)
+            if not slot_mask[layout.joint_slot[expert_joint - 1]]:
+                expert_joint = 0  # the coordinator refuses what the masks forbid: keep is the answer
         policy_runs = roll_in is not None and float(who.random()) >= roll_in.expert_share
         env.coordinator.scorer = env.coordinator.keep_scorer = None  # the expert's choice runs as it is
         if policy_runs:  # the pure policy as magrid evaluate runs it: the reward critic picks and gates
