@@ -105,6 +105,7 @@ def test_bad_run_folders_say_what_is_wrong(capsys, run_dir, tmp_path):
     assert "trained on ieee14" in one_line_error(capsys, [*teach[:2], "ieee36", *teach[3:], str(run_dir)])
     done = cli(*teach, str(run_dir), "--expert-share", "1.5")  # argparse's own check: exit 2, one line
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "[0, 1]" in done.stderr
+    assert "give --policy RUN" in one_line_error(capsys, [*teach[:-1], "--expert-share", "0.2"])
     assert not (tmp_path / "teacher").exists()
 
 

@@ -210,8 +210,8 @@ def test_a_policy_roll_in_runs_the_policy_on_its_share_and_teaches_the_experts_c
     ran, joint, expert_joint = (np.concatenate(v) for v in (ran, joint, expert_joint))
     assert card["roll_in"] == {**roll_in.record(), "decisions": int(ran.sum())}
     assert 0.25 < ran.mean() < 0.75  # about half the decisions, drawn from the episode's seed
-    # where the expert decided, its choice is what ran (or keep, when the coordinator refused it)
-    assert ((joint[~ran] == expert_joint[~ran]) | (joint[~ran] == 0)).all()
+    # where the expert decided, its choice is what ran (a choice the masks forbid is labelled keep)
+    np.testing.assert_array_equal(joint[~ran], expert_joint[~ran])
     assert (joint[ran] != expert_joint[ran]).any()  # the policy did not always agree: its own states
     trainer = Trainer(taught(config, folder, steps=50, pretrain_updates=0), tmp_path / "taught")
     n = len(joint)
@@ -220,8 +220,13 @@ def test_a_policy_roll_in_runs_the_policy_on_its_share_and_teaches_the_experts_c
     trainer.close()
     with pytest.raises(MagridInputError, match="other settings"):
         teach(config, teacher, episodes=3, seed=1000, roll_in=roll_in)  # expert-only data goes on without one
+    with pytest.raises(MagridInputError, match="other settings"):
+        teach(config, folder, episodes=3, seed=1000)  # ... and roll-in data with its own roll-in only
     again = tmp_path / "again"
     teach(config, again, episodes=1, seed=1000, roll_in=roll_in)
-    with np.load(episode_path(folder, 0)) as a, np.load(episode_path(again, 0)) as b:
-        np.testing.assert_array_equal(a["joint"], b["joint"])  # the same draws: repeatable
-        np.testing.assert_array_equal(a["policy_ran"], b["policy_ran"])
+    teach(config, again, episodes=2, seed=1000, roll_in=roll_in)  # resumed: one more episode
+    assert load_card(again)["roll_in"] == card["roll_in"]
+    for index in range(2):  # the same draws, whether resumed or not: repeatable
+        with np.load(episode_path(folder, index)) as a, np.load(episode_path(again, index)) as b:
+            np.testing.assert_array_equal(a["joint"], b["joint"])
+            np.testing.assert_array_equal(a["policy_ran"], b["policy_ran"])

@@ -127,6 +127,8 @@ def test_shielded_training_ranks_the_policys_own_evaluation_and_is_repeatable(tm
     b.run()
     np.testing.assert_array_equal(a.buffer.data["joint"], b.buffer.data["joint"])
     assert torch.equal(params(a), params(b))
+    a.close()
+    b.close()
 
 
 def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate_ignores_critics(tmp_path):

@@ -40,7 +40,7 @@ class Batch(NamedTuple):
     next_slot_mask: torch.Tensor
     terminated: torch.Tensor  # (B,) 1.0 on game over (not on truncation)
     index: torch.Tensor  # (B,) buffer rows
-    expert: torch.Tensor  # (B,) 1.0 where the fast greedy expert chose the executed action
+    expert: torch.Tensor  # (B,) 1.0 on the expert's rows: it chose what ran, or labelled it (teach --policy)
     imitation: torch.Tensor  # (B,) the joint action an expert row teaches the actor (see Transition)
     keep_rho: torch.Tensor  # (B, n_line) every line's simulated loading under keep; NaN: not recorded
 
@@ -67,7 +67,8 @@ class Transition:
     step: int = -1  # decision step within that episode
     parent: int = -1  # row of the original transition of a refined one
     # what an expert row teaches the actor: -1, the executed joint action; 0, keep (the expert changed
-    # the topology where doing nothing was safe too: ``teacher.imitate_rho``)
+    # the topology where doing nothing was safe too: ``teacher.imitate_rho``); > 0, that joint action
+    # (teacher data: the expert's choice, which a ``--policy`` roll-in may not have run)
     imitation: int = -1
     # every line's loading one step after doing nothing in s (simulated; what the loading forecast
     # learns, ``sac.forecast``); None (stored as NaN): not recorded, or keep ends the game

@@ -167,11 +167,12 @@ def add_teach(sub: Any) -> None:
     te.add_argument(
         "--expert-share",
         type=share("--expert-share"),
-        default=0.5,
-        help="with --policy: the share of decisions the expert's own choice runs (drawn per decision)",
+        default=None,
+        help="with --policy: the share of decisions the expert's own choice runs, drawn per decision "
+        "(default 0.5)",
     )
     te.add_argument(
-        "--checkpoint", choices=["last", "best"], default="last", help="with --policy: its checkpoint"
+        "--checkpoint", choices=["last", "best"], default=None, help="with --policy: its checkpoint (last)"
     )
     set_flag(te, "model.frame_stack=6")
 
@@ -322,6 +323,10 @@ def cmd_teach(args: argparse.Namespace) -> int:
     )
     config = with_overrides(TrainConfig, config, args.set)  # the settings of the runs it will teach
     roll_in = None
+    if args.policy is None and (args.expert_share is not None or args.checkpoint is not None):
+        raise MagridInputError(
+            "--expert-share and --checkpoint set how a --policy run plays: give --policy RUN"
+        )
     if args.policy is not None:  # a bad run is one line, before any episode
         run = RunDir(args.policy).check(f"--policy {args.policy}")
         trained = run.config()
@@ -330,8 +335,12 @@ def cmd_teach(args: argparse.Namespace) -> int:
                 f"--policy {args.policy}: trained on {trained.grid} with frame stack "
                 f"{trained.model.frame_stack}, not {config.grid} with {config.model.frame_stack}"
             )
-        run.checkpoint(args.checkpoint)
-        roll_in = RollIn(str(args.policy), args.expert_share, args.checkpoint)
+        roll_in = RollIn(  # unset flags: RollIn's defaults
+            str(args.policy),
+            RollIn.expert_share if args.expert_share is None else args.expert_share,
+            args.checkpoint or RollIn.checkpoint,
+        )
+        run.checkpoint(roll_in.checkpoint)
     t0 = time.perf_counter()
 
     def progress(done: int, total: int) -> None:

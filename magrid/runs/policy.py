@@ -221,12 +221,17 @@ def run_action_sets(run_dir: Path, env: Any, grid: Any) -> ActionSets:
 
 
 def load_learner(
-    run_dir: str | Path, env: Any, sets: ActionSets | None = None, checkpoint: str = "last"
+    run_dir: str | Path,
+    env: Any,
+    sets: ActionSets | None = None,
+    checkpoint: str = "last",
+    flag: str = "--agent",
 ) -> tuple[TrainConfig, Learner]:
     """The config and learner of a run folder, weights from its ``last`` (or ``best``) checkpoint.
 
     ``sets``: the run's action sets when the caller already has them (building them costs a pass over
-    every set on ieee118).  ``best``: the learner of the best evaluation during training.
+    every set on ieee118).  ``best``: the learner of the best evaluation during training.  ``flag``:
+    the command-line flag that named the run, for the one-line errors.
     """
     run_dir = Path(run_dir)
     config = RunDir(run_dir).config()
@@ -238,12 +243,12 @@ def load_learner(
     model = build_model(layout, graphs, config)
     config = config.model_copy(update={"device": "cpu"})  # decisions run on the CPU wherever it trained
     learner = Learner(model, config)
-    state = load_checkpoint(path, f"--agent {run_dir}")
+    state = load_checkpoint(path, f"{flag} {run_dir}")
     try:
         learner.load_state_dict(state["learner"])
     except (RuntimeError, KeyError) as error:
         raise MagridInputError(
-            f"--agent {run_dir}: checkpoint does not fit this grid "
+            f"{flag} {run_dir}: checkpoint does not fit this grid "
             f"(trained on {config.grid}): {str(error).splitlines()[0][:120]}"
         ) from None
     model.eval()

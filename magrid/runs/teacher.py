@@ -4,8 +4,9 @@
 configuration says) in the very environment a run trains in (the same decision steps, graph state,
 frame stack and masks), with the fast greedy expert (``docs/agents.md``) deciding every danger step:
 its best simulated configuration when that beats keep's simulation, else keep.  Each decision step is
-stored as a replay transition, ``source = expert``, beside what the expert saw: keep's simulated max
-loading and its chosen candidate's.
+stored as a replay transition, ``source = expert`` (also where a ``--policy`` roll-in, below, decided
+it: the expert labelled it), beside what the expert saw: keep's simulated max loading and its chosen
+candidate's.
 
 ``magrid train --teacher DIR`` then pre-fills the replay buffer with those transitions and runs
 ``teacher.pretrain_updates`` gradient updates on them before the first grid step: behaviour cloning of
@@ -38,7 +39,7 @@ missing episode, and ``--workers W`` splits the episodes between processes with 
 
 ``--policy RUN`` (DAgger, Ross et al. 2011: what binbinchen's junior / senior and CurriculumAgent do
 with their experts' labels): the expert still labels every decision, but the run's pure policy (its
-deterministic proposals, picked by its reward critic as ``magrid evaluate`` does by default) decides
+deterministic proposals, picked by its reward critic: ``magrid evaluate --shield 0``'s default) decides
 what runs at a share ``1 - expert_share`` of them (drawn per decision from the episode's seed), so the
 data holds the states the policy's own mistakes lead to, each with the expert's answer.  ``joint``,
 ``reward`` and the next state are then what ran (the critics learn from them), ``expert_joint`` what
@@ -115,7 +116,7 @@ class RollIn:
 def roll_in_learner(roll_in: RollIn | None, env: SubstationParallelEnv) -> Learner | None:
     if roll_in is None:
         return None
-    _, learner = load_learner(roll_in.run, env.env, env.action_sets, roll_in.checkpoint)
+    _, learner = load_learner(roll_in.run, env.env, env.action_sets, roll_in.checkpoint, flag="--policy")
     return learner
 
 
@@ -238,11 +239,17 @@ def teach(
             "augment": _augment_record(config),
             "roll_in": None if roll_in is None else roll_in.record(),
         }
+        if card.get("roll_in"):  # the card counts the policy's decisions too: not a setting
+            card = {**card, "roll_in": {k: v for k, v in card["roll_in"].items() if k != "decisions"}}
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         if other:
             raise MagridInputError(
                 f"--out {folder}: holds teacher data made with other settings ({other}); give another folder"
             )
+    env = learner = None
+    if roll_in is not None:  # a run that does not load: one line here, before any folder or worker
+        env = SubstationParallelEnv.from_config(config)
+        learner = roll_in_learner(roll_in, env)
     folder.mkdir(parents=True, exist_ok=True)
     todo = [i for i in range(episodes) if not episode_path(folder, i).exists()]
     t0 = time.perf_counter()
@@ -250,7 +257,6 @@ def teach(
     if progress:
         progress(done, episodes)
     if workers == 1 or len(todo) <= 1:
-        env, learner = None, None
         for index in todo:
             if env is None:
                 env = SubstationParallelEnv.from_config(config)
