@@ -108,6 +108,13 @@ def values_scorer(layout: ActionLayout, values: np.ndarray) -> Any:
     return scorer
 
 
+def gate_by(coordinator: Coordinator, layout: ActionLayout, values: np.ndarray | None) -> None:
+    """Let per-joint-action ``values`` (keep first) rank a ParallelEnv coordinator's proposals and gate
+    them against keep; None: its own rule (a proposal that is not the policy's runs as it is)."""
+    coordinator.scorer = None if values is None else values_scorer(layout, values)
+    coordinator.keep_scorer = None if values is None else (lambda _obs, keep=float(values[0]): keep)
+
+
 class PolicyAgent(BaseAgent):
     def __init__(
         self,

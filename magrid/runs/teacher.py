@@ -70,7 +70,7 @@ from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
-from magrid.runs.policy import load_learner, values_scorer
+from magrid.runs.policy import gate_by, load_learner
 from magrid.version import __version__
 
 CARD = "card.yaml"
@@ -151,12 +151,11 @@ def play_episode(
             if not slot_mask[layout.joint_slot[expert_joint - 1]]:
                 expert_joint = 0  # the coordinator refuses what the masks forbid: keep is the answer
         policy_runs = roll_in is not None and float(who.random()) >= roll_in.expert_share
-        env.coordinator.scorer = env.coordinator.keep_scorer = None  # the expert's choice runs as it is
-        if policy_runs:  # the pure policy as magrid evaluate runs it: the reward critic picks and gates
+        gate_by(env.coordinator, layout, None)  # the expert's choice runs as it is
+        if policy_runs:  # the pure policy as magrid evaluate --shield 0 runs it: the reward critic gates
             log_pi, q, _ = learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
             proposals = learner.proposals(log_pi, None, deterministic=True)
-            env.coordinator.scorer = values_scorer(layout, q)
-            env.coordinator.keep_scorer = lambda _obs, keep=float(q[0]): keep
+            gate_by(env.coordinator, layout, q)
         env.step({f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)})
         step = env.last_step
         joint = layout.joint_of(*next(iter(step.executed.items()))) if step.executed else 0  # what ran

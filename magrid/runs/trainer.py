@@ -66,7 +66,7 @@ from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import acting_state, gate_values, require_forecast, values_scorer
+from magrid.runs.policy import acting_state, gate_by, gate_values, require_forecast, values_scorer
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import imitation_targets, load_into_buffer
 
@@ -321,9 +321,7 @@ class Trainer:
         if learned and self.config.shield > 0:  # the shield decides what runs (it ran its own gate)
             to_run, learned = self._shielded(proposals, slot_mask), False
             self._source = "shield"
-        q = self._last_evaluation[1] if learned else None
-        env.coordinator.scorer = values_scorer(self.layout, q) if learned else None
-        env.coordinator.keep_scorer = (lambda _obs: float(q[0])) if learned else None
+        gate_by(env.coordinator, self.layout, self._last_evaluation[1] if learned else None)
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
         refiner = self.refiner if self.refiner is not None and self.refiner.active else None
         # what the loading forecast learns: keep's one-step simulation from s (one simulation a decision)
@@ -641,8 +639,7 @@ class Trainer:
                     log_pi, q, qc = self.learner.evaluate_encoded(encoded, env.slot_mask())
                     proposals = self.learner.proposals(log_pi, None, deterministic=True)
                     value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
-                    env.coordinator.scorer = values_scorer(self.layout, value)
-                    env.coordinator.keep_scorer = lambda _obs, v=value: float(v[0])
+                    gate_by(env.coordinator, self.layout, value)
                     actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
                 env.step(actions)
                 total += env.last_step.reward
