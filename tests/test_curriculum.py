@@ -2,7 +2,6 @@
 priority; off by default, and a resumed run with them ends where a straight one ends."""
 
 import numpy as np
-import pytest
 import torch
 
 from magrid.config import CurriculumConfig, train_config
@@ -58,12 +57,6 @@ def test_priority_replays_failed_episodes_and_is_off_by_default(tmp_path):
     assert trainer.curriculum["next"] <= trainer.counters.episodes + 1
 
 
-@pytest.mark.xfail(
-    reason="known bug (docs/status.md): resume is not exact when the stop cuts a decision step's safe "
-    "stretch (the resumed run decides where the straight one was still in that stretch) or lands at an "
-    "episode's end; hit since the mask-cache fix (8a35cfd) changed these runs' trajectories",
-    strict=False,
-)
 def test_resumed_curriculum_run_ends_where_a_straight_run_ends(tmp_path):
     settings = {"danger_starts": 0.5, "lead": 2, "priority": 0.5}
     straight = Trainer(config(300, **settings), tmp_path / "straight")

@@ -111,6 +111,32 @@ def test_safe_steps_are_skipped_and_counted():
     env.close()
 
 
+def test_a_cut_stretch_continued_goes_where_the_uncut_step_goes():
+    # the training budget cuts a decision step's safe stretch; a resumed run plays the rest of it
+    straight, cut = (
+        SubstationParallelEnv("ieee14", max_steps=200, danger_rho=0.95, frame_stack=2) for _ in "ab"
+    )
+    straight.reset(seed=0)
+    cut.reset(seed=0)
+    with pytest.raises(RuntimeError, match="not cut"):
+        cut.continue_stretch()
+    pieces = 0
+    while straight.agents:
+        straight.step({})
+        cut.step({}, max_grid_steps=2)
+        while cut.last_step.cut:  # one grid step a call: the stretch cut at every step it can be
+            assert not cut.last_step.terminated and not cut.last_step.truncated
+            cut.continue_stretch(max_grid_steps=1)
+            pieces += 1
+        assert cut.last_step == straight.last_step
+        assert cut.decision_steps == straight.decision_steps and cut.grid_steps == straight.grid_steps
+        np.testing.assert_array_equal(cut.graph.x, straight.graph.x)
+        np.testing.assert_array_equal(cut.obs.rho, straight.obs.rho)
+    assert pieces > 10 and not cut.agents  # long stretches were cut, and the episodes end together
+    straight.close()
+    cut.close()
+
+
 def test_without_skipping_every_grid_step_is_a_decision():
     env = SubstationParallelEnv("ieee14", max_steps=30, skip_safe_steps=False)
     env.reset(seed=0)

@@ -322,17 +322,20 @@ def stop_when(trainer: Trainer, target: object, name: str, when) -> None:
 
     The signal lands in the middle of a decision step (proposals drawn, the grid stepping, the
     learner updating, an episode resetting or a refinement round running), where a real Ctrl-C does.
+    The target's class is swapped for a subclass rather than the method set on the instance: a
+    twin forked from the environment copies its instance attributes, and a wrapped ``step`` carried
+    into a twin would step the live environment instead of the twin.
     """
     import signal
 
-    original = getattr(target, name)
+    original = getattr(type(target), name)
 
-    def wrapped(*args, **kwargs):
-        if when(trainer):
+    def wrapped(self, *args, **kwargs):
+        if self is target and when(trainer):
             signal.raise_signal(signal.SIGINT)
-        return original(*args, **kwargs)
+        return original(self, *args, **kwargs)
 
-    setattr(target, name, wrapped)
+    target.__class__ = type(f"Stopping{type(target).__name__}", (type(target),), {name: wrapped})
 
 
 def run_in_pieces(config, folder, stops) -> Trainer:
@@ -389,12 +392,6 @@ def test_resume_is_exact_wherever_ctrl_c_lands(tmp_path):
     assert_same_run(resumed, straight)
 
 
-@pytest.mark.xfail(
-    reason="known bug (docs/status.md): resume is not exact when the stop cuts a decision step's safe "
-    "stretch (the resumed run decides where the straight one was still in that stretch) or lands at an "
-    "episode's end; hit since the mask-cache fix (8a35cfd) changed these runs' trajectories",
-    strict=False,
-)
 def test_resume_is_exact_with_a_refiner_pool_and_mid_round(tmp_path):
     # pgrl refines without an LLM; r_thr 1 pools every transition, so the pool is never empty
     config = tiny(steps=90, method="pgrl", danger_rho=0.8)
@@ -428,6 +425,29 @@ def test_resume_is_exact_with_a_refiner_pool_and_mid_round(tmp_path):
         ]
 
     assert tries(resumed) == tries(straight)
+
+
+def test_a_budget_that_cuts_a_safe_stretch_resumes_exactly(tmp_path):
+    # danger 0.8: decision steps of several grid steps; pgrl pools every transition, so the cut
+    # decision's twin (its s_t, forked for the refiner) must be rebuilt on resume too
+    config = tiny(steps=150, method="pgrl", danger_rho=0.8, max_episode_steps=None)
+    refine = config.refine.model_copy(update={"every": 6, "r_thr": 1.0, "per_round": 2, "tries": 1})
+    config = config.model_copy(update={"refine": refine})
+    straight = Trainer(config, tmp_path / "straight")
+    straight.run()
+    straight.final = straight.state_dict()
+    half = Trainer(config.model_copy(update={"steps": 47}), tmp_path / "half")
+    half.run()
+    # the budget ends inside a stretch: that decision is pending, stored nowhere yet
+    assert half.counters.step == 47 and half._pending is not None and half._pending.refine
+    assert half.state_dict()["pending"] is not None
+    half.close()
+    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
+    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+    assert resumed._pending is not None and resumed._pending.twin is not None
+    resumed.run()
+    same(resumed.state_dict(), straight.final)
+    np.testing.assert_array_equal(resumed.env.obs.rho, straight.env.obs.rho)
 
 
 def test_steps_are_honoured_exactly_and_a_run_too_short_says_it_trained_nothing(tmp_path, caplog):

@@ -81,6 +81,7 @@ class DecisionStep:
     terminated: bool  # a game over
     truncated: bool  # the episode's end (or its step cap)
     illegal_reached_grid2op: bool
+    cut: bool = False  # ``max_grid_steps`` ended the safe stretch: ``continue_stretch`` plays on
 
     @property
     def reward(self) -> float:
@@ -323,21 +324,50 @@ class SubstationParallelEnv(ParallelEnv):
 
         A cut decision step ends in a state out of danger; it is neither a termination nor a
         truncation (the episode goes on), so a learner bootstraps from it as from any other.
+        ``last_step.cut`` says so, and :meth:`continue_stretch` plays the rest of it.
         """
         proposals = {self.sub_of[a]: int(v) for a, v in actions.items() if a in self.sub_of}
         all_masks = self.all_masks()
         masks = {s: all_masks[s] for s in proposals}
         resolution = self.coordinator.resolve(self.obs, proposals, masks)
         action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
-        reward_sum, cost_sum, cost_v, cost_l, grid_steps = 0.0, 0.0, 0.0, 0.0, 0
-        overload_steps = voltage_steps = 0  # grid steps with a line over its limit / a bus out of band
-        step_rewards: list[float] = []
-        illegal = False
+        self._decision = (proposals, resolution)
+        self.decision_steps += 1
+        return self._play_stretch(action, max_grid_steps, None)
+
+    def continue_stretch(self, max_grid_steps: int | None = None) -> tuple[dict, dict, dict, dict, dict]:
+        """Play on the safe stretch of a decision step ``max_grid_steps`` cut (``last_step.cut``).
+
+        The grid goes exactly where an uncut step would have taken it (the stretch is a function of
+        the observations: safe mode from each), and ``last_step`` becomes the whole decision step, as
+        if it had never been cut.  A training run stopped by its budget inside a stretch continues
+        it this way when resumed with a larger one (magrid/runs/trainer.py).
+        """
+        if self.last_step is None or not self.last_step.cut:
+            raise RuntimeError("continue_stretch: the last decision step was not cut by max_grid_steps")
+        return self._play_stretch(self._safe_mode(self.obs), max_grid_steps, self.last_step)
+
+    def _safe_mode(self, obs: Any) -> Any:
+        """What a safe grid step runs: a reconnection or a revert when one is due, else nothing."""
+        return safe_mode_action(
+            obs, self.env.action_space, self.action_sets, self.danger_rho, revert=self.revert_to_reference
+        )
+
+    def _play_stretch(
+        self, action: Any, max_grid_steps: int | None, before: DecisionStep | None
+    ) -> tuple[dict, dict, dict, dict, dict]:
+        """Run ``action``, then safe mode while the grid is out of danger (``skip_safe_steps``), at
+        most ``max_grid_steps`` grid steps; ``before``: the cut part of the same decision step."""
+        proposals, resolution = self._decision
+        b = before or DecisionStep([], 0.0, 0.0, 0.0, 0, 0, 0, {}, False, False, False)
+        step_rewards, illegal = list(b.rewards), b.illegal_reached_grid2op
+        cost_sum, cost_v, cost_l = b.cost, b.cost_voltage, b.cost_overload
+        overload_steps, voltage_steps = b.overload_steps, b.voltage_steps  # steps over a limit / out of band
+        grid_steps, cut = 0, False  # grid steps of this call
         while True:
             obs, reward, done, info = self.env.step(action)
             grid_steps += 1
             illegal = illegal or bool(info.get("is_illegal"))
-            reward_sum += float(reward)
             step_rewards.append(float(reward))
             terminated = done and bool(info.get("exception"))
             truncated = done and not terminated
@@ -353,17 +383,29 @@ class SubstationParallelEnv(ParallelEnv):
             if done or not self.skip_safe_steps or indicators.max_rho >= self.danger_rho:
                 break
             if max_grid_steps is not None and grid_steps >= max_grid_steps:
+                cut = True
                 break
             self.graphs.push(obs)  # keep the frame stack in grid time
-            action = safe_mode_action(
-                obs, self.env.action_space, self.action_sets, self.danger_rho, revert=self.revert_to_reference
-            )
+            action = self._safe_mode(obs)
         self.grid_steps += grid_steps
-        self.decision_steps += 1
         if not terminated:  # a truncated episode's last state is real: its value still counts
             self.graph = self.graphs.push(self.obs)
         observations = self._observations()
         executed_any = bool(resolution.executed)
+        self.last_step = DecisionStep(
+            rewards=step_rewards,
+            cost=cost_sum,
+            cost_voltage=cost_v,
+            cost_overload=cost_l,
+            grid_steps=len(step_rewards),
+            overload_steps=overload_steps,
+            voltage_steps=voltage_steps,
+            executed=dict(resolution.executed),
+            terminated=terminated,
+            truncated=truncated,
+            illegal_reached_grid2op=illegal,
+            cut=cut,
+        )
         common = {
             "cost": cost_sum,
             "cost_voltage": cost_v,
@@ -373,24 +415,11 @@ class SubstationParallelEnv(ParallelEnv):
             "joint_executed": dict(resolution.executed),
             "any_executed": executed_any,
             "illegal_reached_grid2op": illegal,
-            "grid_steps": grid_steps,
+            "grid_steps": len(step_rewards),
             "step_rewards": step_rewards,
             "episode_grid_steps": self.grid_steps,
             "decision_steps": self.decision_steps,
         }
-        self.last_step = DecisionStep(
-            rewards=step_rewards,
-            cost=cost_sum,
-            cost_voltage=cost_v,
-            cost_overload=cost_l,
-            grid_steps=grid_steps,
-            overload_steps=overload_steps,
-            voltage_steps=voltage_steps,
-            executed=dict(resolution.executed),
-            terminated=terminated,
-            truncated=truncated,
-            illegal_reached_grid2op=illegal,
-        )
         infos = {}
         for agent in self.agents:
             sub_id = self.sub_of[agent]
@@ -401,6 +430,7 @@ class SubstationParallelEnv(ParallelEnv):
                 "refused": resolution.refused.get(sub_id, ""),
                 "deferred": sub_id in resolution.deferred,
             }
+        reward_sum = float(sum(step_rewards))
         rewards = dict.fromkeys(self.agents, reward_sum)
         terminations = dict.fromkeys(self.agents, terminated)
         truncations = dict.fromkeys(self.agents, truncated)

@@ -14,8 +14,11 @@ decision step.  Before ``learning_starts`` decisions every agent proposes unifor
 actions and the coordinator's rule picks; afterwards agents sample from their policies and the
 coordinator follows the critic.
 
-``steps`` is honoured exactly: the last decision step's safe stretch is cut at the budget (a cut is
-neither a game over nor the end of the episode, so the learner bootstraps from it).
+``steps`` is honoured exactly: the last decision step's safe stretch is cut at the budget.  That
+decision stays *pending* (in the checkpoint, not in the buffer, no update from it): the state at the
+budget is the one a longer straight run passes through there, and a run resumed with more ``steps``
+plays the rest of the stretch, then stores the whole transition and updates, as the straight run does.
+(Evaluation during training at the budget evaluates that state; a resumed run keeps that row.)
 
 Checkpoints hold the learner (encoder, heads, critics, targets, optimisers, temperatures,
 multiplier), the replay buffer, every RNG state (the run's generator, torch, numpy's and Python's
@@ -97,6 +100,27 @@ class Counters:
     recent: list[dict[str, float]] = field(default_factory=list)
 
 
+@dataclass
+class PendingDecision:
+    """What a decision step's transition needs from ``s_t``, until its safe stretch ends (the budget
+    may cut it: see :meth:`Trainer.step_once`); checkpointed without the twin, which a resume rebuilds."""
+
+    x: np.ndarray
+    edge_attr: np.ndarray
+    slot_mask: np.ndarray
+    proposals: np.ndarray
+    proposed_joint: int  # the joint action of what was sent to run (-1: more than one change)
+    source: str  # who chose it (replay.SOURCES), when it is what ran
+    imitation: int  # what an expert's proposal teaches the actor (Transition.imitation)
+    keep_rho: np.ndarray | None  # keep's per-line simulation from s_t (the loading forecast's target)
+    grid_step: int  # the episode's grid step at s_t
+    refine: bool  # whether the refiner was active: the twin is for its pool
+    twin: SubstationParallelEnv | None = None  # s_t, forked for the refiner
+
+    def state(self) -> dict[str, Any]:
+        return {k: v for k, v in vars(self).items() if k != "twin"}
+
+
 def hardest_windows(env: SubstationParallelEnv, n: int, candidates: int, seed: int) -> list[int]:
     """The validation episodes: of at most ``candidates`` evenly spaced windows of ``env``'s split,
     the ``n`` on which doing nothing survives least, then is most often in danger (fewer if the
@@ -151,6 +175,7 @@ class Trainer:
         self._source = "policy"  # who chose the current decision's proposal (replay.SOURCES)
         self._imitation = -1  # what an expert's proposal teaches the actor (Transition.imitation)
         self._keep_lines: np.ndarray | None = None  # keep's per-line simulation, when the expert ran it
+        self._pending: PendingDecision | None = None  # a decision the budget cut inside its stretch
         self._agent_index = {s: i for i, s in enumerate(self.layout.sub_ids)}
         # actions of finished training episodes the refiner's pool still refers to (to rebuild it)
         self.episode_logs: dict[int, dict[str, Any]] = {}
@@ -310,9 +335,9 @@ class Trainer:
         return proposals
 
     # -- the loop ----------------------------------------------------------------------------------
-    def step_once(self) -> dict[str, float] | None:
-        """One decision step, its transition, and the gradient updates due; episode stats at its end."""
-        c, env = self.counters, self.env
+    def _decide(self, budget: int) -> PendingDecision:
+        """Choose the joint action at ``s_t`` and step the grid with it, at most ``budget`` grid steps."""
+        env = self.env
         slot_mask = env.slot_mask()
         graph = env.graph
         proposals = self._propose(slot_mask)
@@ -323,7 +348,7 @@ class Trainer:
             self._source = "shield"
         gate_by(env.coordinator, self.layout, self._last_evaluation[1] if learned else None)
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
-        refiner = self.refiner if self.refiner is not None and self.refiner.active else None
+        refine = self.refiner is not None and self.refiner.active
         # what the loading forecast learns: keep's one-step simulation from s (one simulation a decision)
         keep_rho = None
         if self.learner.model.forecast is not None:
@@ -332,11 +357,45 @@ class Trainer:
                 if self._keep_lines is not None
                 else keep_forecast(env.obs, env.env.action_space)
             )
-        twin = env.fork() if refiner is not None else None  # s_t, kept if the transition turns out poor
-        grid_step = env.grid_steps
-        # the budget cuts the last decision step's safe stretch: ``steps`` is honoured exactly
-        env.step(actions, max_grid_steps=self.config.steps - c.step)
+        decision = PendingDecision(
+            x=graph.x,
+            edge_attr=graph.edge_attr,
+            slot_mask=slot_mask,
+            proposals=proposals,
+            proposed_joint=self._proposed_joint(to_run),
+            source=self._source,
+            imitation=self._imitation,
+            keep_rho=keep_rho,
+            grid_step=env.grid_steps,
+            refine=refine,
+            twin=env.fork() if refine else None,  # s_t, kept if the transition turns out poor
+        )
+        env.step(actions, max_grid_steps=budget)
+        return decision
+
+    def step_once(self) -> dict[str, float] | None:
+        """One decision step, its transition, and the gradient updates due; episode stats at its end.
+
+        The budget cuts the last decision step's safe stretch (``steps`` is honoured exactly); that
+        decision is then *pending*: not stored, no update, kept in the checkpoint, and a run resumed
+        with a larger budget plays the rest of its stretch first and completes it here, so the
+        resumed run goes exactly where a straight one does.
+        """
+        c, env = self.counters, self.env
+        budget = self.config.steps - c.step
+        if self._pending is None:
+            self._pending = self._decide(budget)
+            executed = env.last_step.executed
+            c.episode_actions.append({f"sub_{s}": i for s, i in executed.items()})
+            c.episode_lengths.append(0)
+        else:
+            env.continue_stretch(max_grid_steps=budget)
         step = env.last_step
+        c.step += step.grid_steps - c.episode_lengths[-1]
+        c.episode_lengths[-1] = step.grid_steps
+        if step.cut:
+            return None
+        decision, self._pending = self._pending, None
         executed = step.executed
         joint = self.layout.joint_of(*next(iter(executed.items()))) if executed else 0
         reward = discounted_sum(step.rewards, self.config.sac.gamma)
@@ -345,13 +404,13 @@ class Trainer:
         next_mask = env.slot_mask()
         grid_steps = step.grid_steps
         serial = self.buffer.added
-        source = self._source if joint == self._proposed_joint(to_run) else "policy"
+        source = decision.source if joint == decision.proposed_joint else "policy"
         row = self.buffer.add(
             Transition(
-                x=graph.x,
-                edge_attr=graph.edge_attr,
-                slot_mask=slot_mask,
-                proposals=proposals,
+                x=decision.x,
+                edge_attr=decision.edge_attr,
+                slot_mask=decision.slot_mask,
+                proposals=decision.proposals,
                 joint=joint,
                 reward=reward,
                 cost=step.cost_mean,
@@ -366,15 +425,14 @@ class Trainer:
                 source=source,
                 episode=c.episodes,
                 step=c.episode_decisions,
-                imitation=self._imitation if source == "expert" else -1,
-                keep_rho=keep_rho,
+                imitation=decision.imitation if source == "expert" else -1,
+                keep_rho=decision.keep_rho,
             )
         )
-        if refiner is not None:
-            refiner.observe(twin, row, serial, step, env, c.episodes, c.episode_decisions, grid_step)
-        c.episode_actions.append({f"sub_{s}": i for s, i in executed.items()})
-        c.episode_lengths.append(grid_steps)
-        c.step += grid_steps
+        if decision.twin is not None:
+            self.refiner.observe(
+                decision.twin, row, serial, step, env, c.episodes, c.episode_decisions, decision.grid_step
+            )
         c.decisions += 1
         c.episode_return += step.reward
         c.episode_cost += step.cost
@@ -768,6 +826,7 @@ class Trainer:
                 "actions": list(c.episode_actions),
                 "lengths": list(c.episode_lengths),
             },
+            "pending": self._pending.state() if self._pending is not None else None,
             "episode_logs": self.episode_logs,
             "curriculum": self.curriculum,
             "last_losses": self.last_losses,
@@ -839,8 +898,13 @@ class Trainer:
         }
         if self.refiner is not None and state.get("refiner"):
             self._load_pool(state["refiner"], current)
-        # replay the current episode: same seed, same executed actions -> the same grid state
-        self._replay(current)
+        # replay the current episode: same seed, same executed actions -> the same grid state (a
+        # pending decision's cut stretch too; its s_t forked again for the refiner)
+        pending = state.get("pending")
+        last = len(current["actions"]) - 1
+        twins = self._replay(current, {last} if pending and pending["refine"] else set())
+        if pending is not None:
+            self._pending = PendingDecision(**pending, twin=twins.get(last))
         RunLogger.truncate(self.files, self.counters.step)
 
     def _replay(
