@@ -109,6 +109,18 @@ def test_bad_run_folders_say_what_is_wrong(capsys, run_dir, tmp_path):
     assert not (tmp_path / "teacher").exists()
 
 
+def test_a_roll_in_folder_resumes_however_its_run_is_spelled(run_dir, tmp_path, monkeypatch):
+    from magrid.runs.teacher import load_card
+
+    out = tmp_path / "teacher"
+    teach = ["teach", "--env", "ieee14", "--max-episode-steps", "5", "--out", str(out), "--policy"]
+    assert main([*teach, str(run_dir), "--episodes", "1"]) == 0
+    monkeypatch.chdir(run_dir.parent)
+    assert main([*teach, f"./{run_dir.name}/", "--episodes", "2"]) == 0  # the same run, typed otherwise
+    card = load_card(out)
+    assert card["episodes"] == 2 and card["roll_in"]["run"] == str(run_dir.resolve())
+
+
 @pytest.mark.parametrize(
     "argv",
     [

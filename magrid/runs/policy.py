@@ -115,6 +115,26 @@ def gate_by(coordinator: Coordinator, layout: ActionLayout, values: np.ndarray |
     coordinator.keep_scorer = None if values is None else (lambda _obs, keep=float(values[0]): keep)
 
 
+def pure_policy_proposals(
+    learner: Learner,
+    layout: ActionLayout,
+    env: Any,
+    gate: str = "reward",
+    act_rho: float | None = None,
+    act_forecast: float | None = None,
+) -> np.ndarray | None:
+    """The pure policy's decision in a :class:`~magrid.marl.SubstationParallelEnv` ``env``, as
+    ``magrid evaluate --shield 0`` makes it (:class:`PolicyAgent`): each agent's most probable action,
+    ``gate`` set on the environment's coordinator; None where the triggers say keep.  The training
+    evaluation's and the teacher's roll-in's decision."""
+    encoded = acting_state(learner, env.obs, env.graph, act_rho, act_forecast)
+    if encoded is None:
+        return None
+    log_pi, q, qc = learner.evaluate_encoded(encoded, env.slot_mask())
+    gate_by(env.coordinator, layout, gate_values(gate, learner, layout, log_pi, q, qc))
+    return learner.proposals(log_pi, None, deterministic=True)
+
+
 class PolicyAgent(BaseAgent):
     def __init__(
         self,

@@ -70,7 +70,7 @@ from magrid.io import atomic_path, atomic_write_text
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
-from magrid.runs.policy import gate_by, load_learner
+from magrid.runs.policy import gate_by, load_learner, pure_policy_proposals
 from magrid.version import __version__
 
 CARD = "card.yaml"
@@ -129,13 +129,14 @@ def play_episode(
     learner: Learner | None = None,
 ) -> dict[str, np.ndarray]:
     """Episode ``index`` of the training sequence seeded by ``seed``, labelled by the fast expert and
-    played by it (or, with ``roll_in``, by it and ``learner``, the roll-in run's policy)."""
+    played by it (or, with ``roll_in``, by it and ``learner``, the roll-in run's policy, loaded once
+    by the caller: :func:`roll_in_learner`)."""
+    if roll_in is not None and learner is None:
+        raise ValueError("play_episode: a roll-in plays with its run's learner (roll_in_learner)")
     env = env or SubstationParallelEnv.from_config(config)
     layout = ActionLayout.from_action_sets(env.action_sets)
     agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
     expert = make_reference_agent("greedy", env.env, env.action_sets, env.danger_rho)
-    if roll_in is not None and learner is None:
-        learner = roll_in_learner(roll_in, env)
     who = np.random.default_rng([seed, index])  # who decides each step: the same in any worker
     env.reset(seed=seed, options={"episode": index})
     rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, *EXPERT_FIELDS)}
@@ -153,9 +154,7 @@ def play_episode(
         policy_runs = roll_in is not None and float(who.random()) >= roll_in.expert_share
         gate_by(env.coordinator, layout, None)  # the expert's choice runs as it is
         if policy_runs:  # the pure policy as magrid evaluate --shield 0 runs it: the reward critic gates
-            log_pi, q, _ = learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
-            proposals = learner.proposals(log_pi, None, deterministic=True)
-            gate_by(env.coordinator, layout, q)
+            proposals = pure_policy_proposals(learner, layout, env)
         env.step({f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)})
         step = env.last_step
         joint = layout.joint_of(*next(iter(step.executed.items()))) if step.executed else 0  # what ran

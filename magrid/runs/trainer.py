@@ -69,7 +69,7 @@ from magrid.marl.shield import Shield, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import acting_state, gate_by, gate_values, require_forecast, values_scorer
+from magrid.runs.policy import gate_by, pure_policy_proposals, require_forecast, values_scorer
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import imitation_targets, load_into_buffer
 
@@ -690,14 +690,12 @@ class Trainer:
             while not done:
                 # keep where eval.act_rho / act_forecast say the pure policy would (PolicyAgent there
                 # also reconnects lines; here the environment's safe mode does on its next safe step)
-                actions: dict[str, int] = {}
                 ev = cfg.eval
-                encoded = acting_state(self.learner, env.obs, env.graph, ev.act_rho, ev.act_forecast)
-                if encoded is not None:
-                    log_pi, q, qc = self.learner.evaluate_encoded(encoded, env.slot_mask())
-                    proposals = self.learner.proposals(log_pi, None, deterministic=True)
-                    value = gate_values(cfg.eval.gate, self.learner, self.layout, log_pi, q, qc)
-                    gate_by(env.coordinator, self.layout, value)
+                proposals = pure_policy_proposals(
+                    self.learner, self.layout, env, ev.gate, ev.act_rho, ev.act_forecast
+                )
+                actions = {}
+                if proposals is not None:
                     actions = {f"sub_{s}": int(proposals[k]) for k, s in enumerate(self.layout.sub_ids)}
                 env.step(actions)
                 total += env.last_step.reward
