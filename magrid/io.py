@@ -1,4 +1,5 @@
-"""Atomic file writes (nothing half-written survives a crash or Ctrl-C) and guarded reads.
+"""Atomic file writes (nothing half-written survives a crash or Ctrl-C), guarded reads, and pool
+workers that stop with the process that started them (no unseen second writer of a folder).
 
 The guards check output folders and checkpoints up front (run folders: :mod:`magrid.runs.rundir`),
 so that bad input is one line before any work starts rather than a traceback after it.
@@ -7,9 +8,13 @@ so that bad input is one line before any work starts rather than a traceback aft
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any, TypeVar
 
 from magrid.errors import MagridInputError
 
@@ -78,3 +83,43 @@ def load_checkpoint(path: str | Path, what: str) -> dict:
     if not isinstance(state, dict) or "learner" not in state:
         raise MagridInputError(f"{what}: {path} is not a magrid checkpoint (no learner state)")
     return state
+
+
+_ORPHANED = threading.Event()  # set in a pool worker whose parent is gone (stop_with_parent)
+Job = TypeVar("Job")
+
+
+def stop_with_parent(parent: int, grace: float = 120.0, every: float = 1.0) -> None:
+    """A pool worker's initializer: stop when the process that started it (``parent``) is gone.
+
+    A killed ``magrid compare`` (SIGTERM, SIGKILL, the out-of-memory killer) leaves its spawned
+    workers running: they go on with the jobs already queued to them, unseen, into the run folders a
+    rerun of the same command writes too -- two writers of one run.  Here the worker sends itself
+    SIGINT as soon as it is orphaned (a training run then checkpoints at its next decision step and
+    leaves, an evaluation keeps its finished episodes), starts no further job
+    (:func:`unless_orphaned`), and exits after ``grace`` seconds whatever it is doing (0: at once,
+    for workers that ignore SIGINT and write each result atomically).
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(every)
+        _ORPHANED.set()
+        if grace > 0:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(grace)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="stop-with-parent", daemon=True).start()
+
+
+def unless_orphaned(fn: Callable[[Job], Any], job: Job) -> Any:
+    """``fn(job)`` in a pool worker whose parent is alive (:func:`stop_with_parent`); an orphaned
+    worker starts no job and leaves as soon as the one under way has stopped (no pool collects it)."""
+    if _ORPHANED.is_set():
+        os._exit(1)
+    try:
+        return fn(job)
+    finally:
+        if _ORPHANED.is_set():
+            os._exit(1)

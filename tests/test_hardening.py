@@ -322,3 +322,56 @@ def test_scripts_answer_bad_input_with_one_line_and_exit_2(tmp_path, script, arg
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"{script}: error: ") and "nothing-here" in lines[0], lines
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie no longer counts: a container's init may not reap it)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (FileNotFoundError, IndexError):
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process states from /proc")
+def test_pool_workers_stop_when_their_parent_is_killed(tmp_path):
+    # a killed compare's workers went on with the jobs queued to them, into the folders its rerun
+    # wrote too: two writers of one run (seen on ieee36, 50k steps)
+    import textwrap
+    import time
+
+    (tmp_path / "slow_jobs.py").write_text(
+        textwrap.dedent(
+            """
+            import os, time
+            def job(path):
+                with open(path, "w") as handle:
+                    handle.write(str(os.getpid()))
+                time.sleep(60)
+                return "done"
+            """
+        )
+    )
+    (tmp_path / "parent.py").write_text(
+        textwrap.dedent(
+            f"""
+            from slow_jobs import job
+            from magrid.experiments.runner import execute
+            if __name__ == "__main__":
+                execute([{str(tmp_path)!r} + f"/job-{{i}}" for i in range(5)], job, 2, None)
+            """
+        )
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "parent.py")], env=env)
+    deadline = time.monotonic() + 120
+    while len([p for p in tmp_path.glob("job-*") if p.read_text()]) < 2:
+        assert time.monotonic() < deadline and parent.poll() is None, "the two first jobs never started"
+        time.sleep(0.1)
+    workers = [int(p.read_text()) for p in tmp_path.glob("job-*")]
+    parent.kill()  # SIGKILL: the parent can clean nothing up
+    parent.wait()
+    deadline = time.monotonic() + 30
+    while any(_alive(pid) for pid in workers):
+        assert time.monotonic() < deadline, "the workers outlived their killed parent"
+        time.sleep(0.2)
+    assert sorted(p.name for p in tmp_path.glob("job-*")) == ["job-0", "job-1"]  # no queued job started

@@ -134,6 +134,17 @@ def test_a_cut_stretch_continued_goes_where_the_uncut_step_goes():
         np.testing.assert_array_equal(cut.obs.rho, straight.obs.rho)
     assert pieces > 10 and not cut.agents  # long stretches were cut, and the episodes end together
     straight.close()
+    # a game over in the continued part has no next state: the graph stays the decision's own, as
+    # an uncut step leaves it
+    cut.reset(seed=0)
+    while True:
+        start = cut.graph
+        cut.step({}, max_grid_steps=1)
+        if cut.last_step.cut:
+            break
+    cut.env.set_thermal_limit(cut.env.get_thermal_limit() * 0.3)  # lines trip at once, the grid falls apart
+    cut.continue_stretch()
+    assert cut.last_step.terminated and cut.graph is start
     cut.close()
 
 

@@ -335,8 +335,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
                 f"--policy {args.policy}: trained on {trained.grid} with frame stack "
                 f"{trained.model.frame_stack}, not {config.grid} with {config.model.frame_stack}"
             )
-        roll_in = RollIn(  # unset flags: RollIn's defaults; the run as one spelling, for the card's check
-            str(run.path.resolve()),
+        roll_in = RollIn(  # unset flags: RollIn's defaults
+            str(args.policy),
             RollIn.expert_share if args.expert_share is None else args.expert_share,
             args.checkpoint or RollIn.checkpoint,
         )

@@ -52,7 +52,7 @@ from magrid.grid.make import (
 )
 from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
-from magrid.io import atomic_path, atomic_write_text, check_output_dir
+from magrid.io import atomic_path, atomic_write_text, check_output_dir, stop_with_parent
 from magrid.provenance import provenance
 from magrid.runs.policy import PolicyOptions, load_policy_agent
 from magrid.runs.rundir import RunDir
@@ -276,11 +276,14 @@ def _worker_init(
     action_sets: str | None,
     policy: PolicyOptions | None = None,
     augment: AugmentConfig | None = None,
+    parent: int | None = None,
 ) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     # Ctrl-C reaches every process of the terminal's group: workers leave it to the parent, which
     # keeps the finished episodes and terminates them (no traceback per worker)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is not None:  # a killed parent: leave at once (the parent writes every result)
+        stop_with_parent(parent, grace=0)
     _WORKER["runner"] = EpisodeRunner(grid, backend, action_sets=action_sets, policy=policy, augment=augment)
 
 
@@ -359,6 +362,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
                             config.action_sets,
                             policy_options(config),
                             config.augment,
+                            os.getpid(),
                         ),
                     )
                 with pool:  # leaving it terminates the workers, also on Ctrl-C

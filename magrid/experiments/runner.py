@@ -38,7 +38,7 @@ from magrid.experiments.spec import (
     shield_label,
     spec_file,
 )
-from magrid.io import atomic_write_text
+from magrid.io import atomic_write_text, stop_with_parent, unless_orphaned
 from magrid.runs.policy import PolicyOptions
 from magrid.runs.rundir import RunDir
 from magrid.runs.trainer import Trainer
@@ -213,8 +213,11 @@ def execute(
         return
     import multiprocessing as mp
 
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = {pool.submit(fn, job): job for job in jobs}
+    # a worker whose parent is killed stops (a run checkpoints) instead of training on unseen
+    with ProcessPoolExecutor(
+        workers, mp_context=mp.get_context("spawn"), initializer=stop_with_parent, initargs=(os.getpid(),)
+    ) as pool:
+        futures = {pool.submit(unless_orphaned, fn, job): job for job in jobs}
         from concurrent.futures import as_completed
 
         for future in as_completed(futures):

@@ -281,6 +281,7 @@ class SubstationParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self.grid_steps = 0
         self.decision_steps = 0
+        self.last_step = None  # nothing to continue from another episode
         infos = {a: {"grid_steps": 0, "decision_steps": 0} for a in self.agents}
         return self._observations(), infos
 
@@ -323,15 +324,15 @@ class SubstationParallelEnv(ParallelEnv):
         """One decision step; ``max_grid_steps`` cuts the safe stretch after it (a training budget).
 
         A cut decision step ends in a state out of danger; it is neither a termination nor a
-        truncation (the episode goes on), so a learner bootstraps from it as from any other.
-        ``last_step.cut`` says so, and :meth:`continue_stretch` plays the rest of it.
+        truncation (the episode goes on).  ``last_step.cut`` says so, and :meth:`continue_stretch`
+        plays the rest of it (magrid's trainer keeps such a decision pending until then).
         """
         proposals = {self.sub_of[a]: int(v) for a, v in actions.items() if a in self.sub_of}
         all_masks = self.all_masks()
         masks = {s: all_masks[s] for s in proposals}
         resolution = self.coordinator.resolve(self.obs, proposals, masks)
         action = self.coordinator.to_action(self.env.action_space, self.obs, resolution.executed)
-        self._decision = (proposals, resolution)
+        self._decision = (proposals, resolution, self.graph)
         self.decision_steps += 1
         return self._play_stretch(action, max_grid_steps, None)
 
@@ -342,6 +343,9 @@ class SubstationParallelEnv(ParallelEnv):
         the observations: safe mode from each), and ``last_step`` becomes the whole decision step, as
         if it had never been cut.  A training run stopped by its budget inside a stretch continues
         it this way when resumed with a larger one (magrid/runs/trainer.py).
+
+        Its rewards, costs and step counts (returned and in ``last_step``) are the whole decision
+        step's, the cut part included: a caller adds them up once, after the stretch ends.
         """
         if self.last_step is None or not self.last_step.cut:
             raise RuntimeError("continue_stretch: the last decision step was not cut by max_grid_steps")
@@ -358,7 +362,7 @@ class SubstationParallelEnv(ParallelEnv):
     ) -> tuple[dict, dict, dict, dict, dict]:
         """Run ``action``, then safe mode while the grid is out of danger (``skip_safe_steps``), at
         most ``max_grid_steps`` grid steps; ``before``: the cut part of the same decision step."""
-        proposals, resolution = self._decision
+        proposals, resolution, start_graph = self._decision
         b = before or DecisionStep([], 0.0, 0.0, 0.0, 0, 0, 0, {}, False, False, False)
         step_rewards, illegal = list(b.rewards), b.illegal_reached_grid2op
         cost_sum, cost_v, cost_l = b.cost, b.cost_voltage, b.cost_overload
@@ -390,6 +394,8 @@ class SubstationParallelEnv(ParallelEnv):
         self.grid_steps += grid_steps
         if not terminated:  # a truncated episode's last state is real: its value still counts
             self.graph = self.graphs.push(self.obs)
+        else:  # a game over has no next state: the graph stays the decision's own (also after a cut)
+            self.graph = start_graph
         observations = self._observations()
         executed_any = bool(resolution.executed)
         self.last_step = DecisionStep(

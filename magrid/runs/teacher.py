@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import os
 import signal
 import time
 from collections.abc import Callable
@@ -66,7 +67,7 @@ from magrid.algos.sac import Learner
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
 from magrid.grid.screening import forecast_max
-from magrid.io import atomic_path, atomic_write_text
+from magrid.io import atomic_path, atomic_write_text, stop_with_parent
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
@@ -105,9 +106,12 @@ def episode_path(folder: Path, index: int) -> Path:
 class RollIn:
     """``--policy``: a run's pure policy decides a share ``1 - expert_share`` of the decisions."""
 
-    run: str
+    run: str  # resolved: the card records one spelling of the run, so a folder resumes however it is typed
     expert_share: float = 0.5
     checkpoint: str = "last"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "run", str(Path(self.run).resolve()))
 
     def record(self) -> dict[str, Any]:
         return {"run": self.run, "expert_share": self.expert_share, "checkpoint": self.checkpoint}
@@ -198,8 +202,9 @@ def _save_episode(folder: Path, index: int, data: dict[str, np.ndarray]) -> None
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(config: TrainConfig, roll_in: RollIn | None) -> None:
+def _worker_init(config: TrainConfig, roll_in: RollIn | None, parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
+    stop_with_parent(parent, grace=0)  # a killed parent: leave at once (each episode is written whole)
     env = SubstationParallelEnv.from_config(config)
     _WORKER.update(env=env, config=config, roll_in=roll_in, learner=roll_in_learner(roll_in, env))
 
@@ -238,7 +243,9 @@ def teach(
             "roll_in": None if roll_in is None else roll_in.record(),
         }
         if card.get("roll_in"):  # the card counts the policy's decisions too: not a setting
-            card = {**card, "roll_in": {k: v for k, v in card["roll_in"].items() if k != "decisions"}}
+            recorded = {k: v for k, v in card["roll_in"].items() if k != "decisions"}
+            recorded["run"] = str(Path(recorded["run"]).resolve())  # cards before runs were resolved
+            card = {**card, "roll_in": recorded}
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         if other:
             raise MagridInputError(
@@ -267,7 +274,9 @@ def teach(
         ctx = mp.get_context("spawn")
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # workers start deaf to Ctrl-C: no tracebacks
         try:
-            pool = ctx.Pool(min(workers, len(todo)), initializer=_worker_init, initargs=(config, roll_in))
+            pool = ctx.Pool(
+                min(workers, len(todo)), initializer=_worker_init, initargs=(config, roll_in, os.getpid())
+            )
         finally:
             signal.signal(signal.SIGINT, previous)
         with pool:

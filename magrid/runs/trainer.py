@@ -18,7 +18,8 @@ coordinator follows the critic.
 decision stays *pending* (in the checkpoint, not in the buffer, no update from it): the state at the
 budget is the one a longer straight run passes through there, and a run resumed with more ``steps``
 plays the rest of the stretch, then stores the whole transition and updates, as the straight run does.
-(Evaluation during training at the budget evaluates that state; a resumed run keeps that row.)
+(Evaluation during training at the budget evaluates that state, and the row ``progress.csv`` writes at
+the budget is kept: a resumed run has these two rows more than a straight one, nothing else differs.)
 
 Checkpoints hold the learner (encoder, heads, critics, targets, optimisers, temperatures,
 multiplier), the replay buffer, every RNG state (the run's generator, torch, numpy's and Python's
@@ -29,7 +30,8 @@ for a seed), which puts the environment in exactly the state it was in.  The ref
 states is rebuilt the same way: each entry names its episode and decision step, and the actions of
 every episode the pool still refers to are in the checkpoint.
 
-A checkpoint is only ever written *between* decision steps: Ctrl-C (or SIGTERM) sets a flag, the
+A checkpoint is only ever written *between* decision steps (or at the budget, inside a stretch, with
+its decision pending: above): Ctrl-C (or SIGTERM) sets a flag, the
 decision step under way finishes (a refinement round stops at its next transition and the rest is
 finished on resume), then the checkpoint is written and the run leaves.  A second Ctrl-C leaves at
 once without one (the last periodic checkpoint stays, and ``progress.csv`` is cut back to it on
@@ -541,8 +543,8 @@ class Trainer:
     def run(self, progress: Callable[[dict[str, float]], None] | None = None) -> dict[str, float]:
         """Train to ``steps`` grid steps; raises KeyboardInterrupt after a checkpoint when stopped.
 
-        The checkpoint on a stop is written between decision steps only, so that it is a state the
-        straight run passes through (see the module docstring).
+        The checkpoint on a stop is written between decision steps only (at the budget: with the cut
+        decision pending), so that it is a state the straight run passes through (module docstring).
         """
         cfg, c = self.config, self.counters
         self.stop_requested = False
@@ -586,7 +588,7 @@ class Trainer:
                         progress(row)
                 if c.step // cfg.checkpoint_every > before // cfg.checkpoint_every:
                     self.save_checkpoint()
-            # between decision steps: a state the straight run passes through
+            # between decision steps (or at the budget, a decision pending): a state a straight run passes
             self.save_checkpoint()
             self.checkpoint_on_stop = True
             self.write_summary()
