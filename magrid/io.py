@@ -8,7 +8,6 @@ so that bad input is one line before any work starts rather than a traceback aft
 from __future__ import annotations
 
 import os
-import signal
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -85,8 +84,15 @@ def load_checkpoint(path: str | Path, what: str) -> dict:
     return state
 
 
-_ORPHANED = threading.Event()  # set in a pool worker whose parent is gone (stop_with_parent)
+_PARENT: int | None = None  # in a pool worker: the process that started it (stop_with_parent)
+_IN_JOB = threading.Event()  # a job of unless_orphaned is under way
 Job = TypeVar("Job")
+
+
+def orphaned() -> bool:
+    """In a pool worker started with :func:`stop_with_parent`: whether its parent is gone (no pool
+    will ever collect a result).  A training run asks between decision steps and stops as on Ctrl-C."""
+    return _PARENT is not None and os.getppid() != _PARENT
 
 
 def stop_with_parent(parent: int, grace: float = 120.0, every: float = 1.0) -> None:
@@ -94,19 +100,20 @@ def stop_with_parent(parent: int, grace: float = 120.0, every: float = 1.0) -> N
 
     A killed ``magrid compare`` (SIGTERM, SIGKILL, the out-of-memory killer) leaves its spawned
     workers running: they go on with the jobs already queued to them, unseen, into the run folders a
-    rerun of the same command writes too -- two writers of one run.  Here the worker sends itself
-    SIGINT as soon as it is orphaned (a training run then checkpoints at its next decision step and
-    leaves, an evaluation keeps its finished episodes), starts no further job
-    (:func:`unless_orphaned`), and exits after ``grace`` seconds whatever it is doing (0: at once,
-    for workers that ignore SIGINT and write each result atomically).
+    rerun of the same command writes too -- two writers of one run.  Here an orphaned worker starts
+    no further job (:func:`unless_orphaned`); a training run under way sees :func:`orphaned` at its
+    next decision step, checkpoints and ends, and the worker leaves with it; any other job is cut
+    after ``grace`` seconds (0: at once, for workers whose results are written whole or by the
+    parent).  No signal is sent: a run already stopping on SIGTERM would take a second one as
+    "leave now, without a checkpoint".
     """
+    global _PARENT
+    _PARENT = parent
 
     def watch() -> None:
-        while os.getppid() == parent:
+        while not orphaned():
             time.sleep(every)
-        _ORPHANED.set()
-        if grace > 0:
-            os.kill(os.getpid(), signal.SIGINT)
+        if grace > 0 and _IN_JOB.is_set():
             time.sleep(grace)
         os._exit(1)
 
@@ -115,11 +122,13 @@ def stop_with_parent(parent: int, grace: float = 120.0, every: float = 1.0) -> N
 
 def unless_orphaned(fn: Callable[[Job], Any], job: Job) -> Any:
     """``fn(job)`` in a pool worker whose parent is alive (:func:`stop_with_parent`); an orphaned
-    worker starts no job and leaves as soon as the one under way has stopped (no pool collects it)."""
-    if _ORPHANED.is_set():
+    worker starts no job and leaves as soon as the one under way has ended (no pool collects it)."""
+    if orphaned():
         os._exit(1)
+    _IN_JOB.set()
     try:
         return fn(job)
     finally:
-        if _ORPHANED.is_set():
+        if orphaned():
             os._exit(1)
+        _IN_JOB.clear()

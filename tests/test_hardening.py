@@ -343,10 +343,13 @@ def test_pool_workers_stop_when_their_parent_is_killed(tmp_path):
         textwrap.dedent(
             """
             import os, time
-            def job(path):
+            from magrid.io import orphaned
+            def job(path):  # as a training run: it asks between decision steps, and stops
                 with open(path, "w") as handle:
                     handle.write(str(os.getpid()))
-                time.sleep(60)
+                end = time.monotonic() + 60
+                while not orphaned() and time.monotonic() < end:
+                    time.sleep(0.1)
                 return "done"
             """
         )
@@ -368,10 +371,15 @@ def test_pool_workers_stop_when_their_parent_is_killed(tmp_path):
         assert time.monotonic() < deadline and parent.poll() is None, "the two first jobs never started"
         time.sleep(0.1)
     workers = [int(p.read_text()) for p in tmp_path.glob("job-*")]
-    parent.kill()  # SIGKILL: the parent can clean nothing up
-    parent.wait()
-    deadline = time.monotonic() + 30
-    while any(_alive(pid) for pid in workers):
-        assert time.monotonic() < deadline, "the workers outlived their killed parent"
-        time.sleep(0.2)
-    assert sorted(p.name for p in tmp_path.glob("job-*")) == ["job-0", "job-1"]  # no queued job started
+    try:
+        parent.kill()  # SIGKILL: the parent can clean nothing up
+        parent.wait()
+        deadline = time.monotonic() + 30
+        while any(_alive(pid) for pid in workers):
+            assert time.monotonic() < deadline, "the workers outlived their killed parent"
+            time.sleep(0.2)
+        assert sorted(p.name for p in tmp_path.glob("job-*")) == ["job-0", "job-1"]  # no queued job started
+    finally:
+        for pid in workers:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)

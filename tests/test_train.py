@@ -450,6 +450,27 @@ def test_a_budget_that_cuts_a_safe_stretch_resumes_exactly(tmp_path):
     np.testing.assert_array_equal(resumed.env.obs.rho, straight.env.obs.rho)
 
 
+def test_a_run_in_a_pool_worker_whose_parent_is_gone_checkpoints_and_stops(tmp_path, monkeypatch):
+    import magrid.runs.trainer as trainer_module
+
+    trainer = Trainer(tiny(steps=60), tmp_path / "run")
+    decisions = {"n": 0}
+    step_once = trainer.step_once
+
+    def counted():
+        decisions["n"] += 1
+        return step_once()
+
+    trainer.step_once = counted
+    monkeypatch.setattr(trainer_module, "orphaned", lambda: decisions["n"] >= 7)
+    with pytest.raises(KeyboardInterrupt):
+        trainer.run()
+    assert trainer.checkpoint_on_stop and trainer.counters.decisions == 7  # stopped between decision steps
+    saved = torch.load(tmp_path / "run" / "checkpoints" / "last.pt", weights_only=False)
+    assert saved["counters"]["decisions"] == 7
+    trainer.close()
+
+
 def test_steps_are_honoured_exactly_and_a_run_too_short_says_it_trained_nothing(tmp_path, caplog):
     import json
 

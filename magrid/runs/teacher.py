@@ -111,7 +111,7 @@ class RollIn:
     checkpoint: str = "last"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "run", str(Path(self.run).resolve()))
+        object.__setattr__(self, "run", str(Path(self.run).expanduser().resolve()))
 
     def record(self) -> dict[str, Any]:
         return {"run": self.run, "expert_share": self.expert_share, "checkpoint": self.checkpoint}
@@ -244,7 +244,7 @@ def teach(
         }
         if card.get("roll_in"):  # the card counts the policy's decisions too: not a setting
             recorded = {k: v for k, v in card["roll_in"].items() if k != "decisions"}
-            recorded["run"] = str(Path(recorded["run"]).resolve())  # cards before runs were resolved
+            recorded["run"] = str(Path(recorded["run"]).expanduser().resolve())  # older cards: as typed
             card = {**card, "roll_in": recorded}
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         if other:

@@ -64,7 +64,7 @@ from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import with_dataset
 from magrid.grid.screening import forecast_max, keep_forecast
-from magrid.io import atomic_path, atomic_write_text, load_checkpoint
+from magrid.io import atomic_path, atomic_write_text, load_checkpoint, orphaned
 from magrid.llm.refiner import make_refiner
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.marl.shield import Shield, ranked_candidates
@@ -449,9 +449,7 @@ class Trainer:
                 if self.config.sac.imitate:  # the expert's rows shape the encoder too
                     self.learner.imitate(batch)
         if self.refiner is not None and c.decisions % self.config.refine.every == 0:
-            self.refiner.run_round(
-                self.buffer, progress=self.refine_progress, should_stop=lambda: self.stop_requested
-            )
+            self.refiner.run_round(self.buffer, progress=self.refine_progress, should_stop=self._should_stop)
         if terminated or truncated:
             if self.refiner is not None:
                 self._log_episode(c.episodes, env.episode_index, env.base_seed, c)
@@ -529,6 +527,10 @@ class Trainer:
         for number in [n for n in self.episode_logs if n not in wanted]:
             del self.episode_logs[number]
 
+    def _should_stop(self) -> bool:
+        """Ctrl-C / SIGTERM asked, or this is a pool worker whose compare is gone (:func:`orphaned`)."""
+        return self.stop_requested or orphaned()
+
     def request_stop(self, signum: int | None = None, frame: Any = None) -> None:
         """Stop at the end of the decision step under way (a second request leaves at once)."""
         if self.stop_requested:
@@ -564,8 +566,10 @@ class Trainer:
             while True:
                 if self.refiner is not None and self.refiner.pending:  # a round stopped part-way
                     self.refiner.finish_round(
-                        self.buffer, self.refine_progress, should_stop=lambda: self.stop_requested
+                        self.buffer, self.refine_progress, should_stop=self._should_stop
                     )
+                if orphaned():  # a pool worker whose compare was killed: stop as on Ctrl-C
+                    self.stop_requested = True
                 if self.stop_requested or c.step >= cfg.steps:
                     break
                 before = c.step
