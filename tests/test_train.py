@@ -452,6 +452,7 @@ def test_a_budget_that_cuts_a_safe_stretch_resumes_exactly(tmp_path):
 
 def test_a_run_in_a_pool_worker_whose_parent_is_gone_checkpoints_and_stops(tmp_path, monkeypatch):
     import magrid.runs.trainer as trainer_module
+    from magrid.io import load_checkpoint
 
     trainer = Trainer(tiny(steps=60), tmp_path / "run")
     decisions = {"n": 0}
@@ -466,7 +467,7 @@ def test_a_run_in_a_pool_worker_whose_parent_is_gone_checkpoints_and_stops(tmp_p
     with pytest.raises(KeyboardInterrupt):
         trainer.run()
     assert trainer.checkpoint_on_stop and trainer.counters.decisions == 7  # stopped between decision steps
-    saved = torch.load(tmp_path / "run" / "checkpoints" / "last.pt", weights_only=False)
+    saved = load_checkpoint(tmp_path / "run" / "checkpoints" / "last.pt", "the stopped run")
     assert saved["counters"]["decisions"] == 7
     trainer.close()
 

@@ -243,9 +243,8 @@ def teach(
             "roll_in": None if roll_in is None else roll_in.record(),
         }
         if card.get("roll_in"):  # the card counts the policy's decisions too: not a setting
-            recorded = {k: v for k, v in card["roll_in"].items() if k != "decisions"}
-            recorded["run"] = str(Path(recorded["run"]).expanduser().resolve())  # older cards: as typed
-            card = {**card, "roll_in": recorded}
+            recorded = RollIn(**{k: v for k, v in card["roll_in"].items() if k != "decisions"})
+            card = {**card, "roll_in": recorded.record()}  # older cards hold the run as typed: resolved
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         if other:
             raise MagridInputError(
