@@ -550,7 +550,11 @@ class ExploreConfig(_Strict):
 class TeacherConfig(_Strict):
     """Teacher data a run starts from (``magrid teach``; magrid/runs/teacher.py)."""
 
-    path: str | None = Field(None, description="a teacher dataset folder (magrid teach --out)")
+    path: str | list[str] | None = Field(
+        None,
+        description="a teacher dataset folder (magrid teach --out), or several whose transitions are pooled "
+        "(the aggregated dataset of DAgger: the expert's own episodes and each round's)",
+    )
     pretrain_updates: int = Field(
         500, ge=0, description="gradient updates on the teacher's transitions before the first grid step"
     )
@@ -568,6 +572,19 @@ class TeacherConfig(_Strict):
         "loading reaches this (a simulated game over counts); elsewhere keep, so the policy learns to act "
         "where doing nothing would overload, as the shield does (shield_act_rho); None: every change",
     )
+
+    @model_validator(mode="after")
+    def _some_folder(self) -> TeacherConfig:
+        if isinstance(self.path, list) and not self.path:
+            raise ValueError("path: a folder or a non-empty list of folders (or null: no teacher)")
+        return self
+
+    @property
+    def folders(self) -> list[str]:
+        """The teacher dataset folders, in the order their transitions enter the buffer."""
+        if self.path is None:
+            return []
+        return [self.path] if isinstance(self.path, str) else list(self.path)
 
 
 class TrainingEvalConfig(_Strict):

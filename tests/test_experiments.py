@@ -8,7 +8,7 @@ import pytest
 
 from magrid.errors import MagridInputError
 from magrid.experiments.runner import plan, run_experiment
-from magrid.experiments.spec import ExperimentSpec, results
+from magrid.experiments.spec import ExperimentSpec, method_variant, results
 from magrid.runs.rundir import RunDir
 
 TINY = {
@@ -149,3 +149,13 @@ def test_report_counts_the_episodes_doing_nothing_loses():
     assert "2 of its 3 episodes" in table and "survives 70.0 steps" in table
     assert "| sac | 77.5 | 2 of 4 (50 %) |" in table
     assert where_doing_nothing_fails(spec, {"sac": res["sac"]}) == []  # no do-nothing: no table
+
+
+def test_teacher_variants_take_one_teacher_folder_or_several_resolved(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _, one = method_variant("safety-sac+teacher", "expert")
+    _, pooled = method_variant("safety-sac+teacher", ["expert", "dagger-1"])
+    assert one["teacher.path"] == str(tmp_path / "expert")
+    assert pooled["teacher.path"] == [str(tmp_path / "expert"), str(tmp_path / "dagger-1")]
+    with pytest.raises(MagridInputError, match="needs teacher data"):
+        method_variant("safety-sac+teacher")

@@ -121,6 +121,28 @@ def test_a_roll_in_folder_resumes_however_its_run_is_spelled(run_dir, tmp_path, 
     assert card["episodes"] == 2 and card["roll_in"]["run"] == str(run_dir.resolve())
 
 
+def test_several_teacher_folders_are_each_checked_and_recorded_as_given(capsys, tmp_path):
+    """``train --teacher A B``: a bad folder among them is one line naming it, before any run folder;
+    good ones are recorded as a list in config.yaml (one folder stays a string, as before)."""
+    import yaml
+
+    good = tmp_path / "teacher"
+    assert main(["teach", "--env", "ieee14", "--max-episode-steps", "20", "--danger-rho", "0.6",
+                 "--episodes", "1", "--out", str(good)]) == 0  # fmt: skip
+    capsys.readouterr()  # teach's progress lines
+    runs = tmp_path / "runs"
+    train = ["train", "--env", "ieee14", "--method", "sac", "--danger-rho", "0.6", "--out", str(runs)]
+    line = one_line_error(capsys, [*train, "--teacher", str(good), str(tmp_path / "missing")])
+    assert f"--teacher {tmp_path / 'missing'}: no teacher data" in line and not runs.exists()
+    assert main([*train, "--steps", "20", "--teacher", str(good), str(good)]) == 0
+    assert main([*train, "--steps", "20", "--teacher", str(good), "--seed", "1"]) == 0
+    recorded = {
+        path.parent.name.split("-")[1]: yaml.safe_load(path.read_text())["teacher"]["path"]
+        for path in runs.glob("sac-ieee14/seed-*/config.yaml")
+    }
+    assert recorded == {"0": [str(good), str(good)], "1": str(good)}
+
+
 @pytest.mark.parametrize(
     "argv",
     [

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from magrid.algos.replay import SOURCES
-from magrid.config import train_config
+from magrid.config import TeacherConfig, train_config
 from magrid.errors import MagridInputError
 from magrid.runs.teacher import RollIn, episode_path, imitation_targets, load_card, teach
 from magrid.runs.trainer import Trainer
@@ -230,3 +230,34 @@ def test_a_policy_roll_in_runs_the_policy_on_its_share_and_teaches_the_experts_c
         with np.load(episode_path(folder, index)) as a, np.load(episode_path(again, index)) as b:
             np.testing.assert_array_equal(a["joint"], b["joint"])
             np.testing.assert_array_equal(a["policy_ran"], b["policy_ran"])
+
+
+def test_several_teacher_folders_pool_their_transitions_in_order(config, teacher, tmp_path, caplog):
+    """Aggregated DAgger (``--teacher A B``): every folder's transitions enter the buffer, in the
+    order given; a buffer too small for them keeps the last and says how many it lost."""
+    second = tmp_path / "second"
+    teach(config, second, episodes=1, seed=2000)
+    n_first, n_second = load_card(teacher)["transitions"], load_card(second)["transitions"]
+    pooled = config.model_copy(
+        update={
+            "steps": 50,
+            "teacher": config.teacher.model_copy(update={"path": [str(teacher), str(second)]}),
+        }
+    )
+    assert pooled.teacher.folders == [str(teacher), str(second)]
+    trainer = Trainer(pooled, tmp_path / "run")
+    joints = [
+        np.concatenate([np.load(episode_path(f, i))["joint"] for i in range(load_card(f)["episodes"])])
+        for f in (teacher, second)
+    ]
+    assert len(trainer.buffer) == n_first + n_second
+    np.testing.assert_array_equal(trainer.buffer.data["joint"][: n_first + n_second], np.concatenate(joints))
+    trainer.close()
+    small = pooled.model_copy(update={"sac": pooled.sac.model_copy(update={"buffer_size": n_second + 3})})
+    with caplog.at_level("WARNING", logger="magrid"):
+        trainer = Trainer(small, tmp_path / "small")
+    assert f"the first {n_first - 3} are not in the buffer" in caplog.text
+    assert len(trainer.buffer) == n_second + 3
+    trainer.close()
+    with pytest.raises(ValueError, match="non-empty list"):
+        TeacherConfig(path=[])

@@ -17,6 +17,7 @@ from magrid.cli.flags import (
     positive_int,
     resolve_env,
     set_flag,
+    teacher_path,
 )
 from magrid.config import METHODS
 
@@ -38,9 +39,11 @@ def add_compare_ablate(sub: Any) -> None:
             ex.add_argument("--references", default="do-nothing,greedy", help="comma-separated, or ''")
             ex.add_argument(
                 "--teacher",
+                nargs="+",
                 default=None,
                 metavar="DIR",
-                help="teacher data (magrid teach) for the <method>+teacher variants",
+                help="teacher data (magrid teach) for the <method>+teacher variants; several folders are "
+                "pooled (aggregated DAgger)",
             )
             ex.add_argument(
                 "--shields",
@@ -156,7 +159,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["methods"] = [m for m in args.methods.split(",") if m]
         data["references"] = [r for r in args.references.split(",") if r]
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
-        data["teacher"] = args.teacher
+        data["teacher"] = teacher_path(args.teacher)
         data["act_rho"] = args.act_rho
         data["act_forecast"] = args.act_forecast
         data["gate"] = args.gate

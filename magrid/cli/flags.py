@@ -186,6 +186,14 @@ def section(**values: Any) -> dict[str, Any] | None:
     return given or None
 
 
+def teacher_path(folders: list[str] | None) -> str | list[str] | None:
+    """``--teacher DIR [DIR ...]`` as ``teacher.path``: one folder as a string (as runs recorded it
+    before several were allowed), several as a list."""
+    if not folders:
+        return None
+    return folders[0] if len(folders) == 1 else list(folders)
+
+
 def set_flag(parser: argparse.ArgumentParser, example: str) -> None:
     """``--set PATH=VALUE`` (repeatable): any field of the command's typed config, by its dotted path."""
     parser.add_argument(

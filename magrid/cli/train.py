@@ -18,6 +18,7 @@ from magrid.cli.flags import (
     section,
     set_flag,
     share,
+    teacher_path,
     with_overrides,
 )
 from magrid.config import METHODS, TrainingEvalConfig
@@ -80,10 +81,12 @@ def add_train(sub: Any) -> None:
     )
     tr.add_argument(
         "--teacher",
+        nargs="+",
         default=None,
         metavar="DIR",
         help="start from teacher data (magrid teach): buffer pre-filled, teacher.pretrain_updates updates "
-        "first, the actor imitating the expert (sac.bc_weight, 1 unless --set)",
+        "first, the actor imitating the expert (sac.bc_weight, 1 unless --set); several folders pool their "
+        "transitions (aggregated DAgger: the expert's data and each magrid teach --policy round's)",
     )
     tr.add_argument(
         "--shield",
@@ -232,17 +235,18 @@ def cmd_train(args: argparse.Namespace) -> int:
             ),
             explore=section(mode=args.explore),
             shield=args.shield,
-            teacher=section(path=args.teacher),
+            teacher=section(path=teacher_path(args.teacher)),
         )
         if args.teacher and not any(item.startswith("sac.bc_weight=") for item in args.set):
             args.set.append("sac.bc_weight=1.0")  # a teacher teaches the actor too, unless told otherwise
         from magrid.config import TrainConfig
 
         config = with_overrides(TrainConfig, config, args.set)
-        if config.teacher.path is not None:
+        if config.teacher.folders:
             from magrid.runs.teacher import check_teacher
 
-            check_teacher(config.teacher.path, config)  # a bad folder is one line, before the run folder
+            for folder in config.teacher.folders:
+                check_teacher(folder, config)  # a bad folder is one line, before the run folder
         if config.refiner == "llm" and config.llm.backend == "embedded":
             from magrid.llm.backends import resolve_model_path
 

@@ -56,7 +56,9 @@ class ExperimentSpec(_Strict):
     shields: list[Annotated[int, Field(ge=0)]] = Field(
         default_factory=lambda: [0], description="the shield's K each trained run is evaluated with"
     )
-    teacher: str | None = Field(None, description="teacher data for the +teacher variants (magrid teach)")
+    teacher: str | list[str] | None = Field(
+        None, description="teacher data for the +teacher variants (magrid teach); several folders are pooled"
+    )
     checkpoint: Literal["last", "best"] = Field(
         "last", description="trained runs are evaluated with checkpoints/last.pt or best.pt"
     )
@@ -92,7 +94,7 @@ def shield_label(label: str, k: int) -> str:
     return label if k == 0 else f"{label}+shield{k}"
 
 
-def method_variant(label: str, teacher: str | None = None) -> tuple[str, dict[str, Any]]:
+def method_variant(label: str, teacher: str | list[str] | None = None) -> tuple[str, dict[str, Any]]:
     """``<method>[+<variant>...]`` -> the method and its variants' dotted overrides
     (configs/variants.yaml), merged left to right: ``safety-sac+teacher+hard``.
 
@@ -116,7 +118,10 @@ def method_variant(label: str, teacher: str | None = None) -> tuple[str, dict[st
                 raise MagridInputError(
                     f"--methods {label}: needs teacher data (--teacher DIR, from magrid teach)"
                 )
-            overrides[path] = str(Path(teacher).resolve())
+            if isinstance(teacher, str):
+                overrides[path] = str(Path(teacher).resolve())
+            else:
+                overrides[path] = [str(Path(folder).resolve()) for folder in teacher]
     return method, overrides
 
 

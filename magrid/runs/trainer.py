@@ -201,12 +201,13 @@ class Trainer:
         else:
             self.files.config_file.write_text(yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False))
             self.env.reset(seed=config.seed)
-            if config.teacher.path is not None:
+            if config.teacher.folders:
                 self._learn_from_teacher()
         self.logger: RunLogger | None = None  # open while run() trains
 
     def _learn_from_teacher(self) -> None:
-        """``--teacher DIR``: the expert's transitions fill the buffer, then ``pretrain_updates`` updates.
+        """``--teacher DIR [DIR ...]``: the expert's transitions fill the buffer, then ``pretrain_updates``
+        updates.  Several folders are pooled in the order given (aggregated DAgger).
 
         The critics learn on the expert's real outcomes; the actor (``teacher.actor``) by behaviour
         cloning alone, through the encoder too (``imitate``, :meth:`Learner.imitate`), or by the
@@ -215,11 +216,23 @@ class Trainer:
         finds their result in its checkpoint.
         """
         cfg = self.config
-        load_into_buffer(cfg.teacher.path, self.buffer, cfg)
+        folders = cfg.teacher.folders
+        loaded = sum(load_into_buffer(folder, self.buffer, cfg) for folder in folders)
+        if loaded > self.buffer.capacity:
+            # a ring buffer: the first folder's first transitions were overwritten by the last ones
+            log.warning(
+                "teacher %s: %d transitions, more than sac.buffer_size (%d): the first %d are not in the "
+                "buffer (--set sac.buffer_size=%d keeps them all)",
+                ", ".join(folders),
+                loaded,
+                self.buffer.capacity,
+                loaded - self.buffer.capacity,
+                loaded,
+            )
         if len(self.buffer) < cfg.sac.batch_size:
             log.warning(
                 "teacher %s: %d transitions, fewer than a batch (%d): no pre-training updates",
-                cfg.teacher.path,
+                ", ".join(folders),
                 len(self.buffer),
                 cfg.sac.batch_size,
             )
