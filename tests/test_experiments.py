@@ -159,3 +159,8 @@ def test_teacher_variants_take_one_teacher_folder_or_several_resolved(tmp_path, 
     assert pooled["teacher.path"] == [str(tmp_path / "expert"), str(tmp_path / "dagger-1")]
     with pytest.raises(MagridInputError, match="needs teacher data"):
         method_variant("safety-sac+teacher")
+    # the compare checks every folder before it makes one of its own
+    spec = ExperimentSpec(**{**TINY, "methods": ["safety-sac+teacher"], "teacher": ["missing"]})
+    with pytest.raises(MagridInputError, match=f"--teacher {tmp_path / 'missing'}: no teacher data"):
+        plan(spec, tmp_path / "experiment")
+    assert not (tmp_path / "experiment").exists()

@@ -41,6 +41,7 @@ from magrid.experiments.spec import (
 from magrid.io import atomic_write_text, stop_with_parent, unless_orphaned
 from magrid.runs.policy import PolicyOptions
 from magrid.runs.rundir import RunDir
+from magrid.runs.teacher import check_teacher
 from magrid.runs.trainer import Trainer
 
 
@@ -96,7 +97,10 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             config = apply_overrides(base, variant, PARAM_ALIASES)
             config = apply_overrides(config, spec.overrides, PARAM_ALIASES)
             config = apply_overrides(config, ablated, PARAM_ALIASES)
-            validated(TrainConfig, config, f"{label} seed {seed}")
+            checked = validated(TrainConfig, config, f"{label} seed {seed}")
+            if seed == 0:
+                for teacher in checked.teacher.folders:
+                    check_teacher(teacher, checked)  # a bad --teacher folder: one line, before any folder
             run_dir = run_folder(folder, label, seed)
             train_jobs.append(TrainJob(label, seed, config, str(run_dir)))
             for k in spec.shields:
