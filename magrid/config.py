@@ -192,7 +192,68 @@ class RewardConfig(_Strict):
 Backend = Literal["lightsim2grid", "pandapower"]
 
 
-class EvalConfig(_Strict):
+class ActingOptions(_Strict):
+    """How a trained run acts when it is loaded as an agent (``magrid evaluate``, a compare's
+    evaluations, ``magrid export``); None: the run's own setting.  None of them changes what the
+    run learned.  The one home of these options: ``EvalConfig`` (``--set``) and the experiment
+    spec (``magrid compare`` flags) take them from here, magrid/runs/policy.py applies them.
+    """
+
+    checkpoint: Literal["last", "best"] = Field(
+        "last", description="trained runs: the last checkpoint, or the best evaluation during training"
+    )
+    act_rho: float | None = Field(
+        None,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="trained runs: the max loading they act at, safe mode below it (default: each run's "
+        "danger threshold); choose it on training windows (magrid evaluate --set split=train)",
+    )
+    act_forecast: float | None = Field(
+        None,
+        gt=0,
+        description="trained runs: act only where their learned forecast of keep's max loading reaches "
+        "this (runs trained with sac.forecast, the +forecast variant), keep elsewhere",
+    )
+    gate: Literal["reward", "lagrangian", "actor"] = Field(
+        "reward",
+        description="trained runs: what picks a proposal and must prefer it to keep: the reward critic (the "
+        "paper's, as in training), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities "
+        "(the shield ranks its candidates by the same; default reward)",
+    )
+    shield_act_rho: float | None = Field(
+        None,
+        gt=0,
+        lt=DANGER_RHO_MAX,
+        description="shielded runs: keep's forecast loading at which the shield acts (default: the run's "
+        "shield_act_rho, 1.0)",
+    )
+    shield_screen: int | None = Field(
+        None,
+        ge=0,
+        description="shielded runs: of the K candidates, how many come from the DC screen (default: the "
+        "run's shield_screen, 0)",
+    )
+    shield_unsafe: int | None = Field(
+        None,
+        ge=0,
+        description="shielded runs: while the best candidate still overloads a line, DC-screen candidates "
+        "simulated in all (the greedy expert's wider search in hard states; default: the run's "
+        "shield_unsafe, 0)",
+    )
+
+
+class PolicyOptions(ActingOptions):
+    """:class:`ActingOptions` and the shield's K: how one evaluation's trained runs act."""
+
+    shield: int | None = Field(
+        None, ge=0, description="trained runs: the shield's K (default: the run's own, 0 for none)"
+    )
+
+
+class EvalConfig(PolicyOptions):
+    """One ``magrid evaluate``: agents, episodes, and how trained runs act (:class:`PolicyOptions`)."""
+
     grid: str
     agents: list[str]
     episodes: int = Field(gt=0)
@@ -206,12 +267,6 @@ class EvalConfig(_Strict):
         None,
         description="folder for the episodes in grid2op's EpisodeData format (magrid.evaluation.episodes)",
     )
-    shield: int | None = Field(
-        None, ge=0, description="trained runs: the shield's K (default: the run's own, 0 for none)"
-    )
-    checkpoint: Literal["last", "best"] = Field(
-        "last", description="trained runs: the last checkpoint, or the best evaluation during training"
-    )
     split: Literal["eval", "train"] = Field(
         "eval",
         description="the held-out windows (final numbers), or the training windows (to choose an "
@@ -222,36 +277,6 @@ class EvalConfig(_Strict):
         description="split train: perturb the training episodes as a training run's augmentation does "
         "(the same draws from each episode's seed), for a selection set unlike the windows as they are; "
         "never the held-out ones",
-    )
-    act_rho: float | None = Field(
-        None,
-        gt=0,
-        lt=DANGER_RHO_MAX,
-        description="trained runs: the max loading they act at (default: the run's)",
-    )
-    act_forecast: float | None = Field(
-        None,
-        gt=0,
-        description="trained runs: act only where their learned forecast of keep's max loading reaches "
-        "this (runs trained with sac.forecast), keep elsewhere",
-    )
-    gate: Literal["reward", "lagrangian", "actor"] = Field(
-        "reward",
-        description="trained runs: what picks a proposal and must prefer it to keep: the reward critic (the "
-        "paper's, as in training), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities "
-        "(the shield ranks its candidates by the same)",
-    )
-    shield_act_rho: float | None = Field(
-        None, gt=0, lt=DANGER_RHO_MAX, description="trained runs: keep's forecast loading the shield acts at"
-    )
-    shield_screen: int | None = Field(
-        None, ge=0, description="trained runs: of the shield's K candidates, how many from the DC screen"
-    )
-    shield_unsafe: int | None = Field(
-        None,
-        ge=0,
-        description="trained runs: while the shield's best candidate still overloads a line, DC-screen "
-        "candidates simulated in all",
     )
 
     @field_validator("agents")

@@ -39,6 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent
+from magrid.cli.flags import acting_options, add_acting_flags
+from magrid.config import validated
 from magrid.errors import run_script
 from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.datasets import resolve_grid
@@ -184,12 +186,11 @@ def main() -> None:
     parser.add_argument("--out", default="runs/bench")
     parser.add_argument("--run", action="append", default=[], help="a trained run to time as well")
     parser.add_argument("--shield", type=int, default=None, help="--run: the shield's K (default: the run's)")
-    parser.add_argument("--shield-act-rho", type=float, default=None)
-    parser.add_argument("--shield-screen", type=int, default=None)
-    parser.add_argument("--shield-unsafe", type=int, default=None)
-    parser.add_argument("--gate", choices=["reward", "lagrangian", "actor"], default="reward")
+    add_acting_flags(parser)  # --run: how the runs act (--gate, --shield-act-rho, ...)
     parser.add_argument("--checkpoint", choices=["last", "best"], default="last")
     args = parser.parse_args()
+    acting = {**acting_options(args), "checkpoint": args.checkpoint, "shield": args.shield}
+    options = validated(PolicyOptions, acting, "bench_step.py")  # out of range: one line, before any timing
 
     grid = resolve_grid(args.env)
     spec = sized(grid.splits.eval[0], grid) if grid.splits else None
@@ -216,14 +217,6 @@ def main() -> None:
         figures[f"DC screen of {look['candidates']} candidates"] = look["screen"]
     for name in REFERENCE_AGENTS:
         figures[f"{name} decision (in danger)"] = time_decisions(runner.agent(name), states)
-    options = PolicyOptions(
-        checkpoint=args.checkpoint,
-        shield=args.shield,
-        shield_act_rho=args.shield_act_rho,
-        shield_screen=args.shield_screen,
-        shield_unsafe=args.shield_unsafe,
-        gate=args.gate,
-    )
     for run in args.run:
         agent = load_policy_agent(run, runner.env, options)
         name = f"{Path(run).parent.name}/{Path(run).name} (K={agent.shield.k}) decision (in danger)"

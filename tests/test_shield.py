@@ -191,7 +191,7 @@ def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_sta
 
     env = make_env("ieee14")
     obs = env.reset(seed=0)
-    for shield_act_rho, rankings in ((5.0, 0), (1e-3, 1)):  # keep's forecast safe / unsafe
+    for shield_act_rho, rankings in ((1.99, 0), (1e-3, 1)):  # keep's forecast safe / unsafe
         options = PolicyOptions(act_rho=0.01, shield=4, shield_screen=2, shield_act_rho=shield_act_rho)
         agent = load_policy_agent(tmp_path / "run", env, options)
         rank, calls = agent.screen.rank, []

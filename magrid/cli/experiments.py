@@ -11,6 +11,8 @@ from typing import Any
 from magrid.cli.console import fit_line, say
 from magrid.cli.flags import (
     SPLIT_HELP,
+    acting_options,
+    add_acting_flags,
     nonnegative_int,
     number_list,
     overrides,
@@ -50,51 +52,7 @@ def add_compare_ablate(sub: Any) -> None:
                 default="0",
                 help="the simulation shield's K each run is evaluated with, comma-separated (0: pure policy)",
             )
-            ex.add_argument(
-                "--act-rho",
-                type=float,
-                default=None,
-                help="trained runs act at this max loading in evaluation (default: each run's danger "
-                "threshold); choose it on training windows (magrid evaluate --set split=train)",
-            )
-            ex.add_argument(
-                "--act-forecast",
-                type=float,
-                default=None,
-                help="trained runs act only where their learned forecast of keep's max loading reaches "
-                "this, keep elsewhere (the runs trained with a forecast: the +forecast variant or --set "
-                "sac.forecast=true; the others act as they are)",
-            )
-            ex.add_argument(
-                "--gate",
-                choices=["reward", "lagrangian", "actor"],
-                default="reward",
-                help="trained runs: what picks among the agents' proposals (and must prefer one to keep) "
-                "and ranks the shield's candidates: the reward critic (the paper's coordinator), "
-                "Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities (default: reward)",
-            )
-            ex.add_argument(
-                "--shield-act-rho",
-                type=float,
-                default=None,
-                help="shielded evaluations: keep's forecast loading at which the shield acts (default: "
-                "the run's shield_act_rho, 1.0)",
-            )
-            ex.add_argument(
-                "--shield-screen",
-                type=nonnegative_int("--shield-screen"),
-                default=None,
-                help="shielded evaluations: of the K candidates, how many come from the DC screen "
-                "(default: the run's shield_screen, 0)",
-            )
-            ex.add_argument(
-                "--shield-unsafe",
-                type=nonnegative_int("--shield-unsafe"),
-                default=None,
-                help="shielded evaluations: while the best candidate still overloads a line, simulate the "
-                "DC screen's next candidates until this many from it in all (the greedy expert's "
-                "top_unsafe, 128; default: the run's shield_unsafe, 0)",
-            )
+            add_acting_flags(ex)
         else:
             ex.add_argument("--method", default="ours", choices=list(METHODS))
             ex.add_argument("--param", required=True, help="r_thr, f, N_LLM, K, or a dotted config path")
@@ -160,12 +118,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["references"] = [r for r in args.references.split(",") if r]
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = teacher_path(args.teacher)
-        data["act_rho"] = args.act_rho
-        data["act_forecast"] = args.act_forecast
-        data["gate"] = args.gate
-        data["shield_act_rho"] = args.shield_act_rho
-        data["shield_screen"] = args.shield_screen
-        data["shield_unsafe"] = args.shield_unsafe
+        data.update(acting_options(args))
     else:
         data.update(methods=[args.method], param=args.param, values=number_list("--values", args.values))
     spec = validated(ExperimentSpec, data, f"magrid {args.command}")

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, NoReturn, get_args
 
 from magrid.errors import MagridInputError
 
@@ -184,6 +184,31 @@ def section(**values: Any) -> dict[str, Any] | None:
     """The flags that were given, as a config section (None when none was)."""
     given = {k: v for k, v in values.items() if v is not None}
     return given or None
+
+
+ACTING_FLAGS = ("act_rho", "act_forecast", "gate", "shield_act_rho", "shield_screen", "shield_unsafe")
+
+
+def add_acting_flags(parser: argparse.ArgumentParser) -> None:
+    """``--act-rho``, ``--gate``, ``--shield-*``: how trained runs act in the evaluations, each flag's
+    type, range and help from :class:`magrid.config.ActingOptions` (validated there, one line)."""
+    from magrid.config import ActingOptions
+
+    for name in ACTING_FLAGS:
+        field = ActingOptions.model_fields[name]
+        flag = "--" + name.replace("_", "-")
+        help_text = (field.description or name).replace("%", "%%")  # argparse formats help
+        if name == "gate":
+            choices = list(get_args(field.annotation))
+            parser.add_argument(flag, choices=choices, default=field.default, help=help_text)
+        else:
+            kind = nonnegative_int(flag) if int in get_args(field.annotation) else float
+            parser.add_argument(flag, type=kind, default=None, help=help_text)
+
+
+def acting_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The values of :func:`add_acting_flags`' flags, by their ``ActingOptions`` names."""
+    return {name: getattr(args, name) for name in ACTING_FLAGS}
 
 
 def teacher_path(folders: list[str] | None) -> str | list[str] | None:

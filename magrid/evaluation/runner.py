@@ -22,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -267,7 +267,7 @@ class EvaluationInterrupted(KeyboardInterrupt):
 
 def policy_options(config: EvalConfig) -> PolicyOptions:
     """How an evaluation's trained runs act: checkpoint, act_rho, gate, shield (None: the run's own)."""
-    return PolicyOptions(**{f.name: getattr(config, f.name) for f in fields(PolicyOptions)})
+    return PolicyOptions(**{name: getattr(config, name) for name in PolicyOptions.model_fields})
 
 
 def _worker_init(
@@ -384,7 +384,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     summary["split"] = config.split
     if config.augment is not None and config.augment.enabled:  # perturbed training episodes
         summary["augment"] = config.augment.model_dump()
-    summary["policy"] = asdict(policy_options(config))
+    summary["policy"] = policy_options(config).model_dump()
     record = dataset_record(grid)
     if record is not None:  # a dataset path: which data and which network were evaluated
         summary["dataset"] = record

@@ -16,7 +16,7 @@ import json
 import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -174,7 +174,7 @@ def run_eval_job(job: EvalJob) -> str:
             seed=job.seed,
             out=job.out,
             max_steps=job.max_steps,
-            **asdict(job.policy),
+            **job.policy.model_dump(),
         )
     )
     return "evaluated"

@@ -24,7 +24,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field
 
-from magrid.config import CONFIG_DIR, DANGER_RHO_MAX, METHODS, _Strict, load_yaml, validated
+from magrid.config import CONFIG_DIR, DANGER_RHO_MAX, METHODS, ActingOptions, load_yaml, validated
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import METRIC_KEYS
 
@@ -34,8 +34,9 @@ PARAM_ALIASES = {"r_thr": "refine.r_thr", "f": "refine.every", "N_LLM": "refine.
 DONE = "done.json"
 
 
-class ExperimentSpec(_Strict):
-    """One compare or ablation experiment (``experiment.yaml``)."""
+class ExperimentSpec(ActingOptions):
+    """One compare or ablation experiment (``experiment.yaml``); how its trained runs are evaluated:
+    :class:`~magrid.config.ActingOptions` and ``shields``."""
 
     kind: Literal["compare", "ablate"] = "compare"
     grid: str = "ieee36"
@@ -58,30 +59,6 @@ class ExperimentSpec(_Strict):
     )
     teacher: str | list[str] | None = Field(
         None, description="teacher data for the +teacher variants (magrid teach); several folders are pooled"
-    )
-    checkpoint: Literal["last", "best"] = Field(
-        "last", description="trained runs are evaluated with checkpoints/last.pt or best.pt"
-    )
-    act_rho: float | None = Field(
-        None, gt=0, lt=DANGER_RHO_MAX, description="trained runs act at this max loading (None: the run's)"
-    )
-    act_forecast: float | None = Field(
-        None, gt=0, description="trained runs act only where their forecast of keep's max rho reaches this"
-    )
-    gate: Literal["reward", "lagrangian", "actor"] = Field(
-        "reward", description="trained runs: what picks a proposal and ranks the shield's candidates"
-    )
-    shield_act_rho: float | None = Field(
-        None, gt=0, lt=DANGER_RHO_MAX, description="shielded evaluations: keep's forecast loading it acts at"
-    )
-    shield_screen: int | None = Field(
-        None, ge=0, description="shielded evaluations: of the K candidates, how many from the DC screen"
-    )
-    shield_unsafe: int | None = Field(
-        None,
-        ge=0,
-        description="shielded evaluations: while the best candidate still overloads a line, DC-screen "
-        "candidates simulated in all",
     )
 
     def eval_labels(self, label: str) -> list[str]:

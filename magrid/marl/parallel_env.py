@@ -83,6 +83,14 @@ class DecisionStep:
     illegal_reached_grid2op: bool
     cut: bool = False  # ``max_grid_steps`` ended the safe stretch: ``continue_stretch`` plays on
 
+    @classmethod
+    def nothing_played(cls) -> DecisionStep:
+        """A decision step before its first grid step: what a stretch adds its grid steps to."""
+        return cls(
+            rewards=[], cost=0.0, cost_voltage=0.0, cost_overload=0.0, grid_steps=0, overload_steps=0,
+            voltage_steps=0, executed={}, terminated=False, truncated=False, illegal_reached_grid2op=False,
+        )  # fmt: skip
+
     @property
     def reward(self) -> float:
         return float(sum(self.rewards))
@@ -363,7 +371,7 @@ class SubstationParallelEnv(ParallelEnv):
         """Run ``action``, then safe mode while the grid is out of danger (``skip_safe_steps``), at
         most ``max_grid_steps`` grid steps; ``before``: the cut part of the same decision step."""
         proposals, resolution, start_graph = self._decision
-        b = before or DecisionStep([], 0.0, 0.0, 0.0, 0, 0, 0, {}, False, False, False)
+        b = before or DecisionStep.nothing_played()
         step_rewards, illegal = list(b.rewards), b.illegal_reached_grid2op
         cost_sum, cost_v, cost_l = b.cost, b.cost_voltage, b.cost_overload
         overload_steps, voltage_steps = b.overload_steps, b.voltage_steps  # steps over a limit / out of band

@@ -19,7 +19,7 @@ from grid2op.Agent import BaseAgent
 
 from magrid.agents.references import safe_mode_action
 from magrid.algos.sac import EncodedState, Learner, build_model
-from magrid.config import TrainConfig
+from magrid.config import PolicyOptions, TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.actions import ActionSets, load_action_sets
 from magrid.grid.datasets import resolve_grid
@@ -31,36 +31,6 @@ from magrid.marl.coordinator import Coordinator
 from magrid.marl.shield import Shield, interleave, ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.runs.rundir import RunDir
-
-
-@dataclass(frozen=True)
-class PolicyOptions:
-    """How a run folder acts when it is loaded as an agent; ``None``: the run's own setting.
-
-    ``act_rho``: the max loading at which the agents act (below it: safe mode, as in training);
-    ``gate``: what picks among the agents' proposals and must prefer one to keep for it to run: the
-    reward critic's value (``reward``, the paper's coordinator, as in training), the Lagrangian
-    ``Q - lambda_c Q_c`` Safety-SAC's actor maximises (``lagrangian``: the safety critic vetoes changes
-    it rates riskier than keep), or the actors (``actor``: the agent whose proposal is likeliest
-    relative to its own keep, as the expert's imitation learned it); a shield ranks its candidates
-    by the same (``actor``: the actors' log-probabilities, ties by the critics);
-    ``shield``: the shield's K (0: the pure policy); ``shield_act_rho``: keep's forecast loading at
-    which the shield acts; ``shield_screen``: how many of the K candidates come from the DC screen;
-    ``shield_unsafe``: while the best of the K still overloads a line, DC-screen candidates simulated in
-    all (the greedy expert's wider search in hard states);
-    ``act_forecast``: the agents act only where the run's learned forecast of keep's max loading
-    (``sac.forecast``) reaches it, and keep elsewhere: the shield's trigger without simulating;
-    ``checkpoint``: ``last`` or ``best``.  None of them changes what the run learned.
-    """
-
-    checkpoint: str = "last"
-    act_rho: float | None = None
-    act_forecast: float | None = None
-    gate: str = "reward"
-    shield: int | None = None
-    shield_act_rho: float | None = None
-    shield_screen: int | None = None
-    shield_unsafe: int | None = None
 
 
 def require_forecast(learner: Learner, act_forecast: float | None, name: str) -> None:
@@ -115,6 +85,27 @@ def gate_by(coordinator: Coordinator, layout: ActionLayout, values: np.ndarray |
     coordinator.keep_scorer = None if values is None else (lambda _obs, keep=float(values[0]): keep)
 
 
+@dataclass(frozen=True)
+class PureDecision:
+    """The pure policy's decision on one state: each agent's most probable action, the learner's
+    ``(log_pi, q, qc)`` it came from, and the gate's value of every joint action (keep first) that
+    picks among the proposals and must beat keep."""
+
+    proposals: np.ndarray
+    evaluation: tuple[np.ndarray, np.ndarray, np.ndarray]
+    gate_value: np.ndarray
+
+
+def decide_pure(
+    learner: Learner, layout: ActionLayout, encoded: EncodedState, slot_mask: np.ndarray, gate: str
+) -> PureDecision:
+    """The one pure-policy decision, for a ParallelEnv (:func:`pure_policy_proposals`) and for grid2op
+    observations (:class:`PolicyAgent`)."""
+    log_pi, q, qc = learner.evaluate_encoded(encoded, slot_mask)
+    proposals = learner.proposals(log_pi, None, deterministic=True)
+    return PureDecision(proposals, (log_pi, q, qc), gate_values(gate, learner, layout, log_pi, q, qc))
+
+
 def pure_policy_proposals(
     learner: Learner,
     layout: ActionLayout,
@@ -130,9 +121,9 @@ def pure_policy_proposals(
     encoded = acting_state(learner, env.obs, env.graph, act_rho, act_forecast)
     if encoded is None:
         return None
-    log_pi, q, qc = learner.evaluate_encoded(encoded, env.slot_mask())
-    gate_by(env.coordinator, layout, gate_values(gate, learner, layout, log_pi, q, qc))
-    return learner.proposals(log_pi, None, deterministic=True)
+    decision = decide_pure(learner, layout, encoded, env.slot_mask(), gate)
+    gate_by(env.coordinator, layout, decision.gate_value)
+    return decision.proposals
 
 
 class PolicyAgent(BaseAgent):
@@ -200,17 +191,15 @@ class PolicyAgent(BaseAgent):
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
-        log_pi, q, qc = self.last_evaluation = self.learner.evaluate_encoded(encoded, slot_mask)
-        proposals = self.learner.proposals(log_pi, None, deterministic=True)
-        self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, proposals, strict=True)}
-
-        gate_value = gate_values(self.gate, self.learner, self.layout, log_pi, q, qc)
+        pure = decide_pure(self.learner, self.layout, encoded, slot_mask, self.gate)
+        log_pi, q, qc = self.last_evaluation = pure.evaluation
+        self.last_proposals = {s: int(p) for s, p in zip(self.layout.sub_ids, pure.proposals, strict=True)}
         resolution = self.coordinator.resolve(
             obs,
             self.last_proposals,
             masks,
-            scorer=values_scorer(self.layout, gate_value),
-            keep_score=float(gate_value[0]),
+            scorer=values_scorer(self.layout, pure.gate_value),
+            keep_score=float(pure.gate_value[0]),
         )
         if self.shield.k == 0:
             return self.coordinator.to_action(self.action_space, obs, resolution.executed)
