@@ -213,7 +213,8 @@ class ActingOptions(_Strict):
         None,
         gt=0,
         description="trained runs: act only where their learned forecast of keep's max loading reaches "
-        "this (runs trained with sac.forecast, the +forecast variant), keep elsewhere",
+        "this, keep elsewhere (runs trained with sac.forecast, the +forecast variant; the others act as "
+        "they are)",
     )
     gate: Literal["reward", "lagrangian", "actor"] = Field(
         "reward",
@@ -238,8 +239,8 @@ class ActingOptions(_Strict):
         None,
         ge=0,
         description="shielded runs: while the best candidate still overloads a line, DC-screen candidates "
-        "simulated in all (the greedy expert's wider search in hard states; default: the run's "
-        "shield_unsafe, 0)",
+        "simulated in all (the greedy expert's wider search in hard states, its top_unsafe 128; default: "
+        "the run's shield_unsafe, 0)",
     )
 
 

@@ -18,7 +18,7 @@ Measured on the same machine in the same process, one after the other:
   ``danger_rho``), where the experts simulate; ``greedy-exhaustive (obs.simulate)`` is the search as it
   was before the fast look-ahead, timed on ``--slow-states`` of those states;
 * with ``--run`` (repeatable), each trained run's decision on the same danger states, acting as the
-  ``--shield*`` / ``--checkpoint`` options say (:class:`magrid.runs.policy.PolicyOptions`): the
+  ``--shield*`` / ``--checkpoint`` options say (:class:`magrid.config.PolicyOptions`): the
   shielded agent's cost beside the experts' in one process, so the ratio does not depend on the load;
 * the screen's ranking quality on the danger states: the share where the exhaustive search's best
   configuration is in the screened top N (N = 8, 32, 128), and how often ``greedy`` and
@@ -40,14 +40,14 @@ import numpy as np
 
 from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent
 from magrid.cli.flags import acting_options, add_acting_flags
-from magrid.config import validated
+from magrid.config import PolicyOptions, validated
 from magrid.errors import run_script
 from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import episode_plan, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import DCScreen, simulate
-from magrid.runs.policy import PolicyOptions, load_policy_agent
+from magrid.runs.policy import load_policy_agent
 
 TOP_N = (8, 32, 128)
 

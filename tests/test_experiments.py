@@ -162,5 +162,5 @@ def test_teacher_variants_take_one_teacher_folder_or_several_resolved(tmp_path, 
     # the compare checks every folder before it makes one of its own
     spec = ExperimentSpec(**{**TINY, "methods": ["safety-sac+teacher"], "teacher": ["missing"]})
     with pytest.raises(MagridInputError, match=f"--teacher {tmp_path / 'missing'}: no teacher data"):
-        plan(spec, tmp_path / "experiment")
-    assert not (tmp_path / "experiment").exists()
+        run_experiment(spec, tmp_path / "experiment")
+    assert not (tmp_path / "experiment").exists()  # so the corrected command can use the same --out

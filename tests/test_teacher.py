@@ -234,10 +234,17 @@ def test_a_policy_roll_in_runs_the_policy_on_its_share_and_teaches_the_experts_c
 
 def test_several_teacher_folders_pool_their_transitions_in_order(config, teacher, tmp_path, caplog):
     """Aggregated DAgger (``--teacher A B``): every folder's transitions enter the buffer, in the
-    order given; a buffer too small for them keeps the last and says how many it lost."""
+    order given, each folder's episodes apart from the others'; a buffer too small for them keeps the
+    last ones and says how many it lost."""
     second = tmp_path / "second"
     teach(config, second, episodes=1, seed=2000)
-    n_first, n_second = load_card(teacher)["transitions"], load_card(second)["transitions"]
+    expected, rewards, first = [], [], 0  # (episode, step) of every pooled row, in order
+    for folder in (teacher, second):
+        for index in range(load_card(folder)["episodes"]):
+            with np.load(episode_path(folder, index)) as data:
+                expected += [(-1 - (first + index), step) for step in range(len(data["joint"]))]
+                rewards.append(data["reward"])
+        first += load_card(folder)["episodes"]
     pooled = config.model_copy(
         update={
             "steps": 50,
@@ -246,18 +253,21 @@ def test_several_teacher_folders_pool_their_transitions_in_order(config, teacher
     )
     assert pooled.teacher.folders == [str(teacher), str(second)]
     trainer = Trainer(pooled, tmp_path / "run")
-    joints = [
-        np.concatenate([np.load(episode_path(f, i))["joint"] for i in range(load_card(f)["episodes"])])
-        for f in (teacher, second)
-    ]
-    assert len(trainer.buffer) == n_first + n_second
-    np.testing.assert_array_equal(trainer.buffer.data["joint"][: n_first + n_second], np.concatenate(joints))
+    n = len(expected)
+    assert len(trainer.buffer) == n
+    rows = trainer.buffer.data
+    stored = list(zip(rows["episode"][:n].tolist(), rows["step"][:n].tolist(), strict=True))
+    assert stored == expected
+    np.testing.assert_allclose(trainer.buffer.data["reward"][:n], np.concatenate(rewards))
     trainer.close()
-    small = pooled.model_copy(update={"sac": pooled.sac.model_copy(update={"buffer_size": n_second + 3})})
+    capacity = n - 5
+    small = pooled.model_copy(update={"sac": pooled.sac.model_copy(update={"buffer_size": capacity})})
     with caplog.at_level("WARNING", logger="magrid"):
         trainer = Trainer(small, tmp_path / "small")
-    assert f"the first {n_first - 3} are not in the buffer" in caplog.text
-    assert len(trainer.buffer) == n_second + 3
+    assert "the first 5 are not in the buffer" in caplog.text
+    rows = trainer.buffer.data
+    kept = set(zip(rows["episode"].tolist(), rows["step"].tolist(), strict=True))
+    assert len(trainer.buffer) == capacity and kept == set(expected[5:])
     trainer.close()
     with pytest.raises(ValueError, match="non-empty list"):
         TeacherConfig(path=[])

@@ -186,7 +186,12 @@ def section(**values: Any) -> dict[str, Any] | None:
     return given or None
 
 
-ACTING_FLAGS = ("act_rho", "act_forecast", "gate", "shield_act_rho", "shield_screen", "shield_unsafe")
+def acting_flags() -> list[str]:
+    """Every :class:`magrid.config.ActingOptions` field but ``checkpoint`` (its own flag, beside
+    ``--seeds`` and the rest): a field added there gets its flag here."""
+    from magrid.config import ActingOptions
+
+    return [name for name in ActingOptions.model_fields if name != "checkpoint"]
 
 
 def add_acting_flags(parser: argparse.ArgumentParser) -> None:
@@ -194,7 +199,7 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
     type, range and help from :class:`magrid.config.ActingOptions` (validated there, one line)."""
     from magrid.config import ActingOptions
 
-    for name in ACTING_FLAGS:
+    for name in acting_flags():
         field = ActingOptions.model_fields[name]
         flag = "--" + name.replace("_", "-")
         help_text = (field.description or name).replace("%", "%%")  # argparse formats help
@@ -208,7 +213,7 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
 
 def acting_options(args: argparse.Namespace) -> dict[str, Any]:
     """The values of :func:`add_acting_flags`' flags, by their ``ActingOptions`` names."""
-    return {name: getattr(args, name) for name in ACTING_FLAGS}
+    return {name: getattr(args, name) for name in acting_flags()}
 
 
 def teacher_path(folders: list[str] | None) -> str | list[str] | None:

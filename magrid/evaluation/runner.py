@@ -7,7 +7,7 @@ episode is reset with its own seed.  Outputs, written atomically into ``--out``:
 * ``metrics.md``: a markdown table per agent, per episode and on average;
 * ``results.json``: ``{"grid", "results": {agent: {"episodes": [...], "mean": {...}}}}``, plus
   top-level ``episodes`` and ``mean`` when one agent was evaluated, the ``split`` played and the
-  trained runs' acting ``policy`` (:class:`~magrid.runs.policy.PolicyOptions`);
+  trained runs' acting ``policy`` (:class:`~magrid.config.PolicyOptions`);
 * ``steps.csv``: one row per step (agent, episode, step, reward, max rho, C_v, C_l, C, action).
 """
 
@@ -35,6 +35,7 @@ from magrid.config import (
     EpisodeSpec,
     EvalConfig,
     GridConfig,
+    PolicyOptions,
     RewardConfig,
     SafetyConfig,
     dataset_record,
@@ -54,7 +55,7 @@ from magrid.grid.reward import configured_reward_class
 from magrid.grid.safety import MetricAccumulator, SafetyModel
 from magrid.io import atomic_path, atomic_write_text, check_output_dir, stop_with_parent
 from magrid.provenance import provenance
-from magrid.runs.policy import PolicyOptions, load_policy_agent
+from magrid.runs.policy import load_policy_agent
 from magrid.runs.rundir import RunDir
 
 METRIC_KEYS = (

@@ -22,7 +22,15 @@ from typing import Any
 
 import yaml
 
-from magrid.config import EvalConfig, TrainConfig, apply_overrides, load_yaml, train_config, validated
+from magrid.config import (
+    EvalConfig,
+    PolicyOptions,
+    TrainConfig,
+    apply_overrides,
+    load_yaml,
+    train_config,
+    validated,
+)
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import evaluate
 from magrid.experiments.report import write_ablation, write_tables
@@ -39,7 +47,6 @@ from magrid.experiments.spec import (
     spec_file,
 )
 from magrid.io import atomic_write_text, stop_with_parent, unless_orphaned
-from magrid.runs.policy import PolicyOptions
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import check_teacher
 from magrid.runs.trainer import Trainer
@@ -98,10 +105,10 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             config = apply_overrides(config, spec.overrides, PARAM_ALIASES)
             config = apply_overrides(config, ablated, PARAM_ALIASES)
             checked = validated(TrainConfig, config, f"{label} seed {seed}")
-            if seed == 0:
+            run_dir = run_folder(folder, label, seed)
+            if not RunDir(run_dir).last.exists():  # a started run has its teacher's data in its checkpoint
                 for teacher in checked.teacher.folders:
                     check_teacher(teacher, checked)  # a bad --teacher folder: one line, before any folder
-            run_dir = run_folder(folder, label, seed)
             train_jobs.append(TrainJob(label, seed, config, str(run_dir)))
             for k in spec.shields:
                 out = eval_folder(folder, shield_label(label, k), seed)
@@ -245,9 +252,9 @@ def run_experiment(
             raise MagridInputError(
                 f"{folder}: holds another experiment (see its experiment.yaml); use a new --out"
             )
+    train_jobs, eval_jobs = plan(spec, folder)  # bad input: one line, before the folder exists
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(existing, yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False))
-    train_jobs, eval_jobs = plan(spec, folder)
     total, count = len(train_jobs) + len(eval_jobs), 0
 
     def done(job: Any, status: str) -> None:

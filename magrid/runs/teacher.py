@@ -369,8 +369,13 @@ def imitation_targets(keep_max_rho: np.ndarray | float, imitate_rho: float | Non
     return np.where(keep < imitate_rho, 0, -1).astype(np.int64)
 
 
-def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConfig) -> int:
-    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many."""
+def load_into_buffer(
+    folder: str | Path, buffer: ReplayBuffer, config: TrainConfig, first_episode: int = 0
+) -> int:
+    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many.
+
+    Its episode ``i`` is stored as episode ``-1 - (first_episode + i)``: negative, never a training
+    episode, and apart from the episodes of the folders pooled before it (``first_episode``)."""
     folder = Path(folder)
     card = check_teacher(folder, config)
     added = 0
@@ -398,7 +403,7 @@ def load_into_buffer(folder: str | Path, buffer: ReplayBuffer, config: TrainConf
                 Transition(
                     **{k: arrays[k][row] for k in FIELDS},
                     source="expert",
-                    episode=-1 - index,  # not a training episode: never re-simulated by a refiner
+                    episode=-1 - (first_episode + index),  # not a training episode: never re-simulated
                     step=row,
                     imitation=int(imitation[row]),
                     keep_rho=None if keep_lines is None else keep_lines[row],

@@ -11,9 +11,10 @@ import sys
 sys.path.insert(0, "scripts")
 from bench_step import danger_states
 
+from magrid.config import PolicyOptions
 from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.datasets import resolve_grid
-from magrid.runs.policy import PolicyOptions, load_policy_agent
+from magrid.runs.policy import load_policy_agent
 
 env_name, run, act_rho = sys.argv[1], sys.argv[2], float(sys.argv[3])
 grid = resolve_grid(env_name)
