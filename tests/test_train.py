@@ -392,7 +392,7 @@ def test_resume_is_exact_wherever_ctrl_c_lands(tmp_path):
     assert_same_run(resumed, straight)
 
 
-def test_resume_is_exact_with_a_refiner_pool_and_mid_round(tmp_path):
+def test_resume_is_exact_with_a_refiner_pool_and_mid_round(tmp_path, monkeypatch):
     # pgrl refines without an LLM; r_thr 1 pools every transition, so the pool is never empty
     config = tiny(steps=90, method="pgrl", danger_rho=0.8)
     refine = config.refine.model_copy(
@@ -413,8 +413,17 @@ def test_resume_is_exact_with_a_refiner_pool_and_mid_round(tmp_path):
             t, t.env, "step", lambda t: t.counters.episodes >= 1 and t.counters.episode_decisions == 1
         ),
     ]
+    replays = []  # (the resume, the episode replayed): each episode once per resume
+    replay = Trainer._replay
+
+    def counted(self, log, fork_at=frozenset()):
+        replays.append((self.counters.step, (log["base_seed"], log["index"], log.get("start"))))
+        return replay(self, log, fork_at)
+
+    monkeypatch.setattr(Trainer, "_replay", counted)
     resumed = run_in_pieces(config, tmp_path / "pieces", stops)
     assert_same_run(resumed, straight)
+    assert len({resume for resume, _ in replays}) == len(stops) and len(set(replays)) == len(replays)
 
     def tries(trainer):  # the audit of every try, wall-clock fields aside
         import json

@@ -528,7 +528,7 @@ class Trainer:
         return first, list(crossings)
 
     def _log_episode(self, number: int, index: int, base_seed: int, c: Counters) -> None:
-        """Keep a finished episode's actions while the refiner's pool refers to it (see _load_pool)."""
+        """Keep a finished episode's actions while the refiner's pool refers to it (see _restore_states)."""
         self.episode_logs[number] = {
             "index": index,
             "start": self.env.episode_start,
@@ -916,16 +916,43 @@ class Trainer:
             "actions": env_state["actions"],
             "lengths": env_state.get("lengths"),  # older checkpoints: no cut decision steps to replay
         }
-        if self.refiner is not None and state.get("refiner"):
-            self._load_pool(state["refiner"], current)
-        # replay the current episode: same seed, same executed actions -> the same grid state (a
-        # pending decision's cut stretch too; its s_t forked again for the refiner)
         pending = state.get("pending")
         last = len(current["actions"]) - 1
-        twins = self._replay(current, {last} if pending and pending["refine"] else set())
+        pending_fork = {last} if pending and pending["refine"] else set()
+        twins = self._restore_states(state.get("refiner") if self.refiner else None, current, pending_fork)
         if pending is not None:
             self._pending = PendingDecision(**pending, twin=twins.get(last))
         RunLogger.truncate(self.files, self.counters.step)
+
+    def _restore_states(
+        self, refiner_state: dict[str, Any] | None, current: dict[str, Any], pending_fork: set[int]
+    ) -> dict[int, SubstationParallelEnv]:
+        """Rebuild the grid states a checkpoint cannot hold (a Grid2Op environment does not pickle) by
+        replaying episodes: the refiner pool's twins, the pending decision's twin (``pending_fork``),
+        and, last, the current episode, which leaves the environment where the run stopped (same seed,
+        same executed actions, a cut stretch cut again: the same grid state).  Each episode is replayed
+        once; returns the current episode's twins at ``pending_fork``."""
+        wanted: dict[int, set[int]] = {}
+        for entry in (refiner_state or {}).get("pool", []):
+            wanted.setdefault(int(entry["episode"]), set()).add(int(entry["decision_step"]))
+        now = self.counters.episodes
+        in_pool_now = wanted.pop(now, set())
+        twins: dict[tuple[int, int], SubstationParallelEnv] = {}
+        for number, steps in wanted.items():
+            log = self.episode_logs.get(number)
+            if log is None:  # not in the checkpoint (none is ever missing): those entries are dropped
+                continue
+            for d, twin in self._replay(log, steps).items():
+                twins[(number, d)] = twin
+        current_twins = self._replay(current, in_pool_now | pending_fork)
+        for d in in_pool_now:
+            twins[(now, d)] = current_twins[d]
+        if refiner_state:
+            self.refiner.load_state_dict(
+                refiner_state, twin_of=lambda e: twins.get((int(e["episode"]), int(e["decision_step"])))
+            )
+        # a state both pooled and pending gets a twin of its own: each is stepped apart
+        return {d: current_twins[d].fork() if d in in_pool_now else current_twins[d] for d in pending_fork}
 
     def _replay(
         self, log: dict[str, Any], fork_at: set[int] = frozenset()
@@ -947,22 +974,6 @@ class Trainer:
         if len(log["actions"]) in fork_at:
             twins[len(log["actions"])] = env.fork()
         return twins
-
-    def _load_pool(self, refiner_state: dict[str, Any], current: dict[str, Any]) -> None:
-        """Restore the refiner, rebuilding each pooled state's twin by replaying its episode."""
-        wanted: dict[int, set[int]] = {}
-        for entry in refiner_state.get("pool", []):
-            wanted.setdefault(int(entry["episode"]), set()).add(int(entry["decision_step"]))
-        twins: dict[tuple[int, int], SubstationParallelEnv] = {}
-        for number, steps in wanted.items():
-            log = current if number == self.counters.episodes else self.episode_logs.get(number)
-            if log is None:  # not in the checkpoint (none is ever missing): those entries are dropped
-                continue
-            for d, twin in self._replay(log, steps).items():
-                twins[(number, d)] = twin
-        self.refiner.load_state_dict(
-            refiner_state, twin_of=lambda e: twins.get((int(e["episode"]), int(e["decision_step"])))
-        )
 
 
 def train(
