@@ -194,8 +194,8 @@ Backend = Literal["lightsim2grid", "pandapower"]
 
 class ActingOptions(_Strict):
     """How a trained run acts when it is loaded as an agent (``magrid evaluate``, a compare's
-    evaluations, ``magrid export``); None: the run's own setting.  None of them changes what the
-    run learned.  The one home of these options: ``EvalConfig`` (``--set``) and the experiment
+    evaluations, scripts/bench_step.py); None: the run's own setting.  None of them changes what
+    the run learned.  The one home of these options: ``EvalConfig`` (``--set``) and the experiment
     spec (``magrid compare`` flags) take them from here, magrid/runs/policy.py applies them.
     """
 
