@@ -371,8 +371,9 @@ def imitation_targets(keep_max_rho: np.ndarray | float, imitate_rho: float | Non
 
 def load_into_buffer(
     folder: str | Path, buffer: ReplayBuffer, config: TrainConfig, first_episode: int = 0
-) -> int:
-    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many.
+) -> tuple[int, int]:
+    """Append a teacher dataset's transitions (``source = expert``) to ``buffer``; returns how many
+    transitions and how many episodes it held (the next folder's ``first_episode`` offset).
 
     Its episode ``i`` is stored as episode ``-1 - (first_episode + i)``: negative, never a training
     episode, and apart from the episodes of the folders pooled before it (``first_episode``)."""
@@ -410,7 +411,7 @@ def load_into_buffer(
                 )
             )
             added += 1
-    return added
+    return added, int(card["episodes"])
 
 
 def card_line(folder: str | Path) -> str:

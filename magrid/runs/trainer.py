@@ -73,7 +73,7 @@ from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
 from magrid.runs.policy import gate_by, pure_policy_proposals, require_forecast, values_scorer
 from magrid.runs.rundir import RunDir
-from magrid.runs.teacher import imitation_targets, load_card, load_into_buffer
+from magrid.runs.teacher import imitation_targets, load_into_buffer
 
 # settings that change what a run writes, not what it learns: a resume may change them (evaluation
 # during training draws nothing from the run, tests/test_train.py)
@@ -219,8 +219,8 @@ class Trainer:
         folders = cfg.teacher.folders
         loaded, episodes = 0, 0
         for folder in folders:
-            loaded += load_into_buffer(folder, self.buffer, cfg, first_episode=episodes)
-            episodes += int(load_card(folder)["episodes"])
+            added, held = load_into_buffer(folder, self.buffer, cfg, first_episode=episodes)
+            loaded, episodes = loaded + added, episodes + held
         if loaded > self.buffer.capacity:
             # a ring buffer: the first folder's first transitions were overwritten by the last ones
             log.warning(
