@@ -190,6 +190,8 @@ class RewardConfig(_Strict):
 
 
 Backend = Literal["lightsim2grid", "pandapower"]
+# how the simulation shield picks among its qualifying candidates (magrid/marl/shield.py)
+ShieldChoice = Literal["loading", "safety"]
 
 
 class ActingOptions(_Strict):
@@ -241,6 +243,12 @@ class ActingOptions(_Strict):
         description="shielded runs: while the best candidate still overloads a line, DC-screen candidates "
         "simulated in all (the greedy expert's wider search in hard states, its top_unsafe 128; default: "
         "the run's shield_unsafe, 0)",
+    )
+    shield_choice: ShieldChoice | None = Field(
+        None,
+        description="shielded runs: which qualifying candidate runs: the lowest simulated max loading, or "
+        "first those out of danger (below shield_act_rho) by simulated safety cost, then loading "
+        "(default: the run's shield_choice, loading)",
     )
 
 
@@ -734,6 +742,12 @@ class TrainConfig(_Strict):
         ge=0,
         description="evaluation: while the best of the K still overloads a line, simulate the DC screen's "
         "next candidates until this many from the screen in all (the greedy expert's top_unsafe); 0: none",
+    )
+    shield_choice: ShieldChoice = Field(
+        "loading",
+        description="which qualifying candidate the shield runs: the lowest simulated max loading "
+        "(loading), or first those out of danger (below shield_act_rho) by simulated safety cost, then "
+        "loading (safety)",
     )
     danger_rho: float | None = Field(
         None,

@@ -93,16 +93,23 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
     assert {("safety-sac", 0), ("safety-sac+shield16", 16), ("safety-sac+guided+shield16", 16)} <= labels
     # --shield-act-rho / --shield-screen reach the shielded evaluations only; the pure policy is the run's
     spec = spec.model_copy(
-        update={"shield_act_rho": 0.9, "shield_screen": 4, "shield_unsafe": 32, "act_rho": 0.95}
+        update={
+            "shield_act_rho": 0.9,
+            "shield_screen": 4,
+            "shield_unsafe": 32,
+            "shield_choice": "safety",
+            "act_rho": 0.95,
+        }
     )
     _, eval_jobs = plan(spec, tmp_path)
     assert {j.policy.act_rho for j in eval_jobs if not j.reference} == {0.95}  # every trained evaluation
 
     def shield_options(job):
-        return (job.policy.shield_act_rho, job.policy.shield_screen, job.policy.shield_unsafe)
+        policy = job.policy
+        return (policy.shield_act_rho, policy.shield_screen, policy.shield_unsafe, policy.shield_choice)
 
-    assert {shield_options(j) for j in eval_jobs if j.policy.shield} == {(0.9, 4, 32)}
-    assert {shield_options(j) for j in eval_jobs if not j.policy.shield} == {(None, None, None)}
+    assert {shield_options(j) for j in eval_jobs if j.policy.shield} == {(0.9, 4, 32, "safety")}
+    assert {shield_options(j) for j in eval_jobs if not j.policy.shield} == {(None, None, None, None)}
     # --gate reaches the evaluations and the runs' own evaluation during training (best.pt's choice)
     train_jobs, eval_jobs = plan(spec.model_copy(update={"gate": "actor"}), tmp_path)
     assert {j.policy.gate for j in eval_jobs if not j.reference} == {"actor"}

@@ -72,6 +72,12 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
         outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
         ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)  # the worst first
         decision = shield.decide(obs, env.action_space, {}, given(ranked, ranked[::-1]))
+        by_safety = Shield(
+            sets, safety, k=2, choice="safety"
+        )  # the reserve is for the search, not the choice
+        assert by_safety.decide(obs, env.action_space, {}, given(ranked, ranked[::-1])).simulations == (
+            decision.simulations
+        )
         qualifying = {c for c in candidates if not outcomes[c].game_over and outcomes[c].cost <= keep.cost}
         first = [outcomes[c].max_rho for c in ranked[:2] if c in qualifying]
         if first and min(first) < 1.0:
@@ -85,6 +91,52 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
         else:
             assert not best < keep.max_rho
     assert widened, "some state's two worst candidates still overload a line"
+
+
+def test_the_safety_choice_takes_the_lowest_cost_out_of_danger_then_the_lowest_loading(tight14, grid14):
+    """``choice="safety"``: among the qualifying candidates, those below act_rho by simulated safety
+    cost (ties by loading), else the lowest loading; ``loading`` (the default) the lowest loading."""
+    env, sets, safety = tight14
+    # keep loads the tightened grid up to 1.34: candidates below 1.3 still overload, at costs that differ
+    act_rho = 1.3
+    by_loading, by_safety = (
+        Shield(sets, safety, 10_000, act_rho, choice) for choice in ("loading", "safety")
+    )
+    differed = 0
+    assert Shield(sets, safety, 4).choice == "loading"  # the default: the greedy expert's rule
+    for obs in _unsafe_states(env, grid14):
+        keep = by_loading.outcome(obs, env.action_space({}))
+        if keep.safe(act_rho):
+            continue
+        candidates = _legal(sets, obs)
+        outcomes = {c: by_loading.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        qualifying = [
+            c
+            for c in candidates
+            if not outcomes[c].game_over
+            and outcomes[c].cost <= keep.cost
+            and outcomes[c].max_rho < keep.max_rho
+        ]
+        out_of_danger = [c for c in qualifying if outcomes[c].max_rho < act_rho]
+        ran = {}
+        for shield in (by_loading, by_safety):
+            decision = shield.decide(obs, env.action_space, {}, given(candidates))
+            assert decision.simulations == 1 + len(candidates)  # the choice never changes what is simulated
+            ran[shield.choice] = next(iter(decision.executed.items()), None)
+        lowest_loading = min((outcomes[c].max_rho for c in qualifying), default=None)
+        if lowest_loading is None:
+            assert ran == {"loading": None, "safety": None}
+            continue
+        assert outcomes[ran["loading"]].max_rho == lowest_loading
+        if out_of_danger:
+            wanted = min((outcomes[c].cost, outcomes[c].max_rho) for c in out_of_danger)
+            assert (outcomes[ran["safety"]].cost, outcomes[ran["safety"]].max_rho) == wanted
+        else:
+            assert outcomes[ran["safety"]].max_rho == lowest_loading
+        differed += ran["loading"] != ran["safety"]
+    assert differed, "on some state the lowest loading is not the lowest safety cost out of danger"
+    with pytest.raises(ValueError, match="choice"):
+        Shield(sets, safety, 4, choice="cheapest")
 
 
 def test_candidates_are_ranked_only_when_keep_is_unsafe(tight14, grid14, env14):

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, NoReturn, get_args
+from typing import Any, Literal, NoReturn, get_args, get_origin
 
 from magrid.errors import MagridInputError
 
@@ -203,9 +203,10 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
         field = ActingOptions.model_fields[name]
         flag = "--" + name.replace("_", "-")
         help_text = (field.description or name).replace("%", "%%")  # argparse formats help
-        if name == "gate":
-            choices = list(get_args(field.annotation))
-            parser.add_argument(flag, choices=choices, default=field.default, help=help_text)
+        options = (field.annotation, *get_args(field.annotation))  # Literal[...] or Literal[...] | None
+        literal = next((a for a in options if get_origin(a) is Literal), None)
+        if literal is not None:  # the gate, the shield's choice: one of their values
+            parser.add_argument(flag, choices=list(get_args(literal)), default=field.default, help=help_text)
         else:
             kind = nonnegative_int(flag) if int in get_args(field.annotation) else float
             parser.add_argument(flag, type=kind, default=None, help=help_text)

@@ -74,6 +74,7 @@ def _runs(spec: Any) -> str:
             ("shield_act_rho", spec.shield_act_rho),
             ("shield_screen", spec.shield_screen),
             ("shield_unsafe", spec.shield_unsafe),
+            ("shield_choice", spec.shield_choice),
         )
         if value is not None
     ]

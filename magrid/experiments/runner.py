@@ -131,6 +131,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                             shield_act_rho=spec.shield_act_rho if k else None,
                             shield_screen=spec.shield_screen if k else None,
                             shield_unsafe=spec.shield_unsafe if k else None,
+                            shield_choice=spec.shield_choice if k else None,
                         ),
                     )
                 )

@@ -9,12 +9,16 @@ per-substation agents, and first of all does no harm:
    whatever the policy proposed; a lower ``act_rho`` lets the shield act before an overload, as the
    greedy expert does in danger;
 2. otherwise the ``k`` best joint candidates (ranked by the caller: the central critics, ties by the
-   actors; the policy's own choice first) are simulated, and the one with the lowest simulated max
-   loading runs, among those that neither end the game nor raise the safety cost over keep's and
-   that beat keep's max loading;
-   when the best of them still overloads a line, the ``reserve`` (the DC screen's next candidates,
-   ``shield_unsafe`` in all: the greedy expert's ``top_unsafe`` habit) is simulated too, so a hard
-   state gets the expert's wider search and an easy one costs only the K;
+   actors; the policy's own choice first) are simulated, and among those that neither end the game
+   nor raise the safety cost over keep's and that beat keep's max loading, the best by ``choice``
+   runs: ``loading`` (the default) the lowest simulated max loading, the greedy expert's rule;
+   ``safety`` first those that take the grid out of danger (simulated max loading below ``act_rho``)
+   by their simulated safety cost (a bus out of its voltage band counts there, not in the loading),
+   then the rest by loading -- survival first, then the paper's safety cost among the candidates
+   that are equally out of danger;
+   when the lowest simulated max loading among them still overloads a line, the ``reserve`` (the DC
+   screen's next candidates, ``shield_unsafe`` in all: the greedy expert's ``top_unsafe`` habit) is
+   simulated too, so a hard state gets the expert's wider search and an easy one costs only the K;
 3. when none qualifies, the best reconnection of a disconnected line runs if it beats keep, else keep.
 
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
@@ -26,11 +30,12 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import zip_longest
-from typing import Any
+from typing import Any, get_args
 
 import numpy as np
 
 from magrid.agents.references import best_reconnection
+from magrid.config import ShieldChoice
 from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import simulate
@@ -72,10 +77,27 @@ class ShieldDecision:
 class Shield:
     """Simulates keep and the ``k`` best candidates, runs the safest (see the module docstring)."""
 
-    def __init__(self, action_sets: ActionSets, safety: SafetyModel, k: int, act_rho: float = 1.0) -> None:
+    def __init__(
+        self,
+        action_sets: ActionSets,
+        safety: SafetyModel,
+        k: int,
+        act_rho: float = 1.0,
+        choice: ShieldChoice = "loading",
+    ) -> None:
         if k < 0:
             raise ValueError("the shield's k must be >= 0")
-        self.sets, self.safety, self.k, self.act_rho = action_sets, safety, k, act_rho
+        if choice not in get_args(ShieldChoice):
+            raise ValueError(f"the shield's choice must be one of {get_args(ShieldChoice)}, not {choice!r}")
+        self.sets, self.safety, self.k, self.act_rho, self.choice = action_sets, safety, k, act_rho, choice
+
+    def preference(self, result: Outcome) -> tuple[float, ...]:
+        """How a qualifying candidate ranks, lowest best (see ``choice`` in the module docstring)."""
+        if self.choice == "loading":
+            return (result.max_rho,)
+        if result.max_rho < self.act_rho:  # out of danger: the safety cost decides, then the loading
+            return (0.0, result.cost, result.max_rho)
+        return (1.0, 0.0, result.max_rho)
 
     def outcome(self, obs: Any, action: Any) -> Outcome:
         sim_obs, _, done, info = simulate(obs, action)
@@ -93,7 +115,8 @@ class Shield:
     ) -> ShieldDecision:
         """What runs: ``policy_choice`` (sub -> index, {} = keep) checked against keep and the first K
         of the ranking ``candidates_of()`` returns (a repeat counted once), and its reserve too when the
-        best of those still overloads a line; ``candidates_of`` is called only when keep is unsafe."""
+        lowest simulated max loading among those still overloads a line; ``candidates_of`` is called
+        only when keep is unsafe."""
         choice = dict(policy_choice)
         if self.k == 0:
             return ShieldDecision(choice, reason="pure policy")
@@ -112,24 +135,29 @@ class Shield:
             if candidate not in seen:
                 seen.add(candidate)
                 candidates.append(candidate)
-        best: tuple[float, int, Candidate] | None = None
+        # (preference, position in the ranking, candidate, its outcome): the best qualifying one so far
+        best: tuple[tuple[float, ...], int, Candidate, Outcome] | None = None
+        lowest_rho = float("inf")  # the lowest simulated max loading among them: is the search wide enough?
 
         def try_candidates(first_position: int, batch: Sequence[Candidate]) -> None:
-            nonlocal best
+            nonlocal best, lowest_rho
             for position, (sub_id, index) in enumerate(batch, first_position):
                 result = self.outcome(obs, self.sets.to_action(action_space, sub_id, index, obs))
                 if result.game_over or result.cost > keep.cost:
                     continue
-                if best is None or (result.max_rho, position) < best[:2]:
-                    best = (result.max_rho, position, (sub_id, index))
+                lowest_rho = min(lowest_rho, result.max_rho)
+                ranking = (self.preference(result), position)
+                if best is None or ranking < best[:2]:
+                    best = (*ranking, (sub_id, index), result)
 
         try_candidates(0, candidates)
-        if reserve and (best is None or best[0] >= 1.0):  # still overloaded: the expert's wider search
+        if reserve and lowest_rho >= 1.0:  # still overloaded: the expert's wider search
             more = [c for c in reserve if c not in seen]
             try_candidates(len(candidates), more)
             candidates += more
         simulations = 1 + len(candidates)
-        if best is not None and best[0] < keep.max_rho:
+        # out of danger (``safety``) is below act_rho, which keep's unsafe forecast reaches: it beats keep
+        if best is not None and best[3].max_rho < keep.max_rho:
             executed = dict([best[2]])
             return ShieldDecision(
                 executed, overridden=executed != choice, simulations=simulations, reason="safest candidate"

@@ -149,6 +149,7 @@ class PolicyAgent(BaseAgent):
             safety,
             config.shield if options.shield is None else options.shield,
             config.shield_act_rho if options.shield_act_rho is None else options.shield_act_rho,
+            config.shield_choice if options.shield_choice is None else options.shield_choice,
         )
         screen = config.shield_screen if options.shield_screen is None else options.shield_screen
         self.shield_screen = min(screen, self.shield.k)

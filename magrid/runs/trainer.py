@@ -275,7 +275,13 @@ class Trainer:
         """
         env, layout = self.env, self.layout
         if getattr(self, "_shield", None) is None:
-            self._shield = Shield(env.action_sets, env.safety, self.config.shield, self.config.shield_act_rho)
+            self._shield = Shield(
+                env.action_sets,
+                env.safety,
+                self.config.shield,
+                self.config.shield_act_rho,
+                self.config.shield_choice,
+            )
             self._joint = layout.joint_actions
         assert self._last_evaluation is not None  # the shield checks the policy's own proposals
         log_pi, q, qc = self._last_evaluation
