@@ -18,13 +18,18 @@ def runs_row(path: Path) -> tuple[str, str, list[float], list[float]]:
 
 
 def table(folder: str) -> str:
-    lines = ["| setting | episodes | survival (mean ± std over runs) | per run | SafetyCost |", "|---|---|---|---|---|"]
+    lines = [
+        "| setting | episodes | survival (mean ± std over runs) | per run | SafetyCost |",
+        "|---|---|---|---|---|",
+    ]
     for path in sorted((root / folder).iterdir()):
         if not (path / "results.json").exists():
             continue
         name, n, surv, cost = runs_row(path)
         per = ", ".join(f"{s:.1f}" for s in surv)
-        lines.append(f"| {name} | {n} | {np.mean(surv):.1f} ± {np.std(surv):.1f} | {per} | {np.mean(cost):.3f} |")
+        lines.append(
+            f"| {name} | {n} | {np.mean(surv):.1f} ± {np.std(surv):.1f} | {per} | {np.mean(cost):.3f} |"
+        )
     return "\n".join(lines)
 
 
