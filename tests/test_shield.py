@@ -65,6 +65,7 @@ def test_shield_never_runs_what_ends_the_game_or_raises_the_cost_when_keep_does_
 def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(tight14, grid14):
     env, sets, safety = tight14
     shield = Shield(sets, safety, k=2)
+    by_safety = Shield(sets, safety, k=2, choice="safety")  # the reserve is for the search, not the choice
     widened = 0
     for obs in _unsafe_states(env, grid14):
         keep = shield.outcome(obs, env.action_space({}))
@@ -72,9 +73,6 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
         outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
         ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)  # the worst first
         decision = shield.decide(obs, env.action_space, {}, given(ranked, ranked[::-1]))
-        by_safety = Shield(
-            sets, safety, k=2, choice="safety"
-        )  # the reserve is for the search, not the choice
         assert by_safety.decide(obs, env.action_space, {}, given(ranked, ranked[::-1])).simulations == (
             decision.simulations
         )
