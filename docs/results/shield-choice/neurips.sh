@@ -5,7 +5,7 @@
 # chosen on the first 63 training episodes (as ../train-choice/): from keep's forecast overload
 # (act_rho the runs' 0.85, shield_act_rho 1.0: ../shield-speed/'s choice) or from 0.95 (the grid's
 # danger threshold, where greedy acts), each with the loading choice (the safety choice tied on ieee36,
-# choose.sh, and a shielded evaluation of the 189 training episodes takes 15-25 min here: left out);
+# choose.sh, and a shielded evaluation of the 189 training episodes takes 10-27 min here: left out);
 # shield16, 8 from the DC screen, the expert's reserve (shield_unsafe 128, ../shield-speed/'s choice).
 # Held out: both settings (the chosen one, the other as an ablation).  Run from the repository root.
 set -euo pipefail

@@ -4,7 +4,7 @@
 # runs (3 seeds x 10,000 grid steps); the pure policy held out, then from where its shield acts (0.85
 # or 0.95, the loading choice: the safety choice tied on the safety-sac+teacher runs and was left out
 # for time) chosen on the 45 augmented training episodes, then held out both.  Run from the
-# repository root.
+# repository root, after choose.sh (its references on the training episodes are copied).
 set -euo pipefail
 M=.venv/bin/magrid
 D=experiments/dagger-ieee36

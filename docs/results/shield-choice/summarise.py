@@ -1,7 +1,7 @@
 """Tables and a chart for docs/results/shield-choice/ (run from the repository root after choose.sh or
 neurips.sh): how the shield acts, on the training episodes that choose and held out.
 
-    python docs/results/shield-choice/summarise.py ieee36 [ieee36-neurips]
+    python docs/results/shield-choice/summarise.py ieee36 [ieee36-ours] [ieee36-neurips]
 """
 
 import json
