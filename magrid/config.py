@@ -252,6 +252,11 @@ class ActingOptions(_Strict):
     )
 
 
+# the acting options only a shielded evaluation reads: a compare passes them to its shielded runs alone,
+# the tables' caption lists them (one list, so an option added to ActingOptions reaches both)
+SHIELD_OPTIONS = tuple(name for name in ActingOptions.model_fields if name.startswith("shield_"))
+
+
 class PolicyOptions(ActingOptions):
     """:class:`ActingOptions` and the shield's K: how one evaluation's trained runs act."""
 

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from magrid.config import SHIELD_OPTIONS
 from magrid.experiments.spec import (
     ablation_label,
     eval_folder,
@@ -68,16 +69,7 @@ def _runs(spec: Any) -> str:
     seeds = f"{spec.seeds} seed{'s' if spec.seeds > 1 else ''}"
     over = "seeds" if spec.seeds > 1 else "episodes"
     checkpoint = "" if spec.checkpoint == "last" else ", each evaluated with its best.pt"
-    shield = [
-        f"{name} {value}"
-        for name, value in (
-            ("shield_act_rho", spec.shield_act_rho),
-            ("shield_screen", spec.shield_screen),
-            ("shield_unsafe", spec.shield_unsafe),
-            ("shield_choice", spec.shield_choice),
-        )
-        if value is not None
-    ]
+    shield = [f"{name} {getattr(spec, name)}" for name in SHIELD_OPTIONS if getattr(spec, name) is not None]
     shielded = f", shielded with {', '.join(shield)}" if shield else ""
     acting = f", acting from max rho {spec.act_rho}" if spec.act_rho is not None else ""
     if spec.act_forecast is not None:

@@ -23,6 +23,7 @@ from typing import Any
 import yaml
 
 from magrid.config import (
+    SHIELD_OPTIONS,
     EvalConfig,
     PolicyOptions,
     TrainConfig,
@@ -128,10 +129,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                             act_forecast=spec.act_forecast if config["sac"]["forecast"] else None,
                             gate=spec.gate,
                             shield=k,
-                            shield_act_rho=spec.shield_act_rho if k else None,
-                            shield_screen=spec.shield_screen if k else None,
-                            shield_unsafe=spec.shield_unsafe if k else None,
-                            shield_choice=spec.shield_choice if k else None,
+                            **{name: getattr(spec, name) if k else None for name in SHIELD_OPTIONS},
                         ),
                     )
                 )
