@@ -9,7 +9,7 @@ from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator
-from magrid.marl.shield import Shield, given, interleave, ranked_candidates
+from magrid.marl.shield import Shield, given, interleave, ranked_candidates, shared_ranking
 
 
 @pytest.fixture(scope="module")
@@ -192,6 +192,23 @@ def test_interleave_shares_two_rankings_without_repeats():
     assert interleave(screen, critic) == [(1, 1), (2, 2), (4, 4), (3, 3), (5, 5), (6, 6)]
     assert interleave([], critic) == critic
     assert interleave(critic, screen[:1]) == [(2, 2), (1, 1), (4, 4), (5, 5), (6, 6)]  # the longer first
+
+
+def test_shared_ranking_gives_the_screen_its_share_of_k():
+    screen = [(0, i) for i in range(1, 9)]  # sub 0: the DC screen's, sub 1: the critics'
+    critic = [(1, i) for i in range(1, 20)]
+    for share in range(9):
+        merged = shared_ranking(screen[:share], critic, k=8)
+        assert sum(sub == 0 for sub, _ in merged[:8]) == share  # the screen's share of the first K
+        assert merged[8:] == critic[8 - share :]  # then the critics' next ones
+        in_turns = [c for pair in zip(screen, critic[:8], strict=True) for c in pair]
+        turns = min(share, 8 - share)
+        assert merged[: 2 * turns] == in_turns[: 2 * turns]  # in turns while both have a share
+    # a repeat is simulated once and its place goes to the critics' next one
+    merged = shared_ranking(screen[:4], [(0, 2), *critic], k=8)
+    assert merged[:8] == [(0, 1), (0, 2), (1, 1), (0, 3), (1, 2), (0, 4), (1, 3), (1, 4)]
+    # up to half of K the share is what taking turns with the whole critics' ranking gives
+    assert shared_ranking(screen[:4], critic, k=8) == interleave(screen[:4], critic)
 
 
 def test_configuration_equal_to_the_current_topology_is_masked_and_never_reaches_grid2op(env14, grid14):

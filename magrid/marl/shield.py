@@ -178,6 +178,17 @@ def ranked_candidates(
     return [joint[i] for i in order if allowed[i]]
 
 
+def shared_ranking(screened: Sequence[Candidate], ranked: Sequence[Candidate], k: int) -> list[Candidate]:
+    """The shield's ranking when ``screened`` (the DC screen's best, its share of the K) joins the
+    critics' ``ranked``: the screen's and the critics' first ``k - len(screened)`` in turns, then the
+    critics' next ones, which fill the places of repeats and of the policy's own choice.  So a screen
+    share of K takes every candidate from the screen (taken in turns with the whole of ``ranked``, the
+    critics would get half of K whatever the share)."""
+    head = interleave(screened, ranked[: max(k - len(screened), 0)])
+    seen = set(head)
+    return head + [c for c in ranked[max(k - len(screened), 0) :] if c not in seen]
+
+
 def interleave(first: Sequence[Candidate], second: Sequence[Candidate]) -> list[Candidate]:
     """``first[0], second[0], first[1], ...`` without repeats: two rankings shared fairly.  Linear
     time: ``second`` is often every legal configuration of the grid."""

@@ -28,7 +28,7 @@ from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import DCScreen
 from magrid.io import load_checkpoint
 from magrid.marl.coordinator import Coordinator
-from magrid.marl.shield import Shield, interleave, ranked_candidates
+from magrid.marl.shield import Shield, ranked_candidates, shared_ranking
 from magrid.nn.heads import ActionLayout
 from magrid.runs.rundir import RunDir
 
@@ -220,7 +220,7 @@ class PolicyAgent(BaseAgent):
             legal = [c for c, ok in zip(self._joint, allowed, strict=True) if ok]
             order = [(s, i) for s, i, _ in self.screen.rank(obs, legal)]
             reserve = order[self.shield_screen : self.shield_unsafe]
-            return interleave(order[: self.shield_screen], ranked), reserve
+            return shared_ranking(order[: self.shield_screen], ranked, self.shield.k), reserve
 
         decision = self.shield.decide(obs, self.action_space, resolution.executed, candidates)
         self.shield_log["danger_decisions"] += 1
