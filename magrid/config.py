@@ -251,6 +251,11 @@ class ActingOptions(_Strict):
         "(default: the run's shield_choice, loading)",
     )
 
+    def or_run(self, name: str, config: TrainConfig) -> Any:
+        """Option ``name`` where it is set, else the run's own setting of the same name."""
+        value = getattr(self, name)
+        return getattr(config, name) if value is None else value
+
 
 # the acting options only a shielded evaluation reads: a compare passes them to its shielded runs alone,
 # the tables' caption lists them (one list, so an option added to ActingOptions reaches both)

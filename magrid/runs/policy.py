@@ -144,17 +144,16 @@ class PolicyAgent(BaseAgent):
         safety = SafetyModel(env, grid.voltage_band, config.safety)
         self.graphs = GraphBuilder(env, safety, config.model.frame_stack)
         options = options or PolicyOptions()
+        own = options.or_run  # each option where set, else the run's own
         self.shield = Shield(
             self.action_sets,
             safety,
-            config.shield if options.shield is None else options.shield,
-            config.shield_act_rho if options.shield_act_rho is None else options.shield_act_rho,
-            config.shield_choice if options.shield_choice is None else options.shield_choice,
+            own("shield", config),
+            own("shield_act_rho", config),
+            own("shield_choice", config),
         )
-        screen = config.shield_screen if options.shield_screen is None else options.shield_screen
-        self.shield_screen = min(screen, self.shield.k)
-        unsafe = config.shield_unsafe if options.shield_unsafe is None else options.shield_unsafe
-        self.shield_unsafe = unsafe if self.shield.k else 0
+        self.shield_screen = min(own("shield_screen", config), self.shield.k)
+        self.shield_unsafe = own("shield_unsafe", config) if self.shield.k else 0
         screened = self.shield_screen > 0 or self.shield_unsafe > 0
         self.screen = DCScreen(env, self.action_sets) if screened else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
