@@ -179,14 +179,15 @@ def ranked_candidates(
 
 
 def shared_ranking(screened: Sequence[Candidate], ranked: Sequence[Candidate], k: int) -> list[Candidate]:
-    """The shield's ranking when ``screened`` (the DC screen's best, its share of the K) joins the
-    critics' ``ranked``: the screen's and the critics' first ``k - len(screened)`` in turns, then the
-    critics' next ones, which fill the places of repeats and of the policy's own choice.  So a screen
-    share of K takes every candidate from the screen (taken in turns with the whole of ``ranked``, the
-    critics would get half of K whatever the share)."""
-    head = interleave(screened, ranked[: max(k - len(screened), 0)])
+    """The shield's ranking from two sources: ``screened`` (the DC screen's best, as many as its share
+    of the K) and the critics' ``ranked``.  The screen's and the critics' first ``k - len(screened)``
+    are taken in turns, then the critics' next ones (they fill the places of repeats and of the
+    policy's own choice).  Taking turns with the whole of ``ranked`` would give the screen at most
+    half of the K, whatever its share."""
+    critics_share = max(k - len(screened), 0)
+    head = interleave(screened, ranked[:critics_share])
     seen = set(head)
-    return head + [c for c in ranked[max(k - len(screened), 0) :] if c not in seen]
+    return head + [c for c in ranked[critics_share:] if c not in seen]
 
 
 def interleave(first: Sequence[Candidate], second: Sequence[Candidate]) -> list[Candidate]:
