@@ -26,7 +26,7 @@ for reserve in 0 32 64; do
     --references do-nothing,greedy --workers 2 --shields 16 --shield-screen 8 --shield-unsafe $reserve \
     --act-rho 0.95 --shield-act-rho 0.95 --out $held
 done
-for reserve in 0 32 64 128; do
+for reserve in 0 32 64; do  # 128: ../ours-neurips/bench.sh (the same run and settings)
   .venv/bin/python scripts/bench_step.py --env ieee36-neurips --states 24 --slow-states 4 --shield 16 \
     --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe $reserve \
     --run $C/neurips/runs/safety-sac+teacher/seed-0 --out $X/bench-unsafe$reserve
