@@ -192,6 +192,8 @@ class RewardConfig(_Strict):
 Backend = Literal["lightsim2grid", "pandapower"]
 # how the simulation shield picks among its qualifying candidates (magrid/marl/shield.py)
 ShieldChoice = Literal["loading", "safety"]
+# which safety cost a shielded candidate must not raise over keep's (magrid/marl/shield.py)
+ShieldCost = Literal["paper", "metric"]
 
 
 class ActingOptions(_Strict):
@@ -249,6 +251,13 @@ class ActingOptions(_Strict):
         description="shielded runs: which qualifying candidate runs: the lowest simulated max loading, or "
         "first those out of danger (below shield_act_rho) by simulated safety cost, then loading "
         "(default: the run's shield_choice, loading)",
+    )
+    shield_cost: ShieldCost | None = Field(
+        None,
+        description="shielded runs: the safety cost a candidate must not raise over keep's: the paper's C "
+        "(fractions of buses out of band and of overloaded lines, mostly voltage) or the SafetyCost metric's "
+        "share of the step (0.9 for any overload, 0.1 for any bus out of band) (default: the run's "
+        "shield_cost, paper)",
     )
 
     def or_run(self, name: str, config: TrainConfig) -> Any:
@@ -758,6 +767,11 @@ class TrainConfig(_Strict):
         description="which qualifying candidate the shield runs: the lowest simulated max loading "
         "(loading), or first those out of danger (below shield_act_rho) by simulated safety cost, then "
         "loading (safety)",
+    )
+    shield_cost: ShieldCost = Field(
+        "paper",
+        description="the safety cost a shielded candidate must not raise over keep's (and the safety "
+        "choice ranks by): the paper's C, or the SafetyCost metric's share of the step (metric)",
     )
     danger_rho: float | None = Field(
         None,

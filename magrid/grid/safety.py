@@ -36,6 +36,13 @@ class Indicators:
     any_voltage_violation: bool
     max_rho: float
 
+    @property
+    def metric_cost(self) -> float:
+        """This step's share of the SafetyCost metric: 0.9 if any line is overloaded, plus 0.1 if any bus
+        is out of band.  The paper's ``cost`` is mostly voltage (a_v = 0.9), the metric mostly overloads."""
+        w_overload, w_voltage = SAFETY_COST_WEIGHTS
+        return w_overload * self.any_overload + w_voltage * self.any_voltage_violation
+
 
 class SafetyModel:
     """Computes bus voltages and indicators for one grid, from observations.

@@ -21,6 +21,13 @@ per-substation agents, and first of all does no harm:
    simulated too, so a hard state gets the expert's wider search and an easy one costs only the K;
 3. when none qualifies, the best reconnection of a disconnected line runs if it beats keep, else keep.
 
+Which safety cost must not rise is ``cost``: ``paper`` the paper's C (fractions of buses out of band
+and of overloaded lines, weighted 0.9 / 0.1: mostly voltage), ``metric`` the evaluation's SafetyCost
+share of the step (0.9 for any overloaded line, 0.1 for any bus out of band: mostly overloads).  Under
+``paper`` a candidate that ends an overload by moving one more bus out of band is refused, and an
+overloaded line that stays so trips; the greedy expert, which looks at the loading alone, takes it.
+
+
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
 whether it overrode the policy, so evaluations can report how often the shield stepped in.
 """
@@ -35,7 +42,7 @@ from typing import Any, get_args
 import numpy as np
 
 from magrid.agents.references import best_reconnection
-from magrid.config import ShieldChoice
+from magrid.config import ShieldChoice, ShieldCost
 from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import simulate
@@ -54,7 +61,7 @@ def given(ranked: Sequence[Candidate], reserve: Sequence[Candidate] = ()) -> Can
 
 @dataclass(frozen=True)
 class Outcome:
-    """One simulated step: did it end the game, its max loading and safety cost."""
+    """One simulated step: did it end the game, its max loading and safety cost (the shield's ``cost``)."""
 
     game_over: bool
     max_rho: float
@@ -84,12 +91,16 @@ class Shield:
         k: int,
         act_rho: float = 1.0,
         choice: ShieldChoice = "loading",
+        cost: ShieldCost = "paper",
     ) -> None:
         if k < 0:
             raise ValueError("the shield's k must be >= 0")
         if choice not in get_args(ShieldChoice):
             raise ValueError(f"the shield's choice must be one of {get_args(ShieldChoice)}, not {choice!r}")
+        if cost not in get_args(ShieldCost):
+            raise ValueError(f"the shield's cost must be one of {get_args(ShieldCost)}, not {cost!r}")
         self.sets, self.safety, self.k, self.act_rho, self.choice = action_sets, safety, k, act_rho, choice
+        self.cost = cost
 
     def preference(self, result: Outcome) -> tuple[float, ...]:
         """How a qualifying candidate ranks, lowest best (see ``choice`` in the module docstring)."""
@@ -104,7 +115,8 @@ class Shield:
         if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
             return Outcome(True, float("inf"), float("inf"))
         indicators = self.safety.indicators(sim_obs)
-        return Outcome(False, indicators.max_rho, indicators.cost)
+        cost = indicators.cost if self.cost == "paper" else indicators.metric_cost
+        return Outcome(False, indicators.max_rho, cost)
 
     def decide(
         self,

@@ -151,6 +151,7 @@ class PolicyAgent(BaseAgent):
             own("shield", config),
             own("shield_act_rho", config),
             own("shield_choice", config),
+            own("shield_cost", config),
         )
         self.shield_screen = min(own("shield_screen", config), self.shield.k)
         self.shield_unsafe = own("shield_unsafe", config) if self.shield.k else 0

@@ -281,6 +281,7 @@ class Trainer:
                 self.config.shield,
                 self.config.shield_act_rho,
                 self.config.shield_choice,
+                self.config.shield_cost,
             )
             self._joint = layout.joint_actions
         assert self._last_evaluation is not None  # the shield checks the policy's own proposals
