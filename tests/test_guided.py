@@ -98,6 +98,7 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
             "shield_screen": 4,
             "shield_unsafe": 32,
             "shield_choice": "safety",
+            "shield_cost": "metric",
             "act_rho": 0.95,
         }
     )
@@ -106,10 +107,16 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
 
     def shield_options(job):
         policy = job.policy
-        return (policy.shield_act_rho, policy.shield_screen, policy.shield_unsafe, policy.shield_choice)
+        return (
+            policy.shield_act_rho,
+            policy.shield_screen,
+            policy.shield_unsafe,
+            policy.shield_choice,
+            policy.shield_cost,
+        )
 
-    assert {shield_options(j) for j in eval_jobs if j.policy.shield} == {(0.9, 4, 32, "safety")}
-    assert {shield_options(j) for j in eval_jobs if not j.policy.shield} == {(None, None, None, None)}
+    assert {shield_options(j) for j in eval_jobs if j.policy.shield} == {(0.9, 4, 32, "safety", "metric")}
+    assert {shield_options(j) for j in eval_jobs if not j.policy.shield} == {(None,) * 5}
     # --gate reaches the evaluations and the runs' own evaluation during training (best.pt's choice)
     train_jobs, eval_jobs = plan(spec.model_copy(update={"gate": "actor"}), tmp_path)
     assert {j.policy.gate for j in eval_jobs if not j.reference} == {"actor"}

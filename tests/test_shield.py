@@ -266,3 +266,42 @@ def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_sta
         agent.act(obs, 0.0)
         assert len(calls) == rankings and agent.shield_log["danger_decisions"] == 1
     env.close()
+
+
+def test_the_metric_cost_refuses_only_what_the_safety_cost_metric_counts(tight14, grid14):
+    """``cost="metric"``: a candidate may not raise the step's share of the SafetyCost metric (0.9 for
+    any overload, 0.1 for any bus out of band) over keep's; the paper's C (fractions of lines and buses)
+    refuses more: a candidate that moves one more bus out of band where one already is."""
+    env, sets, safety = tight14
+    by_paper, by_metric = (Shield(sets, safety, 10_000, cost=cost) for cost in ("paper", "metric"))
+    assert Shield(sets, safety, 4).cost == "paper"  # the default: every earlier result
+    admitted_only_by_metric = 0
+    for obs in _unsafe_states(env, grid14):
+        keep_paper = by_paper.outcome(obs, env.action_space({}))
+        keep_metric = by_metric.outcome(obs, env.action_space({}))
+        candidates = _legal(sets, obs)
+        paper = {c: by_paper.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        metric = {c: by_metric.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        assert {round(m.cost, 9) for m in metric.values() if not m.game_over} <= {0.0, 0.1, 0.9, 1.0}
+        for shield, outcomes, keep in ((by_paper, paper, keep_paper), (by_metric, metric, keep_metric)):
+            qualifying = [
+                c
+                for c in candidates
+                if not outcomes[c].game_over
+                and outcomes[c].cost <= keep.cost
+                and outcomes[c].max_rho < keep.max_rho
+            ]
+            decision = shield.decide(obs, env.action_space, {}, given(candidates))
+            if qualifying:
+                ran = outcomes[next(iter(decision.executed.items()))]
+                assert ran.max_rho == min(outcomes[c].max_rho for c in qualifying)
+                assert ran.cost <= keep.cost
+            else:
+                assert not decision.executed
+        admitted_only_by_metric += sum(
+            metric[c].cost <= keep_metric.cost < np.inf and paper[c].cost > keep_paper.cost
+            for c in candidates
+        )
+    assert admitted_only_by_metric, "some candidate raises the paper's C but not the metric's share"
+    with pytest.raises(ValueError, match="cost"):
+        Shield(sets, safety, 4, cost="cheapest")

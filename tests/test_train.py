@@ -88,11 +88,18 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     from magrid.runs.policy import PolicyOptions
 
     options = PolicyOptions(
-        act_rho=0.7, shield=4, shield_act_rho=0.9, shield_screen=2, shield_unsafe=32, shield_choice="safety"
+        act_rho=0.7,
+        shield=4,
+        shield_act_rho=0.9,
+        shield_screen=2,
+        shield_unsafe=32,
+        shield_choice="safety",
+        shield_cost="metric",
     )
     shielded = load_policy_agent(run, env, options)
     assert (agent.danger_rho, agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (0.01, 0, 1.0, 0)
     assert (agent.shield_unsafe, agent.shield.choice, shielded.shield.choice) == (0, "loading", "safety")
+    assert (agent.shield.cost, shielded.shield.cost) == ("paper", "metric")
     assert (shielded.danger_rho, shielded.shield.k, shielded.shield.act_rho, shielded.shield_screen) == (
         0.7,
         4,
