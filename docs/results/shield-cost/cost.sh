@@ -3,7 +3,7 @@
 # result) is the paper's C, weighted 0.9 to the fraction of buses out of band; `metric` is the step's
 # share of the SafetyCost metric the tables report, weighted 0.9 to any overloaded line.  On
 # ieee36-neurips the greedy expert outlives the shield by ending overloads with moves that put one more
-# bus out of band, which `paper` refuses (held-out episodes 4, 5, 8 of ../ours-neurips/).  The runs and
+# bus out of band, which `paper` refuses (held-out episodes 4 and 8 of ../ours-neurips/).  The runs and
 # acting settings ../shield-choice/ and ../ours-neurips/ chose, `shield_cost` the one change: first on
 # the training episodes that chose them (the `paper` side is those evaluations), then held out.  Run
 # from the repository root.

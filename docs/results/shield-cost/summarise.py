@@ -6,6 +6,7 @@ step, on the training episodes that choose and held out.
 """
 
 import json
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -118,7 +119,7 @@ def main() -> None:
             for seed, row in enumerate(survival_by_episode(results[cost][agent], len(greedy))):
                 print(f"| {cost} seed {seed} | " + " | ".join(map(str, row)) + " |")
         print()
-        labels.append(f"{grid}\n{method}")
+        labels.append(f"{grid}\n{method}\n(chosen: {chosen})")
         greedy_held = results["paper"]["greedy"]["mean"]
         for cost in COSTS:
             mean = results[cost][agent]["mean"]
@@ -143,7 +144,7 @@ def main() -> None:
     axes[2].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(OUT / "shield-cost.png", dpi=120)
-    print(f"saved {OUT / 'shield-cost.png'}")
+    print(f"saved {OUT / 'shield-cost.png'}", file=sys.stderr)
 
 
 if __name__ == "__main__":
