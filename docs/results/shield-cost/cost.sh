@@ -54,3 +54,14 @@ ieee36="--env ieee36 --seeds 3 --steps 10000 --danger-rho 0.85 --checkpoint last
   --shields 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-cost metric"
 held $D/aggregated ieee36-held-safety-metric $ieee36 --methods safety-sac+teacher --shield-choice safety
 held $C/ours-ieee36 ieee36-held-ours-metric $ieee36 --methods ours+teacher --shield-choice loading
+# ieee36's chosen setting, metric, for its decision time: the same 24 danger states of the evaluation
+# episodes as ../shield-choice/'s benches, the shield beside the fast and the exhaustive greedy in one
+# process (scripts/bench_step.py)
+for method in safety ours; do
+  run=$D/aggregated/runs/safety-sac+teacher/seed-0 choice=safety
+  [ $method = ours ] && run=$C/ours-ieee36/runs/ours+teacher/seed-0 choice=loading
+  out=$X/bench-ieee36-$method-metric
+  [ -f $out.txt ] || .venv/bin/python scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
+    --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice $choice \
+    --shield-cost metric --run $run --out $out | tee $out.txt.part && mv $out.txt.part $out.txt
+done
