@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from typing import get_args
+
 import numpy as np
 import pytest
 
+from magrid.config import ShieldCost
 from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
@@ -19,6 +22,15 @@ def tight14(grid14):
     env.set_thermal_limit(0.6 * np.asarray(env.get_thermal_limit()))
     sets = load_action_sets(env, "ieee14")
     yield env, sets, SafetyModel(env, grid14.voltage_band)
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def mild14(grid14):
+    """ieee14 with thermal limits cut to 75 %: keep overloads, but some candidate gets every line under."""
+    env = make_env(grid14)
+    env.set_thermal_limit(0.75 * np.asarray(env.get_thermal_limit()))
+    yield env, load_action_sets(env, "ieee14"), SafetyModel(env, grid14.voltage_band)
     env.close()
 
 
@@ -268,40 +280,51 @@ def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_sta
     env.close()
 
 
-def test_the_metric_cost_refuses_only_what_the_safety_cost_metric_counts(tight14, grid14):
+def test_each_cost_rule_admits_what_it_says_and_paper_then_metric_relaxes_only_an_overload(
+    tight14, mild14, grid14
+):
     """``cost="metric"``: a candidate may not raise the step's share of the SafetyCost metric (0.9 for
     any overload, 0.1 for any bus out of band) over keep's; the paper's C (fractions of lines and buses)
-    refuses more: a candidate that moves one more bus out of band where one already is."""
-    env, sets, safety = tight14
-    by_paper, by_metric = (Shield(sets, safety, 10_000, cost=cost) for cost in ("paper", "metric"))
-    assert Shield(sets, safety, 4).cost == "paper"  # the default: every earlier result
-    admitted_only_by_metric = 0
-    for obs in _unsafe_states(env, grid14):
-        keep_paper = by_paper.outcome(obs, env.action_space({}))
-        keep_metric = by_metric.outcome(obs, env.action_space({}))
-        candidates = _legal(sets, obs)
-        paper = {c: by_paper.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
-        metric = {c: by_metric.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
-        assert {round(m.cost, 9) for m in metric.values() if not m.game_over} <= {0.0, 0.1, 0.9, 1.0}
-        for shield, outcomes, keep in ((by_paper, paper, keep_paper), (by_metric, metric, keep_metric)):
-            qualifying = [
-                c
+    refuses more: a candidate that moves one more bus out of band where one already is.
+    ``paper-then-metric``: the paper's C, and where every candidate it admits still overloads a line,
+    what either admits."""
+    admitted_only_by_metric = relaxed = kept_paper = 0
+    for env, sets, safety in (tight14, mild14):
+        shields = {cost: Shield(sets, safety, 10_000, cost=cost) for cost in get_args(ShieldCost)}
+        for obs in _unsafe_states(env, grid14):
+            keep = shields["paper"].outcome(obs, env.action_space({}))
+            candidates = _legal(sets, obs)
+            outcomes = {
+                c: shields["paper"].outcome(obs, sets.to_action(env.action_space, *c, obs))
                 for c in candidates
-                if not outcomes[c].game_over
-                and outcomes[c].cost <= keep.cost
-                and outcomes[c].max_rho < keep.max_rho
-            ]
-            decision = shield.decide(obs, env.action_space, {}, given(candidates))
-            if qualifying:
-                ran = outcomes[next(iter(decision.executed.items()))]
-                assert ran.max_rho == min(outcomes[c].max_rho for c in qualifying)
-                assert ran.cost <= keep.cost
-            else:
-                assert not decision.executed
-        admitted_only_by_metric += sum(
-            metric[c].cost <= keep_metric.cost < np.inf and paper[c].cost > keep_paper.cost
-            for c in candidates
-        )
+            }
+            shares = {round(o.metric_cost, 9) for o in outcomes.values() if not o.game_over}
+            assert shares <= {0.0, 0.1, 0.9, 1.0}
+
+            def admitted(rules, candidates=candidates, outcomes=outcomes, keep=keep):
+                return [c for c in candidates if any(Shield.admits(outcomes[c], keep, r) for r in rules)]
+
+            paper_lowest = min((outcomes[c].max_rho for c in admitted(["paper"])), default=np.inf)
+            relax = paper_lowest >= 1.0
+            relaxed += relax
+            kept_paper += not relax
+            wanted = {
+                "paper": admitted(["paper"]),
+                "metric": admitted(["metric"]),
+                "paper-then-metric": admitted(["paper", "metric"] if relax else ["paper"]),
+            }
+            for cost, shield in shields.items():
+                qualifying = [c for c in wanted[cost] if outcomes[c].max_rho < keep.max_rho]
+                decision = shield.decide(obs, env.action_space, {}, given(candidates))
+                if qualifying:
+                    ran = next(iter(decision.executed.items()))
+                    assert outcomes[ran].max_rho == min(outcomes[c].max_rho for c in qualifying), cost
+                    assert ran in wanted[cost] and not outcomes[ran].game_over
+                else:
+                    assert not decision.executed, cost
+            admitted_only_by_metric += len(set(admitted(["metric"])) - set(admitted(["paper"])))
     assert admitted_only_by_metric, "some candidate raises the paper's C but not the metric's share"
+    assert relaxed and kept_paper, "the relaxation applies on some states (limits at 60 %), not all (75 %)"
+    assert Shield(sets, safety, 4).cost == "paper"  # the default: every earlier result
     with pytest.raises(ValueError, match="cost"):
         Shield(sets, safety, 4, cost="cheapest")

@@ -26,6 +26,9 @@ and of overloaded lines, weighted 0.9 / 0.1: mostly voltage), ``metric`` the eva
 share of the step (0.9 for any overloaded line, 0.1 for any bus out of band: mostly overloads).  Under
 ``paper`` a candidate that ends an overload by moving one more bus out of band is refused, and an
 overloaded line that stays so trips; the greedy expert, which looks at the loading alone, takes it.
+``paper-then-metric`` keeps the paper's C wherever it leaves a candidate below the line limits and,
+where every candidate it admits (the reserve's too) still overloads a line, admits those the metric's
+share admits as well: the voltage protection stays where it costs no overload.
 
 
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
@@ -37,7 +40,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import zip_longest
-from typing import Any, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -48,6 +51,7 @@ from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import simulate
 
 Candidate = tuple[int, int]  # (sub_id, action index)
+CostRule = Literal["paper", "metric"]  # one safety cost a candidate may not raise over keep's
 # what computes the candidates to simulate and the reserve, ``() -> (ranked, reserve)``: called only when
 # keep's forecast is unsafe, so a state where keep is safe costs one simulation and no ranking (a DC
 # screen of every configuration)
@@ -61,11 +65,13 @@ def given(ranked: Sequence[Candidate], reserve: Sequence[Candidate] = ()) -> Can
 
 @dataclass(frozen=True)
 class Outcome:
-    """One simulated step: did it end the game, its max loading and safety cost (the shield's ``cost``)."""
+    """One simulated step: did it end the game, its max loading, the paper's safety cost C and the step's
+    share of the SafetyCost metric."""
 
     game_over: bool
     max_rho: float
     cost: float
+    metric_cost: float
 
     def safe(self, act_rho: float = 1.0) -> bool:
         """No game over, and every line loaded below ``act_rho``."""
@@ -102,21 +108,29 @@ class Shield:
         self.sets, self.safety, self.k, self.act_rho, self.choice = action_sets, safety, k, act_rho, choice
         self.cost = cost
 
-    def preference(self, result: Outcome) -> tuple[float, ...]:
+    @staticmethod
+    def admits(result: Outcome, keep: Outcome, rule: CostRule) -> bool:
+        """``result`` neither ends the game nor raises ``rule``'s safety cost over keep's."""
+        if result.game_over:
+            return False
+        if rule == "paper":
+            return result.cost <= keep.cost
+        return result.metric_cost <= keep.metric_cost
+
+    def preference(self, result: Outcome, rule: CostRule = "paper") -> tuple[float, ...]:
         """How a qualifying candidate ranks, lowest best (see ``choice`` in the module docstring)."""
         if self.choice == "loading":
             return (result.max_rho,)
         if result.max_rho < self.act_rho:  # out of danger: the safety cost decides, then the loading
-            return (0.0, result.cost, result.max_rho)
+            return (0.0, result.cost if rule == "paper" else result.metric_cost, result.max_rho)
         return (1.0, 0.0, result.max_rho)
 
     def outcome(self, obs: Any, action: Any) -> Outcome:
         sim_obs, _, done, info = simulate(obs, action)
         if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
-            return Outcome(True, float("inf"), float("inf"))
+            return Outcome(True, float("inf"), float("inf"), float("inf"))
         indicators = self.safety.indicators(sim_obs)
-        cost = indicators.cost if self.cost == "paper" else indicators.metric_cost
-        return Outcome(False, indicators.max_rho, cost)
+        return Outcome(False, indicators.max_rho, indicators.cost, indicators.metric_cost)
 
     def decide(
         self,
@@ -147,30 +161,28 @@ class Shield:
             if candidate not in seen:
                 seen.add(candidate)
                 candidates.append(candidate)
-        # (preference, position in the ranking, candidate, its outcome): the best qualifying one so far
-        best: tuple[tuple[float, ...], int, Candidate, Outcome] | None = None
-        lowest_rho = float("inf")  # the lowest simulated max loading among them: is the search wide enough?
+        outcomes = [self.outcome(obs, self.sets.to_action(action_space, *c, obs)) for c in candidates]
 
-        def try_candidates(first_position: int, batch: Sequence[Candidate]) -> None:
-            nonlocal best, lowest_rho
-            for position, (sub_id, index) in enumerate(batch, first_position):
-                result = self.outcome(obs, self.sets.to_action(action_space, sub_id, index, obs))
-                if result.game_over or result.cost > keep.cost:
-                    continue
-                lowest_rho = min(lowest_rho, result.max_rho)
-                ranking = (self.preference(result), position)
-                if best is None or ranking < best[:2]:
-                    best = (*ranking, (sub_id, index), result)
+        def admitted(rules: tuple[CostRule, ...]) -> list[tuple[int, Outcome]]:
+            """(position in the ranking, outcome) of the candidates some rule of ``rules`` admits."""
+            return [(i, o) for i, o in enumerate(outcomes) if any(self.admits(o, keep, r) for r in rules)]
 
-        try_candidates(0, candidates)
-        if reserve and lowest_rho >= 1.0:  # still overloaded: the expert's wider search
+        def lowest_rho(rules: tuple[CostRule, ...]) -> float:
+            """The lowest simulated max loading they admit: is the search wide enough?"""
+            return min((o.max_rho for _, o in admitted(rules)), default=float("inf"))
+
+        rules: tuple[CostRule, ...] = ("metric",) if self.cost == "metric" else ("paper",)
+        if reserve and lowest_rho(rules) >= 1.0:  # still overloaded: the expert's wider search
             more = [c for c in reserve if c not in seen]
-            try_candidates(len(candidates), more)
+            outcomes += [self.outcome(obs, self.sets.to_action(action_space, *c, obs)) for c in more]
             candidates += more
+        if self.cost == "paper-then-metric" and lowest_rho(rules) >= 1.0:
+            rules = ("paper", "metric")  # the paper's C leaves every candidate overloaded: relax it
         simulations = 1 + len(candidates)
+        best = min(admitted(rules), key=lambda a: (self.preference(a[1], rules[-1]), a[0]), default=None)
         # out of danger (``safety``) is below act_rho, which keep's unsafe forecast reaches: it beats keep
-        if best is not None and best[3].max_rho < keep.max_rho:
-            executed = dict([best[2]])
+        if best is not None and best[1].max_rho < keep.max_rho:
+            executed = dict([candidates[best[0]]])
             return ShieldDecision(
                 executed, overridden=executed != choice, simulations=simulations, reason="safest candidate"
             )
