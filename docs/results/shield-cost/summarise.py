@@ -19,29 +19,61 @@ C = Path("experiments/shield-choice")
 OURS = Path("experiments/ours-neurips")
 X = Path("experiments/shield-cost")
 OUT = Path("docs/results/shield-cost")
-COSTS = ("paper", "metric")
+COSTS = ("paper", "metric", "paper-then-metric")
 # (grid, method): training references, training folder per cost, held-out folder per cost; the paper side
 # is the evaluation that chose the other settings (../shield-choice/, ../ours-neurips/)
 CASES = {
     ("ieee36-neurips", "safety-sac+teacher"): (
         C / "neurips-train63",
-        {"paper": C / "neurips-train63/shield16-0.95-loading", "metric": X / "neurips-train63/safety-metric"},
-        {"paper": C / "neurips-held-0.95-loading", "metric": X / "neurips-held-safety-metric"},
+        {
+            "paper": C / "neurips-train63/shield16-0.95-loading",
+            "metric": X / "neurips-train63/safety-metric",
+            "paper-then-metric": X / "neurips-train63/safety-paper-then-metric",
+        },
+        {
+            "paper": C / "neurips-held-0.95-loading",
+            "metric": X / "neurips-held-safety-metric",
+            "paper-then-metric": X / "neurips-held-safety-paper-then-metric",
+        },
     ),
     ("ieee36-neurips", "ours+teacher"): (
         OURS / "train63",
-        {"paper": OURS / "train63/shield16-0.95", "metric": X / "neurips-train63/ours-metric"},
-        {"paper": OURS / "held-0.95-screen8", "metric": X / "neurips-held-ours-metric"},
+        {
+            "paper": OURS / "train63/shield16-0.95",
+            "metric": X / "neurips-train63/ours-metric",
+            "paper-then-metric": X / "neurips-train63/ours-paper-then-metric",
+        },
+        {
+            "paper": OURS / "held-0.95-screen8",
+            "metric": X / "neurips-held-ours-metric",
+            "paper-then-metric": X / "neurips-held-ours-paper-then-metric",
+        },
     ),
     ("ieee36", "safety-sac+teacher"): (
         C / "ieee36-aug45",
-        {"paper": C / "ieee36-aug45/shield16-0.95-safety", "metric": X / "ieee36-aug45/safety-metric"},
-        {"paper": C / "ieee36-held-0.95-safety", "metric": X / "ieee36-held-safety-metric"},
+        {
+            "paper": C / "ieee36-aug45/shield16-0.95-safety",
+            "metric": X / "ieee36-aug45/safety-metric",
+            "paper-then-metric": X / "ieee36-aug45/safety-paper-then-metric",
+        },
+        {
+            "paper": C / "ieee36-held-0.95-safety",
+            "metric": X / "ieee36-held-safety-metric",
+            "paper-then-metric": X / "ieee36-held-safety-paper-then-metric",
+        },
     ),
     ("ieee36", "ours+teacher"): (
         C / "ours-ieee36-aug45",
-        {"paper": C / "ours-ieee36-aug45/shield16-0.95-loading", "metric": X / "ieee36-aug45/ours-metric"},
-        {"paper": C / "ours-ieee36-held-0.95-loading", "metric": X / "ieee36-held-ours-metric"},
+        {
+            "paper": C / "ours-ieee36-aug45/shield16-0.95-loading",
+            "metric": X / "ieee36-aug45/ours-metric",
+            "paper-then-metric": X / "ieee36-aug45/ours-paper-then-metric",
+        },
+        {
+            "paper": C / "ours-ieee36-held-0.95-loading",
+            "metric": X / "ieee36-held-ours-metric",
+            "paper-then-metric": X / "ieee36-held-ours-paper-then-metric",
+        },
     ),
 }
 KEYS = ("survival_steps", "safety_cost", "overload_rate", "voltage_violation_rate", "decision_ms_danger")
@@ -136,8 +168,8 @@ def main() -> None:
     )
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     for panel, (ax, title) in enumerate(zip(axes, titles, strict=True)):
-        for offset, cost in ((-0.2, "paper"), (0.2, "metric")):
-            ax.bar(x + offset, gaps[cost][panel], 0.38, label=f"shield_cost {cost}")
+        for offset, cost in zip((-0.27, 0.0, 0.27), COSTS, strict=True):
+            ax.bar(x + offset, gaps[cost][panel], 0.26, label=f"shield_cost {cost}")
         ax.axhline(0.0, color="black", lw=0.8)
         ax.set_xticks(x, labels, fontsize=7)
         ax.set_title(title, fontsize=9)
