@@ -53,3 +53,9 @@ ieee36="--env ieee36 --seeds 3 --steps 10000 --danger-rho 0.85 --checkpoint last
   --shields 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-cost paper-then-metric"
 held $D/aggregated ieee36-held-safety-paper-then-metric $ieee36 --methods safety-sac+teacher --shield-choice safety
 held $C/ours-ieee36 ieee36-held-ours-paper-then-metric $ieee36 --methods ours+teacher --shield-choice loading
+# ieee36 ours+teacher's chosen setting (paper-then-metric), its decision time as cost.sh's benches
+out=$X/bench-ieee36-ours-paper-then-metric
+[ -f $out.txt ] || .venv/bin/python scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
+  --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice loading \
+  --shield-cost paper-then-metric --run $C/ours-ieee36/runs/ours+teacher/seed-0 --out $out \
+  | tee $out.txt.part && mv $out.txt.part $out.txt

@@ -151,7 +151,7 @@ def main() -> None:
             for seed, row in enumerate(survival_by_episode(results[cost][agent], len(greedy))):
                 print(f"| {cost} seed {seed} | " + " | ".join(map(str, row)) + " |")
         print()
-        labels.append(f"{grid}\n{method}\n(chosen: {chosen})")
+        labels.append(f"{grid}\n{method.removesuffix('+teacher')}\nchosen: {chosen}")
         greedy_held = results["paper"]["greedy"]["mean"]
         for cost in COSTS:
             mean = results[cost][agent]["mean"]
@@ -166,7 +166,7 @@ def main() -> None:
         "survival - greedy's, held out",
         "SafetyCost - greedy's, held out (below 0: safer)",
     )
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
     for panel, (ax, title) in enumerate(zip(axes, titles, strict=True)):
         for offset, cost in zip((-0.27, 0.0, 0.27), COSTS, strict=True):
             ax.bar(x + offset, gaps[cost][panel], 0.26, label=f"shield_cost {cost}")
@@ -174,6 +174,9 @@ def main() -> None:
         ax.set_xticks(x, labels, fontsize=7)
         ax.set_title(title, fontsize=9)
     axes[2].legend(fontsize=8)
+    fig.suptitle(
+        "the shield's safety check (K = 16, with the teacher), gaps to the greedy expert", fontsize=10
+    )
     fig.tight_layout()
     fig.savefig(OUT / "shield-cost.png", dpi=120)
     print(f"saved {OUT / 'shield-cost.png'}", file=sys.stderr)
