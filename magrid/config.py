@@ -255,7 +255,7 @@ class ActingOptions(_Strict):
     shield_cost: ShieldCost | None = Field(
         None,
         description="shielded runs: the safety cost a candidate must not raise over keep's: the paper's C "
-        "(fractions of buses out of band and of overloaded lines, mostly voltage) or the SafetyCost metric's "
+        "(fractions of buses out of band and of overloaded lines, mostly voltage), the SafetyCost metric's "
         "share of the step (0.9 for any overload, 0.1 for any bus out of band), or the paper's C and, where "
         "every candidate it admits still overloads a line, the metric's too (default: the run's shield_cost, "
         "paper)",

@@ -30,7 +30,6 @@ overloaded line that stays so trips; the greedy expert, which looks at the loadi
 where every candidate it admits (the reserve's too) still overloads a line, admits those the metric's
 share admits as well: the voltage protection stays where it costs no overload.
 
-
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
 whether it overrode the policy, so evaluations can report how often the shield stepped in.
 """
