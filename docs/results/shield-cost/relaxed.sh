@@ -59,3 +59,9 @@ out=$X/bench-ieee36-ours-paper-then-metric
   --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice loading \
   --shield-cost paper-then-metric --run $C/ours-ieee36/runs/ours+teacher/seed-0 --out $out \
   | tee $out.txt.part && mv $out.txt.part $out.txt
+# the same check as the first one for the safety choice's ranking path (run after the bench): ieee36
+# safety-sac+teacher held out with `paper` again (../shield-choice/ieee36-held-0.95-safety)
+held $D/aggregated ieee36-held-safety-paper-again --env ieee36 --seeds 3 --steps 10000 --danger-rho 0.85 \
+  --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 --set sac.buffer_size=12000 \
+  --teacher $D/teach-expert $D/teach-dagger1 --shields 16 --act-rho 0.95 --shield-act-rho 0.95 \
+  --shield-screen 8 --shield-cost paper --methods safety-sac+teacher --shield-choice safety

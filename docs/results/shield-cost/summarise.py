@@ -1,6 +1,7 @@
-"""Tables and a chart for docs/results/shield-cost/ (run from the repository root after cost.sh): the
-safety cost a shielded candidate must not raise, the paper's C or the SafetyCost metric's share of the
-step, on the training episodes that choose and held out.
+"""Tables and a chart for docs/results/shield-cost/ (run from the repository root after cost.sh and
+relaxed.sh): the safety cost a shielded candidate must not raise, the paper's C, the SafetyCost
+metric's share of the step, or the paper's C relaxed to the metric's where it leaves every candidate
+overloaded, on the training episodes that choose and held out.
 
     python docs/results/shield-cost/summarise.py > docs/results/shield-cost/tables-summary.md
 """
@@ -116,7 +117,7 @@ def main() -> None:
     gaps: dict[str, tuple[list[float], list[float], list[float]]] = {cost: ([], [], []) for cost in COSTS}
     for (grid, method), (refs_folder, train, held) in CASES.items():
         if not all((f / "results.json").exists() for f in (*train.values(), *held.values())):
-            print(f"### {grid}, {method}: not measured (cost.sh stopped before it)\n")
+            print(f"### {grid}, {method}: not measured (cost.sh or relaxed.sh stopped before it)\n")
             continue
         refs = {a: per_run(refs_folder / a) for a in ("do-nothing", "greedy")}
         print(f"### {grid}, {method}: training episodes (mean ± std over the 3 runs)\n")
