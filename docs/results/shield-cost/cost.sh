@@ -22,13 +22,7 @@ for method in safety ours; do
   [ -f $out/results.json ] || time $M evaluate --env ieee36-neurips --agent ${!runs} --episodes 63 \
     $neurips_acting --workers 2 --set split=train --out $out
 done
-held() {  # held SOURCE NAME [compare flags]: the runs linked, the references copied
-  source=$1 name=$2; shift 2
-  [ -f $X/$name/results.json ] && return
-  mkdir -p $X/$name/eval && ln -sfn "$(realpath --relative-to=$X/$name $source/runs)" $X/$name/runs
-  cp -r $source/eval/do-nothing $source/eval/greedy $X/$name/eval/
-  time $M compare "$@" --references do-nothing,greedy --workers 2 --out $X/$name
-}
+source "$(dirname "$0")/held.sh"  # held SOURCE NAME [compare flags]
 neurips="--env ieee36-neurips --teacher $C/teach-neurips --seeds 3 --steps 10000 --danger-rho 0.85 \
   --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 --shields 16 --act-rho 0.95 \
   --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe 128 --shield-choice loading --shield-cost metric"

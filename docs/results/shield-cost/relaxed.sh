@@ -12,13 +12,7 @@ C=experiments/shield-choice
 O=experiments/ours-neurips
 D=experiments/dagger-ieee36
 X=experiments/shield-cost
-held() {  # held SOURCE NAME [compare flags]: the runs linked, the references copied
-  source=$1 name=$2; shift 2
-  [ -f $X/$name/results.json ] && return
-  mkdir -p $X/$name/eval && ln -sfn "$(realpath --relative-to=$X/$name $source/runs)" $X/$name/runs
-  cp -r $source/eval/do-nothing $source/eval/greedy $X/$name/eval/
-  time $M compare "$@" --references do-nothing,greedy --workers 2 --out $X/$name
-}
+source "$(dirname "$0")/held.sh"  # held SOURCE NAME [compare flags]
 neurips="--env ieee36-neurips --teacher $C/teach-neurips --seeds 3 --steps 10000 --danger-rho 0.85 \
   --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 --shields 16 --act-rho 0.95 \
   --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe 128 --shield-choice loading"
