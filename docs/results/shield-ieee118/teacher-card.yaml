@@ -1,0 +1,31 @@
+format: 1
+grid: ieee118
+dataset: null
+seed: 3000
+episodes: 200
+transitions: 1198
+topology_changes: 1152
+mean_survival: 260.445
+danger_rho: null
+frame_stack: 1
+max_episode_steps: null
+augment: null
+expert:
+  name: greedy
+  top: 32
+  top_unsafe: 128
+  stop_rho: null
+roll_in: null
+wall_seconds: 321.8
+magrid: 0.1.0
+provenance:
+  magrid_version: 0.1.0
+  git_commit: 2e94bc2e30b1bedac286c88ac820a0c1436891b4
+  git_dirty: false
+  command: magrid teach --env ieee118 --episodes 200 --seed 3000 --out experiments/shield-ieee118/teach
+  python: 3.11.7
+  grid2op_version: 1.12.6
+  lightsim2grid_version: 1.2.0
+  torch_version: 2.13.0+cpu
+  numpy_version: 2.4.6
+  written_utc: '2026-12-20T06:37:19Z'
