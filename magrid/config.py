@@ -231,7 +231,7 @@ class ActingOptions(_Strict):
         gt=0,
         lt=DANGER_RHO_MAX,
         description="shielded runs: keep's forecast loading at which the shield acts (default: the run's "
-        "shield_act_rho, 1.0)",
+        "shield_act_rho; unset there, the grid's danger threshold)",
     )
     shield_screen: int | None = Field(
         None,
@@ -746,11 +746,13 @@ class TrainConfig(_Strict):
         description="K: in danger, simulate keep and the K best joint candidates before one runs "
         "(magrid/marl/shield.py); 0 is the pure policy",
     )
-    shield_act_rho: float = Field(
-        1.0,
+    shield_act_rho: float | None = Field(
+        None,
         gt=0,
         lt=DANGER_RHO_MAX,
-        description="the shield acts when keep's forecast loads a line this much",
+        description="the shield acts when keep's forecast loads a line this much (None: the grid's danger "
+        "threshold, where the greedy expert acts: chosen on training episodes over 1.0 on ieee36-neurips and "
+        "ieee118, over 0.85 on ieee36)",
     )
     shield_screen: int = Field(
         0,

@@ -9,6 +9,7 @@ import pytest
 
 from magrid.config import ShieldCost
 from magrid.grid.actions import KEEP, load_action_sets
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
 from magrid.marl.coordinator import Coordinator
@@ -264,12 +265,17 @@ def test_a_run_trained_with_a_shield_runs_the_shields_choices_after_learning_sta
     assert n > 10 and trainer.learner.updates > 0
     # before learning_starts the paper's exploration, afterwards only the shield's choices run
     assert sources[:5] == ["policy"] * 5 and set(sources[6:]) == {"shield"}, (sources, steps)
+    # shield_act_rho unset: the shield acts from the grid's danger threshold (where the greedy expert
+    # acts), not at the line limit, in training and evaluated
+    danger = resolve_grid("ieee14").danger_rho
+    assert config.shield_act_rho is None and danger < 1.0 and trainer._shield.act_rho == danger
     trainer.close()
     # evaluated, the agent ranks (the DC screen of every configuration) only where keep is unsafe
     from magrid.runs.policy import PolicyOptions, load_policy_agent
 
     env = make_env("ieee14")
     obs = env.reset(seed=0)
+    assert load_policy_agent(tmp_path / "run", env, PolicyOptions(shield=4)).shield.act_rho == danger
     for shield_act_rho, rankings in ((1.99, 0), (1e-3, 1)):  # keep's forecast safe / unsafe
         options = PolicyOptions(act_rho=0.01, shield=4, shield_screen=2, shield_act_rho=shield_act_rho)
         agent = load_policy_agent(tmp_path / "run", env, options)

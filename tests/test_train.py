@@ -8,6 +8,7 @@ from grid2op.Runner import Runner
 from magrid.config import EvalConfig, train_config
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import evaluate
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env
 from magrid.runs.policy import load_policy_agent
 from magrid.runs.rundir import RunDir
@@ -97,7 +98,13 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
         shield_cost="metric",
     )
     shielded = load_policy_agent(run, env, options)
-    assert (agent.danger_rho, agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (0.01, 0, 1.0, 0)
+    grid_danger = resolve_grid("ieee14").danger_rho  # the shield's trigger where the run sets none
+    assert (agent.danger_rho, agent.shield.k, agent.shield.act_rho, agent.shield_screen) == (
+        0.01,
+        0,
+        grid_danger,
+        0,
+    )
     assert (agent.shield_unsafe, agent.shield.choice, shielded.shield.choice) == (0, "loading", "safety")
     assert (agent.shield.cost, shielded.shield.cost) == ("paper", "metric")
     assert (shielded.danger_rho, shielded.shield.k, shielded.shield.act_rho, shielded.shield_screen) == (

@@ -5,9 +5,10 @@ top-k, binbinchen / CurriculumAgent simulated the senior's best actions.  The sh
 per-substation agents, and first of all does no harm:
 
 1. keep (change nothing) is simulated one step ahead; when its forecast is safe -- no game over and
-   every line loaded below ``act_rho`` (1.0 by default: no line at or over its limit) -- keep runs,
-   whatever the policy proposed; a lower ``act_rho`` lets the shield act before an overload, as the
-   greedy expert does in danger;
+   every line loaded below ``act_rho`` -- keep runs, whatever the policy proposed.  At 1.0 the shield
+   acts only on an overload; a trained run's shield acts, unless told otherwise, from its grid's danger
+   threshold, before an overload, as the greedy expert does (``shield_act_rho``; what the training
+   episodes chose on each grid where it was compared);
 2. otherwise the ``k`` best joint candidates (ranked by the caller: the central critics, ties by the
    actors; the policy's own choice first) are simulated, and among those that neither end the game
    nor raise the safety cost over keep's and that beat keep's max loading, the best by ``choice``

@@ -149,7 +149,7 @@ class PolicyAgent(BaseAgent):
             self.action_sets,
             safety,
             own("shield", config),
-            own("shield_act_rho", config),
+            own("shield_act_rho", config) or grid.danger_rho,
             own("shield_choice", config),
             own("shield_cost", config),
         )

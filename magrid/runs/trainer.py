@@ -279,7 +279,7 @@ class Trainer:
                 env.action_sets,
                 env.safety,
                 self.config.shield,
-                self.config.shield_act_rho,
+                self.config.shield_act_rho or env.grid.danger_rho,
                 self.config.shield_choice,
                 self.config.shield_cost,
             )
