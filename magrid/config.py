@@ -751,8 +751,8 @@ class TrainConfig(_Strict):
         gt=0,
         lt=DANGER_RHO_MAX,
         description="the shield acts when keep's forecast loads a line this much (None: the grid's danger "
-        "threshold, where the greedy expert acts: chosen on training episodes over 1.0 on ieee36-neurips and "
-        "ieee118, over 0.85 on ieee36)",
+        "threshold, where the greedy expert acts, which the training episodes of ieee36, ieee36-neurips and "
+        "ieee118 chose over 1.0)",
     )
     shield_screen: int = Field(
         0,

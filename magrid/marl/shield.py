@@ -8,7 +8,7 @@ per-substation agents, and first of all does no harm:
    every line loaded below ``act_rho`` -- keep runs, whatever the policy proposed.  At 1.0 the shield
    acts only on an overload; a trained run's shield acts, unless told otherwise, from its grid's danger
    threshold, before an overload, as the greedy expert does (``shield_act_rho``; what the training
-   episodes chose on each grid where it was compared);
+   episodes of every grid measured chose over 1.0);
 2. otherwise the ``k`` best joint candidates (ranked by the caller: the central critics, ties by the
    actors; the policy's own choice first) are simulated, and among those that neither end the game
    nor raise the safety cost over keep's and that beat keep's max loading, the best by ``choice``

@@ -55,7 +55,10 @@ for method in safety ours; do
   run=$D/aggregated/runs/safety-sac+teacher/seed-0 choice=safety
   [ $method = ours ] && run=$C/ours-ieee36/runs/ours+teacher/seed-0 choice=loading
   out=$X/bench-ieee36-$method-metric
-  [ -f $out.txt ] || { .venv/bin/python scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
-    --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice $choice \
-    --shield-cost metric --run $run --out $out | tee $out.txt.part && mv $out.txt.part $out.txt; }
+  if [ ! -f $out.txt ]; then  # an if, not `[ -f ] || { ... }`: set -e stops a failed bench only here
+    .venv/bin/python scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
+      --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice $choice \
+      --shield-cost metric --run $run --out $out | tee $out.txt.part
+    mv $out.txt.part $out.txt
+  fi
 done

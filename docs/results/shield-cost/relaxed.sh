@@ -49,10 +49,13 @@ held $D/aggregated ieee36-held-safety-paper-then-metric $ieee36 --methods safety
 held $C/ours-ieee36 ieee36-held-ours-paper-then-metric $ieee36 --methods ours+teacher --shield-choice loading
 # ieee36 ours+teacher's chosen setting (paper-then-metric), its decision time as cost.sh's benches
 out=$X/bench-ieee36-ours-paper-then-metric
-[ -f $out.txt ] || { .venv/bin/python scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
-  --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice loading \
-  --shield-cost paper-then-metric --run $C/ours-ieee36/runs/ours+teacher/seed-0 --out $out \
-  | tee $out.txt.part && mv $out.txt.part $out.txt; }
+if [ ! -f $out.txt ]; then  # an if, not `[ -f ] || { ... }`: set -e stops a failed bench only here
+  .venv/bin/python scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 \
+    --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice loading \
+    --shield-cost paper-then-metric --run $C/ours-ieee36/runs/ours+teacher/seed-0 --out $out \
+    | tee $out.txt.part
+  mv $out.txt.part $out.txt
+fi
 # the same check as the first one for the safety choice's ranking path (run after the bench): ieee36
 # safety-sac+teacher held out with `paper` again (../shield-choice/ieee36-held-0.95-safety)
 held $D/aggregated ieee36-held-safety-paper-again --env ieee36 --seeds 3 --steps 10000 --danger-rho 0.85 \

@@ -6,7 +6,7 @@
 #   the reward critic;
 # - the shield (K = 16, 8 from the DC screen, the expert's reserve of 128, the actors ranking): from
 #   where it acts (shield_act_rho 0.99, the grid's danger threshold, as train.sh's compare evaluates; or
-#   1.0, keep's forecast overload, the default) and which safety cost a candidate must not raise
+#   1.0, keep's forecast overload, the default when this ran) and which safety cost a candidate must not raise
 #   (shield_cost paper, the default; metric; paper-then-metric).
 # The rule, fixed before any of it ran: the longest mean survival over the 3 runs, then the lower
 # SafetyCost.  Where ours+teacher's learners equal safety-sac+teacher's tensor for tensor (its refiner
@@ -67,9 +67,12 @@ while read -r method gate act cost; do
   runs_of=safety-sac+teacher
   [ $method = ours ] && runs_of=ours+teacher
   out=$E/bench-$method-$act-$cost
-  [ -f $HERE/bench-$method-$act-$cost.txt ] || { $PY scripts/bench_step.py --env ieee118 --steps 150 \
-    --states 12 --slow-states 2 --run $E/compare/runs/$runs_of/seed-0 --shield 16 --shield-act-rho $act \
-    --shield-screen 8 --shield-unsafe 128 --shield-cost $cost --gate actor --checkpoint last --out $out \
-    | tee $out.txt.part && mv $out.txt.part $HERE/bench-$method-$act-$cost.txt; }
+  if [ ! -f $HERE/bench-$method-$act-$cost.txt ]; then  # an if: set -e stops a failed bench only here
+    $PY scripts/bench_step.py --env ieee118 --steps 150 --states 12 --slow-states 2 \
+      --run $E/compare/runs/$runs_of/seed-0 --shield 16 --shield-act-rho $act --shield-screen 8 \
+      --shield-unsafe 128 --shield-cost $cost --gate actor --checkpoint last --out $out < /dev/null \
+      | tee $out.txt.part
+    mv $out.txt.part $HERE/bench-$method-$act-$cost.txt
+  fi
 done < $E/chosen.txt
 $PY $HERE/summarise.py tables $T > $HERE/tables-summary.md

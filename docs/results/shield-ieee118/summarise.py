@@ -11,6 +11,7 @@ calls both):
 The rule is choose.sh's: the longest mean survival over the 3 runs, then the lower SafetyCost.
 """
 
+import functools
 import json
 import sys
 from pathlib import Path
@@ -34,6 +35,7 @@ HEADER = (
 )
 
 
+@functools.cache
 def same_learners() -> bool:
     """Whether each seed's ours+teacher learner (last.pt) equals safety-sac+teacher's: then the refiner
     changed nothing and ours acts exactly as safety-sac does."""
@@ -41,10 +43,12 @@ def same_learners() -> bool:
 
     def equal(a, b) -> bool:
         if isinstance(a, dict):
-            return a.keys() == b.keys() and all(equal(a[k], b[k]) for k in a)
+            return isinstance(b, dict) and a.keys() == b.keys() and all(equal(a[k], b[k]) for k in a)
+        if isinstance(a, list | tuple):
+            return type(a) is type(b) and len(a) == len(b) and all(map(equal, a, b))
         if torch.is_tensor(a):
-            return torch.equal(a, b)
-        return True
+            return torch.is_tensor(b) and torch.equal(a, b)
+        return bool(a == b)
 
     for seed in range(3):
         learners = [
