@@ -41,6 +41,27 @@ def require_forecast(learner: Learner, act_forecast: float | None, name: str) ->
         )
 
 
+def run_shield(
+    action_sets: ActionSets,
+    safety: SafetyModel,
+    config: TrainConfig,
+    grid_danger_rho: float,
+    options: PolicyOptions | None = None,
+) -> Shield:
+    """The shield a run acts with, in training (its own settings) and evaluated (``options`` over
+    them); where neither sets the trigger, ``shield_act_rho`` is the grid's danger threshold, where the
+    greedy expert acts."""
+    own = (options or PolicyOptions()).or_run
+    return Shield(
+        action_sets,
+        safety,
+        own("shield", config),
+        own("shield_act_rho", config) or grid_danger_rho,
+        own("shield_choice", config),
+        own("shield_cost", config),
+    )
+
+
 def acting_state(
     learner: Learner, obs: Any, graph: Any, act_rho: float | None, act_forecast: float | None
 ) -> EncodedState | None:
@@ -145,14 +166,7 @@ class PolicyAgent(BaseAgent):
         self.graphs = GraphBuilder(env, safety, config.model.frame_stack)
         options = options or PolicyOptions()
         own = options.or_run  # each option where set, else the run's own
-        self.shield = Shield(
-            self.action_sets,
-            safety,
-            own("shield", config),
-            own("shield_act_rho", config) or grid.danger_rho,
-            own("shield_choice", config),
-            own("shield_cost", config),
-        )
+        self.shield = run_shield(self.action_sets, safety, config, grid.danger_rho, options)
         self.shield_screen = min(own("shield_screen", config), self.shield.k)
         self.shield_unsafe = own("shield_unsafe", config) if self.shield.k else 0
         screened = self.shield_screen > 0 or self.shield_unsafe > 0

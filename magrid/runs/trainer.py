@@ -67,11 +67,11 @@ from magrid.grid.screening import forecast_max, keep_forecast
 from magrid.io import atomic_path, atomic_write_text, load_checkpoint, orphaned
 from magrid.llm.refiner import make_refiner
 from magrid.marl.parallel_env import SubstationParallelEnv
-from magrid.marl.shield import Shield, ranked_candidates
+from magrid.marl.shield import ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import gate_by, pure_policy_proposals, require_forecast, values_scorer
+from magrid.runs.policy import gate_by, pure_policy_proposals, require_forecast, run_shield, values_scorer
 from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import imitation_targets, load_into_buffer
 
@@ -275,14 +275,7 @@ class Trainer:
         """
         env, layout = self.env, self.layout
         if getattr(self, "_shield", None) is None:
-            self._shield = Shield(
-                env.action_sets,
-                env.safety,
-                self.config.shield,
-                self.config.shield_act_rho or env.grid.danger_rho,
-                self.config.shield_choice,
-                self.config.shield_cost,
-            )
+            self._shield = run_shield(env.action_sets, env.safety, self.config, env.grid.danger_rho)
             self._joint = layout.joint_actions
         assert self._last_evaluation is not None  # the shield checks the policy's own proposals
         log_pi, q, qc = self._last_evaluation
