@@ -125,8 +125,8 @@ def tables(train: Path) -> None:
         print(HEADER.format("setting"))
         for a, r in refs.items():
             print(f"| {a} | {cells({k: v[0] for k, v in r.items()}, None)} |")
-        for setting in settings:
-            r = per_run(train / f"{method}-{setting}")
+        training = {setting: per_run(train / f"{method}-{setting}") for setting in settings}
+        for setting, r in training.items():
             means = {k: float(np.mean(v)) for k, v in r.items()}
             stds = {k: float(np.std(v)) for k, v in r.items()}
             print(f"| {setting} | {cells(means, stds)} |")
@@ -134,17 +134,12 @@ def tables(train: Path) -> None:
         print(f"\nchosen on the training episodes: {picked[0]}, {picked[1]}\n")
         print(f"### {name}: held out (9 episodes; mean ± std over seeds, references over episodes)\n")
         print(HEADER.format("setting"))
-        first = True
-        rows = []
-        for setting in settings:
-            agent, ref = held_out(method, setting)
-            if first:
-                for a in ("do-nothing", "greedy"):
-                    print(f"| {a} | {cells(ref[a]['mean'], None)} |")
-                first = False
+        rows = [(setting, *held_out(method, setting)) for setting in settings]
+        for a in ("do-nothing", "greedy"):
+            print(f"| {a} | {cells(rows[0][2][a]['mean'], None)} |")
+        for setting, agent, _ref in rows:
             mark = " (chosen)" if setting in picked else ""
             print(f"| {setting}{mark} | {cells(agent['mean'], agent['std'])} |")
-            rows.append((setting, agent, ref))
         print(
             "\nsurvival held out, per seed, and where doing nothing fails (the greedy expert's for scale)\n"
         )
@@ -158,8 +153,7 @@ def tables(train: Path) -> None:
         gaps[name] = [
             (
                 setting,
-                float(np.mean(per_run(train / f"{method}-{setting}")["survival_steps"]))
-                - refs["greedy"]["survival_steps"][0],
+                float(np.mean(training[setting]["survival_steps"])) - refs["greedy"]["survival_steps"][0],
                 agent["mean"]["survival_steps"] - ref["greedy"]["mean"]["survival_steps"],
                 agent["mean"]["safety_cost"] - ref["greedy"]["mean"]["safety_cost"],
             )
