@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import grid2op
@@ -15,10 +17,12 @@ import pytest
 
 from magrid.cli import main
 from magrid.config import DatasetBuildConfig, known_grids, train_config
+from magrid.errors import MagridInputError
 from magrid.grid import datasets
 from magrid.grid.actions import ActionSets, load_action_sets
 from magrid.grid.datasets import resolve_grid, with_dataset
 from magrid.grid.make import make_env
+from magrid.runs.teacher import check_teacher, load_card, teach
 
 DATA = Path(grid2op.__file__).parent / "data"
 SMALL_BUILD = DatasetBuildConfig(
@@ -103,6 +107,11 @@ def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, mon
     captured = capsys.readouterr()
     facts = json.loads(captured.out)
     assert "first use: building" in captured.err
+    # piped, the building shows plain progress lines as it goes, not one bar drawn at the end
+    simulating = [line for line in captured.err.splitlines() if line.startswith("simulating candidates")]
+    first, *_, last = simulating
+    total = first.rsplit("/", 1)[1]
+    assert first.endswith(f": 0/{total}") and f": {total}/{total} (" in last and len(simulating) >= 3
     assert facts["recognised"].startswith("none")
     assert facts["actions"] < facts["all_configurations"]  # large substations reduced to 4
     assert (facts["train_episodes"], facts["eval_episodes"]) == (1, 1)
@@ -189,3 +198,31 @@ def _worker_env():
     from magrid.grid.action_builder import _WORKER
 
     return _WORKER["env"]
+
+
+def test_what_a_path_resolved_to_is_said_once_per_process_tree(capsys):
+    """teach and compare workers resolve the --env path again: the parent's line is not repeated."""
+    datasets.announce("ieee118 recognised", key="resolved here")
+    datasets.announce("ieee118 recognised, said again", key="resolved here")
+    assert capsys.readouterr().err.splitlines() == ["ieee118 recognised"]
+    said = "from magrid.grid.datasets import announce; announce('same', key='resolved here'); announce('new')"
+    child = subprocess.run([sys.executable, "-c", said], capture_output=True, text=True, check=True)
+    assert child.stderr.splitlines() == ["new"]
+    datasets.forget()  # after a rebuild the next resolution speaks again
+    datasets.announce("rebuilt", key="resolved here")
+    assert capsys.readouterr().err.splitlines() == ["rebuilt"]
+
+
+def test_teacher_data_on_a_path_records_its_network_and_teaches_that_network_anywhere(wcci_copy, tmp_path):
+    # a low danger threshold and short episodes: the expert decides at once, the test stays quick
+    taught_on = train_config(grid=str(wcci_copy), danger_rho=0.5, max_episode_steps=8)
+    card = load_card(teach(taught_on, tmp_path / "teach", episodes=1, seed=1000))
+    assert card["dataset"]["fingerprint"] == datasets.named_fingerprints()["ieee118"]
+    assert card["dataset"]["path"] == str(wcci_copy.resolve()) and card["transitions"] > 0
+    second = tmp_path / "elsewhere" / "wcci_2022"
+    shutil.copytree(wcci_copy, second, symlinks=True)
+    for grid in (str(second), "ieee118"):  # another copy of the network, and the grid it is
+        run = train_config(grid=grid, danger_rho=0.5, max_episode_steps=8)
+        assert check_teacher(tmp_path / "teach", run)["episodes"] == 1
+    with pytest.raises(MagridInputError, match="made for"):
+        check_teacher(tmp_path / "teach", train_config(grid="ieee14"))

@@ -293,7 +293,8 @@ def resolve_dataset(
             announce(
                 f"{what}: recognised the network of {named.name}{also} (fingerprint {fp}): its action sets, "
                 f"voltage band {named.voltage_band.low:.3f}-{named.voltage_band.high:.3f} pu and danger "
-                f"threshold {named.danger_rho}; this dataset's {len(chronics)} time series"
+                f"threshold {named.danger_rho}; this dataset's {len(chronics)} time series",
+                key=f"resolved {key}",
             )
         else:
             grid = GridConfig(
@@ -328,7 +329,8 @@ def resolve_dataset(
                 band = grid.voltage_band
                 announce(
                     f"{what}: no named grid has this network (fingerprint {fp}); action sets and voltage "
-                    f"band {band.low:.3f}-{band.high:.3f} pu {state} ({folder})"
+                    f"band {band.low:.3f}-{band.high:.3f} pu {state} ({folder})",
+                    key=f"resolved {key}",
                 )
     finally:
         env.close()
@@ -338,18 +340,24 @@ def resolve_dataset(
 
 
 def forget() -> None:
-    """Drop the per-process memo (after a rebuild, or in tests that move the cache)."""
+    """Drop the per-process memo and what was announced (after a rebuild, or in tests that move the
+    cache): the next resolution says again what it found."""
     _RESOLVED.clear()
+    os.environ.pop(ANNOUNCED_ENV, None)
 
 
-_ANNOUNCED: set[str] = set()
+ANNOUNCED_ENV = "MAGRID_ANNOUNCED"  # what this process and its parents said: worker processes inherit it
 
 
-def announce(text: str) -> None:
-    """One line on stderr (never stdout, which ``--json`` keeps for JSON), once per process."""
-    if text in _ANNOUNCED:
+def announce(text: str, key: str | None = None) -> None:
+    """One line on stderr (never stdout, which ``--json`` keeps for JSON), once per process tree: a
+    worker process (teach, compare) that resolves the same path again stays quiet.  ``key`` (default:
+    the text) names what was said."""
+    said = os.environ.get(ANNOUNCED_ENV, "")
+    tag = hashlib.sha1((key or text).encode()).hexdigest()[:12]
+    if tag in said.split(","):
         return
-    _ANNOUNCED.add(text)
+    os.environ[ANNOUNCED_ENV] = f"{said},{tag}" if said else tag
     from rich.console import Console
 
     Console(stderr=True, soft_wrap=True).print(text, markup=False, highlight=False)
@@ -358,6 +366,25 @@ def announce(text: str) -> None:
 # -- building ---------------------------------------------------------------------------------------
 @contextmanager
 def _progress(description: str, total: int | None) -> Iterator[Callable[[int, str], None]]:
+    """A live bar on a terminal; piped or logged, plain lines on stderr at every tenth of ``total`` (rich
+    draws a non-terminal bar only when it ends, so a first use's minutes of building read as a hang)."""
+    import sys
+
+    if not sys.stderr.isatty():
+        print(f"{description}: 0/{total}", file=sys.stderr, flush=True)
+        t0, done, shown = time.perf_counter(), [0], [0]
+
+        def say_tenth(n: int, info: str = "") -> None:
+            done[0] += n
+            tenth = 10 * done[0] // max(total or 1, 1)
+            if tenth > shown[0]:
+                shown[0] = tenth
+                extra = f", {info}" if info else ""
+                line = f"{description}: {done[0]}/{total} ({time.perf_counter() - t0:.0f} s{extra})"
+                print(line, file=sys.stderr, flush=True)
+
+        yield say_tenth
+        return
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 

@@ -8,7 +8,8 @@ stored as a replay transition, ``source = expert`` (also where a ``--policy`` ro
 it: the expert labelled it), beside what the expert saw: keep's simulated max loading and its chosen
 candidate's.
 
-``magrid train --teacher DIR`` then pre-fills the replay buffer with those transitions and runs
+``magrid train --teacher DIR`` (the same grid: its name, or any path of the same network, which the
+card's fingerprint checks) then pre-fills the replay buffer with those transitions and runs
 ``teacher.pretrain_updates`` gradient updates on them before the first grid step: behaviour cloning of
 the shared actor head (``sac.bc_weight``: the changed agent's configuration, keep for the others) and
 the critics' regression on the expert's real outcomes (a warm start).  SAC / Safety-SAC and the
@@ -66,6 +67,7 @@ from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.algos.sac import Learner
 from magrid.config import TrainConfig, expert_defaults
 from magrid.errors import MagridInputError
+from magrid.grid.datasets import named_fingerprints, with_dataset
 from magrid.grid.screening import forecast_max
 from magrid.io import atomic_path, atomic_write_text, stop_with_parent
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
@@ -229,6 +231,7 @@ def teach(
 ) -> Path:
     """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable.  ``roll_in``:
     a run's policy decides part of the steps (module docstring)."""
+    config = with_dataset(config)  # a dataset path: the card records which data and which network
     folder = Path(out)
     card_path = folder / CARD
     if card_path.exists():
@@ -343,10 +346,22 @@ def load_card(folder: str | Path) -> dict[str, Any]:
     return card
 
 
+def same_network(card: dict[str, Any], config: TrainConfig) -> bool:
+    """The teacher's grid is the run's: the same name or path, or one network (the same fingerprint: its
+    transitions index the same action sets), say the data copied elsewhere, or a path of a named grid's
+    network and that grid."""
+    if card["grid"] == config.grid:
+        return True
+    taught = (card.get("dataset") or {}).get("fingerprint") or named_fingerprints().get(card["grid"])
+    run = with_dataset(config).dataset
+    trains_on = run.fingerprint if run is not None else named_fingerprints().get(config.grid)
+    return taught is not None and taught == trains_on
+
+
 def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
     """The card of teacher data that fits ``config``'s grid and model, else a one-line input error."""
     card = load_card(folder)
-    if card["grid"] != config.grid or card["frame_stack"] != config.model.frame_stack:
+    if not same_network(card, config) or card["frame_stack"] != config.model.frame_stack:
         raise MagridInputError(
             f"--teacher {folder}: made for {card['grid']} with frame stack {card['frame_stack']}, "
             f"not {config.grid} with {config.model.frame_stack}"
