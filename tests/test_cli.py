@@ -43,6 +43,9 @@ def run(*args: str) -> subprocess.CompletedProcess:
             "http://",
         ),
         (["inspect", "/"], "not a magrid run folder"),
+        (["train", "--env", "ieee14", "--method", "sarsa"], "--method sarsa: unknown method; valid: sac"),
+        (["train", "--env", "ieee14", "--method", "sac+nope"], "--method sac+nope: unknown variant 'nope'"),
+        (["train", "--env", "ieee14", "--method", "safety-sac+teacher"], "needs teacher data (--teacher DIR"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, needle):

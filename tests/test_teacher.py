@@ -271,3 +271,19 @@ def test_several_teacher_folders_pool_their_transitions_in_order(config, teacher
     trainer.close()
     with pytest.raises(ValueError, match="non-empty list"):
         TeacherConfig(path=[])
+
+
+def test_train_takes_a_methods_variant_as_compare_does(teacher, tmp_path, capsys):
+    """``magrid train --method safety-sac+teacher``: configs/variants.yaml's settings, under --set."""
+    from magrid.cli import main
+    from magrid.runs.rundir import RunDir
+
+    argv = ["train", "--env", "ieee14", "--method", "safety-sac+teacher", "--teacher", str(teacher)]
+    argv += ["--steps", "4", "--danger-rho", "0.6", "--max-episode-steps", "120", "--eval-every", "0"]
+    argv += ["--set", "teacher.pretrain_updates=1", "--set", "sac.bc_weight=0.5", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    (run,) = (p for p in tmp_path.rglob("config.yaml"))
+    config = RunDir(run.parent).config()
+    assert config.method == "safety-sac" and config.teacher.path == str(teacher.resolve())
+    assert config.explore.mode == "guided" and config.sac.imitate  # the variant's
+    assert config.sac.bc_weight == 0.5  # --set wins over it

@@ -21,7 +21,7 @@ from magrid.cli.flags import (
     teacher_path,
     with_overrides,
 )
-from magrid.config import METHODS, TrainingEvalConfig
+from magrid.config import TrainingEvalConfig
 from magrid.errors import MagridInputError
 
 
@@ -31,10 +31,10 @@ def add_train(sub: Any) -> None:
     tr.add_argument("--split", default=None, metavar="FILE", help=SPLIT_HELP)
     tr.add_argument(
         "--method",
-        choices=list(METHODS),
         default="ours",
         help="ours = Safety-SAC + Safety-LLM; ace / ace-safety = (Safety-)SAC + ACE prompt; "
-        "pgrl = SAC + physics refinement; sac; safety-sac",
+        "pgrl = SAC + physics refinement; sac; safety-sac; each optionally +<variant> as in magrid compare "
+        "(configs/variants.yaml: safety-sac+teacher with --teacher DIR is the expert-taught run)",
     )
     tr.add_argument("--steps", type=positive_int("--steps"), default=10_000, help="grid steps to train for")
     tr.add_argument("--seed", type=integer("--seed"), default=0)
@@ -203,11 +203,15 @@ def cmd_train(args: argparse.Namespace) -> int:
         if config.dataset is not None and config.dataset.split_file:
             resolve_env(config.grid, config.dataset.split_file)  # the run's own episodes again
     else:
+        from magrid.config import TrainConfig, apply_overrides, validated
+        from magrid.experiments.spec import method_variant
+
+        method, variant = method_variant(args.method, teacher_path(args.teacher), flag="--method")
         check_output_dir(args.out, "--out")  # before the grid, the model and the LLM load
         resolve_env(args.env, args.split)
         config = train_config(
             grid=args.env,
-            method=args.method,
+            method=method,
             steps=args.steps,
             seed=args.seed,
             preset=args.preset,
@@ -237,10 +241,13 @@ def cmd_train(args: argparse.Namespace) -> int:
             shield=args.shield,
             teacher=section(path=teacher_path(args.teacher)),
         )
+        if args.explore is not None:  # a flag given wins over the variant, as --set does
+            variant.pop("explore.mode", None)
+        if variant:  # the variant's settings, under --set's as in magrid compare
+            merged = apply_overrides(config.model_dump(mode="json"), variant)
+            config = validated(TrainConfig, merged, f"--method {args.method}")
         if args.teacher and not any(item.startswith("sac.bc_weight=") for item in args.set):
             args.set.append("sac.bc_weight=1.0")  # a teacher teaches the actor too, unless told otherwise
-        from magrid.config import TrainConfig
-
         config = with_overrides(TrainConfig, config, args.set)
         if config.teacher.folders:
             from magrid.runs.teacher import check_teacher

@@ -71,15 +71,18 @@ def shield_label(label: str, k: int) -> str:
     return label if k == 0 else f"{label}+shield{k}"
 
 
-def method_variant(label: str, teacher: str | list[str] | None = None) -> tuple[str, dict[str, Any]]:
+def method_variant(
+    label: str, teacher: str | list[str] | None = None, flag: str = "--methods"
+) -> tuple[str, dict[str, Any]]:
     """``<method>[+<variant>...]`` -> the method and its variants' dotted overrides
-    (configs/variants.yaml), merged left to right: ``safety-sac+teacher+hard``.
+    (configs/variants.yaml), merged left to right: ``safety-sac+teacher+hard``.  ``magrid compare
+    --methods`` and ``magrid train --method`` (``flag``, named in the errors) read labels this way.
 
     ``$TEACHER`` in a variant stands for the experiment's teacher data (``--teacher``).
     """
     method, *names = label.split("+")
     if method not in METHODS:
-        raise MagridInputError(f"--methods {label}: unknown method; valid: {', '.join(METHODS)}")
+        raise MagridInputError(f"{flag} {label}: unknown method; valid: {', '.join(METHODS)}")
     if not names:
         return method, {}
     variants = load_yaml(CONFIG_DIR / "variants.yaml")
@@ -87,13 +90,13 @@ def method_variant(label: str, teacher: str | list[str] | None = None) -> tuple[
     for name in names:
         if name not in variants:
             valid = ", ".join(f"{method}+{v}" for v in variants)
-            raise MagridInputError(f"--methods {label}: unknown variant {name!r}; valid: {valid}")
+            raise MagridInputError(f"{flag} {label}: unknown variant {name!r}; valid: {valid}")
         overrides.update(variants[name])
     for path, value in overrides.items():
         if value == "$TEACHER":
             if teacher is None:
                 raise MagridInputError(
-                    f"--methods {label}: needs teacher data (--teacher DIR, from magrid teach)"
+                    f"{flag} {label}: needs teacher data (--teacher DIR, from magrid teach)"
                 )
             if isinstance(teacher, str):
                 overrides[path] = str(Path(teacher).resolve())
