@@ -44,3 +44,12 @@ def embedded():
     backend = EmbeddedBackend()
     backend.load()
     return backend
+
+
+@pytest.fixture(autouse=True)
+def nothing_announced(monkeypatch):
+    """Each test starts as a fresh process tree would: what an earlier test's dataset resolution
+    announced (``$MAGRID_ANNOUNCED``) does not silence this one's, nor its subprocesses'."""
+    from magrid.grid.datasets import ANNOUNCED_ENV
+
+    monkeypatch.delenv(ANNOUNCED_ENV, raising=False)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import grid2op
 import pytest
+import yaml
 
 from magrid.cli import main
 from magrid.config import DatasetBuildConfig, known_grids, train_config
@@ -226,3 +227,19 @@ def test_teacher_data_on_a_path_records_its_network_and_teaches_that_network_any
         assert check_teacher(tmp_path / "teach", run)["episodes"] == 1
     with pytest.raises(MagridInputError, match="made for"):
         check_teacher(tmp_path / "teach", train_config(grid="ieee14"))
+    # a card made before cards recorded the network matches its own path only, and says how to mend it
+    card_file = tmp_path / "teach" / "card.yaml"
+    card_file.write_text(yaml.safe_dump({**card, "dataset": None}, sort_keys=False))
+    with pytest.raises(MagridInputError, match="predates the network's record: magrid teach --out"):
+        check_teacher(tmp_path / "teach", train_config(grid=str(second), danger_rho=0.5, max_episode_steps=8))
+    teach(taught_on, tmp_path / "teach", episodes=1, seed=1000)  # nothing replayed, the card completed
+    assert load_card(tmp_path / "teach")["dataset"] == card["dataset"]
+
+
+def test_a_piped_progress_says_each_tenth_once(capsys):
+    with datasets._progress("building", 50) as tick:
+        for _ in range(50):
+            tick(1, "")
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "building: 0/50" and lines[1].startswith("building: 5/50 (")
+    assert len(lines) == 11 and lines[-1].startswith("building: 50/50 (")

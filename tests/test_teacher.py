@@ -284,6 +284,10 @@ def test_train_takes_a_methods_variant_as_compare_does(teacher, tmp_path, capsys
     assert main(argv) == 0
     (run,) = (p for p in tmp_path.rglob("config.yaml"))
     config = RunDir(run.parent).config()
-    assert config.method == "safety-sac" and config.teacher.path == str(teacher.resolve())
+    assert config.method == "safety-sac" and config.teacher.path == str(teacher)
     assert config.explore.mode == "guided" and config.sac.imitate  # the variant's
     assert config.sac.bc_weight == 0.5  # --set wins over it
+    # a flag given wins over the variant too
+    assert main([*argv[:-1], str(tmp_path / "uniform"), "--explore", "uniform"]) == 0
+    (run,) = (p for p in (tmp_path / "uniform").rglob("config.yaml"))
+    assert RunDir(run.parent).config().explore.mode == "uniform"

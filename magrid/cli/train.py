@@ -180,6 +180,16 @@ def add_teach(sub: Any) -> None:
     set_flag(te, "model.frame_stack=6")
 
 
+def given_by(flags: dict[str, Any], path: str) -> bool:
+    """Whether the flags (``train_config``'s keyword arguments, None or a section of given values)
+    set the dotted config ``path``."""
+    head, _, rest = path.partition(".")
+    value = flags.get(head)
+    if value is None:
+        return False
+    return not rest or (isinstance(value, dict) and rest in value)
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -209,7 +219,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         method, variant = method_variant(args.method, teacher_path(args.teacher), flag="--method")
         check_output_dir(args.out, "--out")  # before the grid, the model and the LLM load
         resolve_env(args.env, args.split)
-        config = train_config(
+        flags = dict(
             grid=args.env,
             method=method,
             steps=args.steps,
@@ -241,9 +251,10 @@ def cmd_train(args: argparse.Namespace) -> int:
             shield=args.shield,
             teacher=section(path=teacher_path(args.teacher)),
         )
-        if args.explore is not None:  # a flag given wins over the variant, as --set does
-            variant.pop("explore.mode", None)
-        if variant:  # the variant's settings, under --set's as in magrid compare
+        config = train_config(**flags)
+        # the variant's settings go under every flag given (and --set's), as in magrid compare
+        variant = {path: value for path, value in variant.items() if not given_by(flags, path)}
+        if variant:
             merged = apply_overrides(config.model_dump(mode="json"), variant)
             config = validated(TrainConfig, merged, f"--method {args.method}")
         if args.teacher and not any(item.startswith("sac.bc_weight=") for item in args.set):

@@ -26,6 +26,7 @@ import hashlib
 import json
 import math
 import os
+import sys
 import time
 import warnings
 from collections.abc import Callable, Iterator
@@ -339,14 +340,14 @@ def resolve_dataset(
     return grid
 
 
+ANNOUNCED_ENV = "MAGRID_ANNOUNCED"  # what this process and its parents said: worker processes inherit it
+
+
 def forget() -> None:
     """Drop the per-process memo and what was announced (after a rebuild, or in tests that move the
     cache): the next resolution says again what it found."""
     _RESOLVED.clear()
     os.environ.pop(ANNOUNCED_ENV, None)
-
-
-ANNOUNCED_ENV = "MAGRID_ANNOUNCED"  # what this process and its parents said: worker processes inherit it
 
 
 def announce(text: str, key: str | None = None) -> None:
@@ -365,22 +366,20 @@ def announce(text: str, key: str | None = None) -> None:
 
 # -- building ---------------------------------------------------------------------------------------
 @contextmanager
-def _progress(description: str, total: int | None) -> Iterator[Callable[[int, str], None]]:
+def _progress(description: str, total: int) -> Iterator[Callable[[int, str], None]]:
     """A live bar on a terminal; piped or logged, plain lines on stderr at every tenth of ``total`` (rich
     draws a non-terminal bar only when it ends, so a first use's minutes of building read as a hang)."""
-    import sys
-
     if not sys.stderr.isatty():
         print(f"{description}: 0/{total}", file=sys.stderr, flush=True)
-        t0, done, shown = time.perf_counter(), [0], [0]
+        t0, done, shown = time.perf_counter(), 0, 0
 
         def say_tenth(n: int, info: str = "") -> None:
-            done[0] += n
-            tenth = 10 * done[0] // max(total or 1, 1)
-            if tenth > shown[0]:
-                shown[0] = tenth
+            nonlocal done, shown
+            done += n
+            if 10 * done // max(total, 1) > shown:
+                shown = 10 * done // max(total, 1)
                 extra = f", {info}" if info else ""
-                line = f"{description}: {done[0]}/{total} ({time.perf_counter() - t0:.0f} s{extra})"
+                line = f"{description}: {done}/{total} ({time.perf_counter() - t0:.0f} s{extra})"
                 print(line, file=sys.stderr, flush=True)
 
         yield say_tenth

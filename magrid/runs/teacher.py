@@ -65,7 +65,7 @@ import yaml
 from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.algos.sac import Learner
-from magrid.config import TrainConfig, expert_defaults
+from magrid.config import TrainConfig, expert_defaults, known_grids
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import named_fingerprints, with_dataset
 from magrid.grid.screening import forecast_max
@@ -249,6 +249,9 @@ def teach(
             recorded = RollIn(**{k: v for k, v in card["roll_in"].items() if k != "decisions"})
             card = {**card, "roll_in": recorded.record()}  # older cards hold the run as typed: resolved
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
+        network = (card.get("dataset") or {}).get("fingerprint")
+        if network and config.dataset is not None and network != config.dataset.fingerprint:
+            other["network"] = network  # the path now holds another network
         if other:
             raise MagridInputError(
                 f"--out {folder}: holds teacher data made with other settings ({other}); give another folder"
@@ -347,24 +350,30 @@ def load_card(folder: str | Path) -> dict[str, Any]:
 
 
 def same_network(card: dict[str, Any], config: TrainConfig) -> bool:
-    """The teacher's grid is the run's: the same name or path, or one network (the same fingerprint: its
-    transitions index the same action sets), say the data copied elsewhere, or a path of a named grid's
-    network and that grid."""
+    """Whether teacher data fits the run's grid: the same name or path, or else the same network by
+    fingerprint (its transitions index the same action sets): another copy of the data, or a path and
+    the named grid whose network it has.  Two different named grids never match."""
     if card["grid"] == config.grid:
         return True
+    named = known_grids()
+    if card["grid"] in named and config.grid in named:
+        return False
     taught = (card.get("dataset") or {}).get("fingerprint") or named_fingerprints().get(card["grid"])
+    if taught is None:  # a path's card made before cards recorded the network
+        return False
     run = with_dataset(config).dataset
-    trains_on = run.fingerprint if run is not None else named_fingerprints().get(config.grid)
-    return taught is not None and taught == trains_on
+    return taught == (run.fingerprint if run is not None else named_fingerprints().get(config.grid))
 
 
 def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
     """The card of teacher data that fits ``config``'s grid and model, else a one-line input error."""
     card = load_card(folder)
     if not same_network(card, config) or card["frame_stack"] != config.model.frame_stack:
+        unrecorded = card["grid"] not in known_grids() and not card.get("dataset")
+        hint = f" (its card predates the network's record: magrid teach --out {folder} again adds it)"
         raise MagridInputError(
             f"--teacher {folder}: made for {card['grid']} with frame stack {card['frame_stack']}, "
-            f"not {config.grid} with {config.model.frame_stack}"
+            f"not {config.grid} with {config.model.frame_stack}" + (hint if unrecorded else "")
         )
     return card
 
