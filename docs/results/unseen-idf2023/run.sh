@@ -3,7 +3,7 @@
 # seen"): l2rpn_idf_2023, the 118-substation grid of L2RPN 2023 shipped inside grid2op, whose network
 # no named grid has.  Its first use builds its action sets and voltage band (cached by fingerprint);
 # then the fast expert teaches, safety-sac trains with and without the teacher, and each run is
-# evaluated pure and shielded against do-nothing and greedy, every setting at its default.
+# evaluated pure and shielded against do-nothing and greedy, every acting option at its default.
 # Run from the repository root; MAGRID overrides the command (a snapshot, for instance).
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
@@ -11,6 +11,6 @@ E=experiments/unseen
 IDF="$(.venv/bin/python -c 'import grid2op, pathlib; print(pathlib.Path(grid2op.__file__).parent / "data" / "l2rpn_idf_2023")')"
 time $M envs --env "$IDF"                                               # first use: builds, then cached
 time $M teach --env "$IDF" --episodes 40 --workers 2 --out $E/teach-idf
-time $M compare --env "$IDF" --methods safety-sac,safety-sac+teacher --teacher $E/teach-idf --seeds 3 \
+time $M compare --env "$IDF" --methods safety-sac,safety-sac+teacher --teacher $E/teach-idf --seeds 2 \
   --steps 5000 --shields 0,16 --references do-nothing,greedy --episodes 3 --checkpoint last \
   --set eval.every=0 --workers 2 --out $E/compare-idf
