@@ -237,7 +237,7 @@ class ActingOptions(_Strict):
         None,
         ge=0,
         description="shielded runs: of the K candidates, how many come from the DC screen (default: the "
-        "run's shield_screen, 0)",
+        "run's shield_screen; 8 for runs made since 2026-12-21, 0 before)",
     )
     shield_unsafe: int | None = Field(
         None,
@@ -755,9 +755,10 @@ class TrainConfig(_Strict):
         "ieee118 chose over 1.0)",
     )
     shield_screen: int = Field(
-        0,
+        8,
         ge=0,
-        description="evaluation: of the K candidates, how many come from the DC screen, not the critics",
+        description="evaluation: of the K candidates, how many come from the DC screen, not the critics (8, "
+        "half of K = 16: the share the training episodes of ieee36 and ieee36-neurips chose over 0 and 16)",
     )
     shield_unsafe: int = Field(
         0,
