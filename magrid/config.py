@@ -237,7 +237,7 @@ class ActingOptions(_Strict):
         None,
         ge=0,
         description="shielded runs: of the K candidates, how many come from the DC screen (default: the "
-        "run's shield_screen; 8 for runs made since 2026-12-21, 0 before)",
+        "run's shield_screen as its config.yaml records it; 8 where it records none)",
     )
     shield_unsafe: int | None = Field(
         None,
@@ -758,7 +758,8 @@ class TrainConfig(_Strict):
         8,
         ge=0,
         description="evaluation: of the K candidates, how many come from the DC screen, not the critics (8, "
-        "half of K = 16: the share the training episodes of ieee36 and ieee36-neurips chose over 0 and 16)",
+        "half of K = 16: the share the training episodes of ieee36 and ieee36-neurips chose over 0 and 16; "
+        "a count, not a share: with K <= 8 every candidate comes from the screen)",
     )
     shield_unsafe: int = Field(
         0,

@@ -256,6 +256,11 @@ def teach(
             raise MagridInputError(
                 f"--out {folder}: holds teacher data made with other settings ({other}); give another folder"
             )
+        if episodes < int(card["episodes"]):  # a card counting fewer hides its last episodes from --teacher
+            raise MagridInputError(
+                f"--episodes {episodes}: {folder} holds {card['episodes']} episodes already; give at least "
+                f"{card['episodes']} (a resume adds episodes, never drops them)"
+            )
     env = learner = None
     if roll_in is not None:  # a run that does not load: one line here, before any folder or worker
         env = SubstationParallelEnv.from_config(config)
@@ -353,12 +358,13 @@ def same_network(card: dict[str, Any], config: TrainConfig) -> bool:
     """Whether teacher data fits the run's grid: the same name or path, or else the same network by
     fingerprint (its transitions index the same action sets): another copy of the data, or a path and
     the named grid whose network it has.  Two different named grids never match."""
-    if card["grid"] == config.grid:
-        return True
     named = known_grids()
+    recorded = (card.get("dataset") or {}).get("fingerprint")
+    if card["grid"] == config.grid and (config.grid in named or recorded is None):
+        return True  # the same named grid, or a path whose card predates the network's record
     if card["grid"] in named and config.grid in named:
         return False
-    taught = (card.get("dataset") or {}).get("fingerprint") or named_fingerprints().get(card["grid"])
+    taught = recorded or named_fingerprints().get(card["grid"])
     if taught is None:  # a path's card made before cards recorded the network
         return False
     run = with_dataset(config).dataset
@@ -368,14 +374,28 @@ def same_network(card: dict[str, Any], config: TrainConfig) -> bool:
 def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
     """The card of teacher data that fits ``config``'s grid and model, else a one-line input error."""
     card = load_card(folder)
-    if not same_network(card, config) or card["frame_stack"] != config.model.frame_stack:
-        unrecorded = card["grid"] not in known_grids() and not card.get("dataset")
-        hint = f" (its card predates the network's record: magrid teach --out {folder} again adds it)"
+    network = same_network(card, config)
+    if not network or card["frame_stack"] != config.model.frame_stack:
+        unrecorded = not network and card["grid"] not in known_grids() and not card.get("dataset")
         raise MagridInputError(
             f"--teacher {folder}: made for {card['grid']} with frame stack {card['frame_stack']}, "
-            f"not {config.grid} with {config.model.frame_stack}" + (hint if unrecorded else "")
+            f"not {config.grid} with {config.model.frame_stack}"
+            + (_record_hint(folder, card) if unrecorded else "")
         )
     return card
+
+
+def _record_hint(folder: str | Path, card: dict[str, Any]) -> str:
+    """How to add the network's record to a card made before cards held it: ``magrid teach`` on the
+    same folder with the card's own settings (any other setting is refused, fewer episodes too), which
+    plays nothing new and rewrites the card."""
+    command = (
+        f"magrid teach --env {card['grid']} --episodes {card['episodes']} --seed {card['seed']} "
+        f"--danger-rho {card['danger_rho']} --out {folder}"
+    )
+    if card.get("max_episode_steps") is not None:
+        command += f" --max-episode-steps {card['max_episode_steps']}"
+    return f" (its card predates the network's record: {command} adds it)"
 
 
 def imitation_targets(keep_max_rho: np.ndarray | float, imitate_rho: float | None) -> np.ndarray:
