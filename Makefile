@@ -35,11 +35,15 @@ $(BIN)/magrid: pyproject.toml
 
 venv: $(BIN)/magrid
 
-# every method (sac, pgrl, ace, ace-safety, ours; the LLM ones on the embedded model) and the references,
-# briefly: 3,000 grid steps, one seed, 3 held-out episodes.  A rerun reuses what is done (runs/demo).
+# every method (sac, pgrl, ace, ace-safety, ours; the LLM ones on the embedded model), safety-sac and ours
+# taught by the fast greedy expert (40 of its training episodes, runs/demo-teacher), and the references,
+# briefly: 3,000 grid steps, one seed, 3 held-out episodes, each run pure (K = 0) and shielded (K = 16).
+# A rerun reuses what is done (runs/demo-teacher, runs/demo-taught).
 demo: venv
-	$(BIN)/magrid compare --env ieee36 --seeds 1 --steps 3000 --episodes 3 --danger-rho 0.85 \
-		--set refine.every=40 --set sac.learning_starts=30 --out runs/demo
+	$(BIN)/magrid teach --env ieee36 --episodes 40 --danger-rho 0.85 --out runs/demo-teacher
+	$(BIN)/magrid compare --env ieee36 --methods sac,pgrl,ace,ace-safety,ours,safety-sac+teacher,ours+teacher \
+		--teacher runs/demo-teacher --shields 0,16 --seeds 1 --steps 3000 --episodes 3 --danger-rho 0.85 \
+		--set refine.every=40 --set sac.learning_starts=30 --out runs/demo-taught
 
 test: venv
 	$(BIN)/python -m pytest
