@@ -233,16 +233,23 @@ def test_teacher_data_on_a_path_records_its_network_and_teaches_that_network_any
     with pytest.raises(MagridInputError, match="predates the network's record") as refused:
         check_teacher(tmp_path / "teach", train_config(grid=str(second), danger_rho=0.5, max_episode_steps=8))
     # the mend is spelled out with the card's own settings: teach's defaults would be refused (or drop data)
-    mend = f"--env {wcci_copy} --episodes 1 --seed 1000 --danger-rho 0.5 --out {tmp_path / 'teach'}"
-    assert f"magrid teach {mend} --max-episode-steps 8 adds it" in str(refused.value)
+    mend = f"--env {wcci_copy} --episodes 1 --seed 1000 --out {tmp_path / 'teach'}"
+    assert f"magrid teach {mend} --danger-rho 0.5 --max-episode-steps 8 adds it" in str(refused.value)
+    # a card made at the grid's own danger threshold records none: the mend gives none either
+    card_file.write_text(yaml.safe_dump({**card, "dataset": None, "danger_rho": None}, sort_keys=False))
+    with pytest.raises(MagridInputError, match=f"magrid teach {mend} --max-episode-steps 8 adds it"):
+        check_teacher(tmp_path / "teach", train_config(grid=str(second), max_episode_steps=8))
+    card_file.write_text(yaml.safe_dump({**card, "dataset": None}, sort_keys=False))
     with pytest.raises(MagridInputError, match="holds 1 episodes already; give at least 1"):
         teach(taught_on, tmp_path / "teach", episodes=0, seed=1000)
     teach(taught_on, tmp_path / "teach", episodes=1, seed=1000)  # nothing replayed, the card completed
     assert load_card(tmp_path / "teach")["dataset"] == card["dataset"]
     # the same path, now holding another network than the card records, is refused
     other = {**card, "dataset": {**card["dataset"], "fingerprint": "0" * 16}}
+    network = card["dataset"]["fingerprint"]
     card_file.write_text(yaml.safe_dump(other, sort_keys=False))
-    with pytest.raises(MagridInputError, match="made for"):
+    now_holds = f"made for the network 0{{16}} at .*, which now holds {network}"
+    with pytest.raises(MagridInputError, match=now_holds):
         check_teacher(tmp_path / "teach", taught_on)
 
 

@@ -52,11 +52,16 @@ def test_teacher_dataset_has_a_card_and_episodes_of_expert_decisions(teacher):
     assert {"git_commit", "command", "magrid_version"} <= set(card["provenance"])
 
 
-def test_teach_resumes_without_replaying_finished_episodes(config, teacher):
+def test_teach_resumes_without_replaying_finished_episodes(config, teacher, monkeypatch):
     before = episode_path(teacher, 0).stat().st_mtime_ns
     teach(config, teacher, episodes=3, seed=1000)
     assert episode_path(teacher, 0).stat().st_mtime_ns == before
     assert load_card(teacher)["episodes"] == 3
+    # a rerun that plays nothing keeps the provenance of the code that played the episodes
+    played_by = load_card(teacher)["provenance"]
+    monkeypatch.setattr("magrid.runs.teacher.provenance", lambda: {"git_commit": "other code"})
+    teach(config, teacher, episodes=3, seed=1000)
+    assert load_card(teacher)["provenance"] == played_by
     with pytest.raises(MagridInputError, match="other settings"):
         teach(config, teacher, episodes=3, seed=7)
 

@@ -52,6 +52,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
+import shlex
 import signal
 import time
 from collections.abc import Callable
@@ -294,7 +295,7 @@ def teach(
                 done += 1
                 if progress:
                     progress(done, episodes)
-    write_card(folder, config, episodes, seed, time.perf_counter() - t0, roll_in)
+    write_card(folder, config, episodes, seed, time.perf_counter() - t0, roll_in, played=bool(todo))
     return folder
 
 
@@ -305,8 +306,16 @@ def _augment_record(config: TrainConfig) -> dict[str, Any] | None:
 
 
 def write_card(
-    folder: Path, config: TrainConfig, episodes: int, seed: int, seconds: float, roll_in: RollIn | None = None
+    folder: Path,
+    config: TrainConfig,
+    episodes: int,
+    seed: int,
+    seconds: float,
+    roll_in: RollIn | None = None,
+    played: bool = True,
 ) -> None:
+    """The dataset card; ``played``: whether this call played episodes (a rerun that played none keeps
+    the provenance of the code that did)."""
     lengths, changes, survival, policy_steps = [], [], [], []
     for index in range(episodes):
         with np.load(episode_path(folder, index)) as data:
@@ -334,7 +343,7 @@ def write_card(
         "wall_seconds": round(float(previous.get("wall_seconds", 0.0)) + seconds, 1),
         "magrid": __version__,
         # the code that played the episodes: the same command on other code may give other data
-        "provenance": provenance(),
+        "provenance": provenance() if played or "provenance" not in previous else previous["provenance"],
     }
     atomic_write_text(folder / CARD, yaml.safe_dump(card, sort_keys=False))
 
@@ -375,6 +384,13 @@ def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
     """The card of teacher data that fits ``config``'s grid and model, else a one-line input error."""
     card = load_card(folder)
     network = same_network(card, config)
+    recorded = (card.get("dataset") or {}).get("fingerprint")
+    if not network and card["grid"] == config.grid and recorded:  # the path now holds another network
+        now = with_dataset(config).dataset
+        raise MagridInputError(
+            f"--teacher {folder}: made for the network {recorded} at {card['grid']}, which now holds "
+            f"{now.fingerprint if now is not None else 'another'}; make teacher data for it (magrid teach)"
+        )
     if not network or card["frame_stack"] != config.model.frame_stack:
         unrecorded = not network and card["grid"] not in known_grids() and not card.get("dataset")
         raise MagridInputError(
@@ -390,12 +406,16 @@ def _record_hint(folder: str | Path, card: dict[str, Any]) -> str:
     same folder with the card's own settings (any other setting is refused, fewer episodes too), which
     plays nothing new and rewrites the card."""
     command = (
-        f"magrid teach --env {card['grid']} --episodes {card['episodes']} --seed {card['seed']} "
-        f"--danger-rho {card['danger_rho']} --out {folder}"
+        f"magrid teach --env {shlex.quote(str(card['grid']))} --episodes {card['episodes']} "
+        f"--seed {card['seed']} --out {shlex.quote(str(folder))}"
     )
-    if card.get("max_episode_steps") is not None:
-        command += f" --max-episode-steps {card['max_episode_steps']}"
-    return f" (its card predates the network's record: {command} adds it)"
+    for flag, key in (("--danger-rho", "danger_rho"), ("--max-episode-steps", "max_episode_steps")):
+        if card.get(key) is not None:
+            command += f" {flag} {card[key]}"
+    if card.get("frame_stack", 1) != 1:
+        command += f" --set model.frame_stack={card['frame_stack']}"
+    extra = " and its augmentation or policy roll-in" if card.get("augment") or card.get("roll_in") else ""
+    return f" (its card predates the network's record: {command}{extra} adds it)"
 
 
 def imitation_targets(keep_max_rho: np.ndarray | float, imitate_rho: float | None) -> np.ndarray:

@@ -2,7 +2,7 @@
 # The taught rows run.sh did not finish (README.md): the same network, the fast expert's 40 training
 # episodes, safety-sac+teacher at 5,000 grid steps with 2 seeds, evaluated pure (K = 0) and shielded
 # (K = 16, every acting option at its default, the DC screen's share now 8) against do-nothing and
-# greedy measured in the same run.  The untaught rows are run.sh's and eval.sh's (an earlier session).
+# greedy measured in the same run.  The untaught rows on the same code: untaught.sh.
 # Run from the repository root; MAGRID overrides the command (a snapshot, for instance).
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
