@@ -250,7 +250,7 @@ def teach(
             recorded = RollIn(**{k: v for k, v in card["roll_in"].items() if k != "decisions"})
             card = {**card, "roll_in": recorded.record()}  # older cards hold the run as typed: resolved
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
-        network = (card.get("dataset") or {}).get("fingerprint")
+        network = _recorded_fingerprint(card)
         if network and config.dataset is not None and network != config.dataset.fingerprint:
             other["network"] = network  # the path now holds another network
         if other:
@@ -363,12 +363,18 @@ def load_card(folder: str | Path) -> dict[str, Any]:
     return card
 
 
+def _recorded_fingerprint(card: dict[str, Any]) -> str | None:
+    """The network fingerprint a card records (None: a named grid's card, or one made before cards
+    recorded the network)."""
+    return (card.get("dataset") or {}).get("fingerprint")
+
+
 def same_network(card: dict[str, Any], config: TrainConfig) -> bool:
     """Whether teacher data fits the run's grid: the same name or path, or else the same network by
     fingerprint (its transitions index the same action sets): another copy of the data, or a path and
     the named grid whose network it has.  Two different named grids never match."""
     named = known_grids()
-    recorded = (card.get("dataset") or {}).get("fingerprint")
+    recorded = _recorded_fingerprint(card)
     if card["grid"] == config.grid and (config.grid in named or recorded is None):
         return True  # the same named grid, or a path whose card predates the network's record
     if card["grid"] in named and config.grid in named:
@@ -384,7 +390,7 @@ def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
     """The card of teacher data that fits ``config``'s grid and model, else a one-line input error."""
     card = load_card(folder)
     network = same_network(card, config)
-    recorded = (card.get("dataset") or {}).get("fingerprint")
+    recorded = _recorded_fingerprint(card)
     if not network and card["grid"] == config.grid and recorded:  # the path now holds another network
         now = with_dataset(config).dataset
         raise MagridInputError(
