@@ -226,6 +226,13 @@ class ActingOptions(_Strict):
         "paper's, as in training), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities "
         "(the shield ranks its candidates by the same; default reward)",
     )
+    gate_margin: float = Field(
+        0.0,
+        ge=0,
+        description="trained runs: by how much the gate must value a proposal over keep for it to run, "
+        "in the gate's own units (the critic's Q, or the actors' log-probability over keep); 0: any "
+        "proposal valued above keep, as in training; choose it on training windows",
+    )
     shield_act_rho: float | None = Field(
         None,
         gt=0,

@@ -149,8 +149,9 @@ def test_shielded_training_ranks_the_policys_own_evaluation_and_is_repeatable(tm
 
 def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate_ignores_critics(tmp_path):
     """gate=lagrangian: a change the reward critic prefers to keep does not run when lambda_c Q_c
-    makes it worse than keep; gate=actor: the actors' preference runs whatever the critics say (the
-    values are set by hand: the gates' arithmetic is what is tested)."""
+    makes it worse than keep; gate=actor: the actors' preference runs whatever the critics say;
+    gate_margin: the reward critic's preference (1 over keep) runs under a margin of 0.5, not of 1
+    (the values are set by hand: the gates' arithmetic is what is tested)."""
     import numpy as np
 
     from magrid.runs.policy import PolicyOptions
@@ -160,8 +161,14 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate
     env = make_env("ieee14")
     obs = env.reset(seed=0)
     chosen = {}
-    for gate in ("reward", "lagrangian", "actor"):
-        agent = load_policy_agent(run, env, PolicyOptions(gate=gate))
+    for gate, margin in (
+        ("reward", 0.0),
+        ("lagrangian", 0.0),
+        ("actor", 0.0),
+        ("reward", 0.5),
+        ("reward", 1.0),
+    ):
+        agent = load_policy_agent(run, env, PolicyOptions(gate=gate, gate_margin=margin))
         layout, sets = agent.layout, agent.action_sets
         sub = next(s for s in layout.sub_ids if sets.legal_mask(obs, s)[1:].any())
         index = 1 + int(np.flatnonzero(sets.legal_mask(obs, sub)[1:])[0])
@@ -177,8 +184,14 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate
         agent.learner.evaluate_encoded = lambda *_, values=(log_pi, q, qc): values
         action = agent.act(obs, 0.0)
         assert agent.last_proposals[sub] == index  # the policy proposed the change either way
-        chosen[gate] = action.as_dict() != {}  # did it run?
-    assert chosen == {"reward": True, "lagrangian": False, "actor": True}
+        chosen[gate, margin] = action.as_dict() != {}  # did it run?
+    assert chosen == {
+        ("reward", 0.0): True,
+        ("lagrangian", 0.0): False,
+        ("actor", 0.0): True,
+        ("reward", 0.5): True,
+        ("reward", 1.0): False,
+    }
 
 
 def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):

@@ -128,6 +128,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                             # a run without the forecast has nothing to act on: it acts as it is
                             act_forecast=spec.act_forecast if config["sac"]["forecast"] else None,
                             gate=spec.gate,
+                            gate_margin=spec.gate_margin,
                             shield=k,
                             **{name: getattr(spec, name) if k else None for name in SHIELD_OPTIONS},
                         ),

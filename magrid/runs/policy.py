@@ -175,6 +175,7 @@ class PolicyAgent(BaseAgent):
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
         self.gate = options.gate
+        self.gate_margin = options.gate_margin
         self.act_forecast = options.act_forecast
         require_forecast(learner, self.act_forecast, "act_forecast")
         self.coordinator = Coordinator(self.action_sets, 1)
@@ -214,7 +215,7 @@ class PolicyAgent(BaseAgent):
             self.last_proposals,
             masks,
             scorer=values_scorer(self.layout, pure.gate_value),
-            keep_score=float(pure.gate_value[0]),
+            keep_score=float(pure.gate_value[0]) + self.gate_margin,
         )
         if self.shield.k == 0:
             return self.coordinator.to_action(self.action_space, obs, resolution.executed)
