@@ -209,7 +209,7 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
             parser.add_argument(flag, choices=list(get_args(literal)), default=field.default, help=help_text)
         else:
             kind = nonnegative_int(flag) if int in get_args(field.annotation) else float
-            parser.add_argument(flag, type=kind, default=None, help=help_text)
+            parser.add_argument(flag, type=kind, default=field.default, help=help_text)
 
 
 def acting_options(args: argparse.Namespace) -> dict[str, Any]:

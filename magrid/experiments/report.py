@@ -75,7 +75,8 @@ def _runs(spec: Any) -> str:
     if spec.act_forecast is not None:
         acting += f", runs with a forecast acting where keep's forecast max rho reaches {spec.act_forecast}"
     acting += f", proposals picked by the {spec.gate} gate" if spec.gate != "reward" else ""
-    acting += f", a proposal running only {spec.gate_margin} over keep" if spec.gate_margin else ""
+    if spec.gate_margin:
+        acting += f", a proposal running only where the gate values it more than {spec.gate_margin} over keep"
     return f"{seeds} x {spec.steps} grid steps{checkpoint}{acting}{shielded} (mean ± std over {over})"
 
 
