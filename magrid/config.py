@@ -233,6 +233,12 @@ class ActingOptions(_Strict):
         "in the gate's own units (the critic's Q, or the actors' log-probability over keep); 0: any "
         "proposal valued above keep, as in training; choose it on training windows",
     )
+    safe_reconnect: bool = Field(
+        True,
+        description="trained runs: out of danger, reconnect a disconnected line as the experts' safe mode "
+        "does (false: leave lines out; on l2rpn_idf_2023's training series the reconnect agent survives "
+        "less than doing nothing); choose it on training windows",
+    )
     shield_act_rho: float | None = Field(
         None,
         gt=0,

@@ -194,6 +194,27 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate
     }
 
 
+def test_safe_reconnect_false_leaves_a_disconnected_line_out_of_danger(tmp_path):
+    """Out of danger a trained run reconnects a line whose cooldown is over (the experts' safe mode);
+    with ``safe_reconnect=False`` it leaves it out and does nothing."""
+    from magrid.runs.policy import PolicyOptions
+
+    run = tmp_path / "run"
+    Trainer(tiny(steps=20), run).run()
+    env = make_env("ieee14")
+    env.reset(seed=0)
+    obs, *_ = env.step(env.action_space({"set_line_status": [(3, -1)]}))
+    while int(obs.time_before_cooldown_line[3]) > 0:
+        obs, *_ = env.step(env.action_space({}))
+    assert not obs.line_status[3] and float(obs.rho.max()) < 1.99
+    ran = {}
+    for reconnect in (True, False):
+        agent = load_policy_agent(run, env, PolicyOptions(act_rho=1.99, safe_reconnect=reconnect))
+        ran[reconnect] = agent.act(obs, 0.0).as_dict()
+    assert list(ran[True].get("set_line_status", {}).get("connected_id", [])) == [3]
+    assert ran[False] == {}
+
+
 def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):
     import json
     import subprocess

@@ -60,10 +60,16 @@ def revert_action(obs: Any, action_space: Any, action_sets: ActionSets, danger_r
 
 
 def safe_mode_action(
-    obs: Any, action_space: Any, action_sets: ActionSets | None, danger_rho: float, revert: bool = True
+    obs: Any,
+    action_space: Any,
+    action_sets: ActionSets | None,
+    danger_rho: float,
+    revert: bool = True,
+    reconnect: bool = True,
 ) -> Any:
-    """What an agent does while the grid is not in danger: reconnect, else revert, else nothing."""
-    found = best_reconnection(obs, action_space)
+    """What an agent does while the grid is not in danger: reconnect, else revert, else nothing
+    (``reconnect`` / ``revert`` False: skip that part)."""
+    found = best_reconnection(obs, action_space) if reconnect else None
     if found is not None:
         return found[0]
     if revert and action_sets is not None:

@@ -54,6 +54,17 @@ def nonnegative_int(name: str):
     return parse
 
 
+def yes_no(name: str):
+    """A switch given as true or false (as ``--set`` writes booleans)."""
+
+    def parse(text: str) -> bool:
+        if text.lower() not in ("true", "false"):
+            raise MagridInputError(f"{name} {text}: give true or false")
+        return text.lower() == "true"
+
+    return parse
+
+
 def share(name: str):
     """A share in [0, 1]."""
 
@@ -207,6 +218,8 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
         literal = next((a for a in options if get_origin(a) is Literal), None)
         if literal is not None:  # the gate, the shield's choice: one of their values
             parser.add_argument(flag, choices=list(get_args(literal)), default=field.default, help=help_text)
+        elif field.annotation is bool:
+            parser.add_argument(flag, type=yes_no(flag), default=field.default, help=help_text)
         else:
             kind = nonnegative_int(flag) if int in get_args(field.annotation) else float
             parser.add_argument(flag, type=kind, default=field.default, help=help_text)

@@ -129,6 +129,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                             act_forecast=spec.act_forecast if config["sac"]["forecast"] else None,
                             gate=spec.gate,
                             gate_margin=spec.gate_margin,
+                            safe_reconnect=spec.safe_reconnect,
                             shield=k,
                             **{name: getattr(spec, name) if k else None for name in SHIELD_OPTIONS},
                         ),

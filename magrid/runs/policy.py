@@ -176,6 +176,7 @@ class PolicyAgent(BaseAgent):
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
         self.gate = options.gate
         self.gate_margin = options.gate_margin
+        self.safe_reconnect = options.safe_reconnect
         self.act_forecast = options.act_forecast
         require_forecast(learner, self.act_forecast, "act_forecast")
         self.coordinator = Coordinator(self.action_sets, 1)
@@ -204,7 +205,9 @@ class PolicyAgent(BaseAgent):
             self.learner, obs, graph, self.danger_rho, self.act_forecast
         )
         if encoded is None:
-            return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
+            return safe_mode_action(
+                obs, self.action_space, self.action_sets, self.danger_rho, reconnect=self.safe_reconnect
+            )
         masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
         pure = decide_pure(self.learner, self.layout, encoded, slot_mask, self.gate)
