@@ -236,8 +236,8 @@ class ActingOptions(_Strict):
     safe_reconnect: bool = Field(
         True,
         description="trained runs: out of danger, reconnect a disconnected line as the experts' safe mode "
-        "does (false: leave lines out; on l2rpn_idf_2023's training series the reconnect agent survives "
-        "less than doing nothing); choose it on training windows",
+        "does (false: leave lines out there; in danger the shield may still reconnect, and training and "
+        "its evaluation always do); choose it on training windows",
     )
     shield_act_rho: float | None = Field(
         None,

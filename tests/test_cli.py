@@ -46,6 +46,12 @@ def run(*args: str) -> subprocess.CompletedProcess:
         (["train", "--env", "ieee14", "--method", "sarsa"], "--method sarsa: unknown method; valid: sac"),
         (["train", "--env", "ieee14", "--method", "sac+nope"], "--method sac+nope: unknown variant 'nope'"),
         (["train", "--env", "ieee14", "--method", "safety-sac+teacher"], "needs teacher data (--teacher DIR"),
+        # the acting flags, generated from ActingOptions (magrid/cli/flags.py)
+        (
+            ["compare", "--env", "ieee14", "--safe-reconnect", "maybe"],
+            "--safe-reconnect 'maybe': give true or",
+        ),
+        (["compare", "--env", "ieee14", "--gate-margin", "-1"], "gate_margin"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, needle):

@@ -59,7 +59,7 @@ def yes_no(name: str):
 
     def parse(text: str) -> bool:
         if text.lower() not in ("true", "false"):
-            raise MagridInputError(f"{name} {text}: give true or false")
+            raise argparse.ArgumentTypeError(f"{name} {text!r}: give true or false")
         return text.lower() == "true"
 
     return parse
@@ -219,7 +219,9 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
         if literal is not None:  # the gate, the shield's choice: one of their values
             parser.add_argument(flag, choices=list(get_args(literal)), default=field.default, help=help_text)
         elif field.annotation is bool:
-            parser.add_argument(flag, type=yes_no(flag), default=field.default, help=help_text)
+            parser.add_argument(
+                flag, type=yes_no(flag), default=field.default, metavar="{true,false}", help=help_text
+            )
         else:
             kind = nonnegative_int(flag) if int in get_args(field.annotation) else float
             parser.add_argument(flag, type=kind, default=field.default, help=help_text)

@@ -24,6 +24,7 @@ import yaml
 
 from magrid.config import (
     SHIELD_OPTIONS,
+    ActingOptions,
     EvalConfig,
     PolicyOptions,
     TrainConfig,
@@ -123,15 +124,15 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         str(out),
                         spec.eval_max_steps,
                         policy=PolicyOptions(
-                            checkpoint=spec.checkpoint,
-                            act_rho=spec.act_rho,
-                            # a run without the forecast has nothing to act on: it acts as it is
-                            act_forecast=spec.act_forecast if config["sac"]["forecast"] else None,
-                            gate=spec.gate,
-                            gate_margin=spec.gate_margin,
-                            safe_reconnect=spec.safe_reconnect,
-                            shield=k,
-                            **{name: getattr(spec, name) if k else None for name in SHIELD_OPTIONS},
+                            **{name: getattr(spec, name) for name in ActingOptions.model_fields},
+                        ).model_copy(
+                            update={
+                                # a run without the forecast has nothing to act on: it acts as it is
+                                "act_forecast": spec.act_forecast if config["sac"]["forecast"] else None,
+                                "shield": k,
+                                # the shield's options reach its shielded evaluations only
+                                **{name: getattr(spec, name) if k else None for name in SHIELD_OPTIONS},
+                            }
                         ),
                     )
                 )

@@ -82,8 +82,8 @@ def gate_values(
     gate: str, learner: Learner, layout: ActionLayout, log_pi: np.ndarray, q: np.ndarray, qc: np.ndarray
 ) -> np.ndarray:
     """Per joint action (keep first, at index 0), the score ``gate`` picks proposals by; one runs only
-    if it scores above keep (see :class:`PolicyOptions`).  ``actor``: its agent's log-probability of
-    it over that agent's keep (keep itself 0)."""
+    if it scores above keep (above keep plus ``gate_margin`` where :class:`PolicyAgent` applies one).
+    ``actor``: its agent's log-probability of it over that agent's keep (keep itself 0)."""
     if gate == "actor":
         keep_of_agent = layout.slot_offsets[layout.joint_agent]
         return np.concatenate([[0.0], log_pi[layout.joint_slot] - log_pi[keep_of_agent]])
@@ -136,7 +136,8 @@ def pure_policy_proposals(
     act_forecast: float | None = None,
 ) -> np.ndarray | None:
     """The pure policy's decision in a :class:`~magrid.marl.SubstationParallelEnv` ``env``, as
-    ``magrid evaluate --shield 0`` makes it (:class:`PolicyAgent`): each agent's most probable action,
+    ``magrid evaluate --shield 0`` makes it (:class:`PolicyAgent`) with the default ``gate_margin`` 0
+    and reconnections: each agent's most probable action,
     ``gate`` set on the environment's coordinator; None where the triggers say keep.  The training
     evaluation's and the teacher's roll-in's decision."""
     encoded = acting_state(learner, env.obs, env.graph, act_rho, act_forecast)
