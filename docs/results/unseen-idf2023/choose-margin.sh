@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # How much the pure policy's gate must prefer a proposal to keep (gate_margin, in the reward critic's
 # Q), chosen on the unseen network's training time series only: 0 (the default, any proposal valued
-# above keep), 1, 3, 10 (over every gap of taught seed 0's training decisions), 30 and 1000 (over
-# any gap: the pure policy only reconnects lines and reverts substations, as out of danger).  The
+# above keep), 1, 3, 10 (over every gap of taught seed 0's decisions on 2 of these episodes), 30 and
+# 1000 (meant to refuse every proposal: the pure policy then only reconnects lines and reverts
+# substations out of danger, and keeps in danger).  The
 # reward gate from the danger threshold, for the runs of taught.sh and untaught.sh (3 seeds each);
 # 6 episodes of the one training time series, against do-nothing and greedy measured there by
 # choose-pure.sh, and the reconnect agent (what the pure policy does when its gate refuses all).

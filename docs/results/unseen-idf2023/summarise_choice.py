@@ -1,4 +1,4 @@
-"""The training-series choice tables of choose-pure.sh and choose-shield.sh, as markdown.
+"""The training-series choice tables of choose-shield.sh, choose-margin.sh and choose-reconnect.sh.
 
     python docs/results/unseen-idf2023/summarise_choice.py \
         experiments/unseen/choose-pure/{do-nothing,greedy} experiments/unseen/choose-shield \
