@@ -124,9 +124,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                         str(out),
                         spec.eval_max_steps,
                         policy=PolicyOptions(
-                            **{name: getattr(spec, name) for name in ActingOptions.model_fields},
-                        ).model_copy(
-                            update={
+                            **{
+                                **{name: getattr(spec, name) for name in ActingOptions.model_fields},
                                 # a run without the forecast has nothing to act on: it acts as it is
                                 "act_forecast": spec.act_forecast if config["sac"]["forecast"] else None,
                                 "shield": k,
