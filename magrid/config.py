@@ -117,6 +117,12 @@ class GridConfig(_Strict):
         0.95, gt=0, lt=DANGER_RHO_MAX, description="max line loading at which agents are woken"
     )
     augment: AugmentConfig = AugmentConfig()
+    reconnect: bool = Field(
+        True,
+        description="safe mode reconnects lines out of danger, as the L2RPN experts do (an unknown network "
+        "given as a path: decided at its first use, the reconnect agent against doing nothing on its "
+        "training split)",
+    )
     action_sets: str | None = Field(
         None,
         description="shipped action-set key (default: the grid's name), or the path of an action-set file "
@@ -151,6 +157,12 @@ class DatasetBuildConfig(_Strict):
     chronics: int = Field(8, gt=0, description="training time series played (evenly spaced, sorted)")
     seeds: int = Field(2, gt=0, description="seeds per training time series")
     target: float = Field(3.0, gt=0, lt=100, description="do-nothing voltage-violation rate of the band, %")
+    reconnect_episodes: int = Field(
+        8,
+        gt=0,
+        description="training episodes at least (more seeds per time series where there are fewer) that "
+        "the reconnect agent and doing nothing play to decide whether safe mode reconnects lines",
+    )
 
 
 class ExpertConfig(_Strict):
@@ -233,11 +245,11 @@ class ActingOptions(_Strict):
         "in the gate's own units (the critic's Q, or the actors' log-probability over keep); 0: any "
         "proposal valued above keep, as in training; choose it on training windows",
     )
-    safe_reconnect: bool = Field(
-        True,
+    safe_reconnect: bool | None = Field(
+        None,
         description="trained runs: out of danger, reconnect a disconnected line as the experts' safe mode "
-        "does (false: leave lines out there; in danger the shield may still reconnect, and training and "
-        "its evaluation always do); choose it on training windows",
+        "does (false: leave lines out there; in danger the shield may still reconnect; default: as the run "
+        "trained, its safe_reconnect); choose it on training windows",
     )
     shield_act_rho: float | None = Field(
         None,
@@ -798,6 +810,12 @@ class TrainConfig(_Strict):
         lt=DANGER_RHO_MAX,
         description="wake the agents at this max loading (grid's default); below 2, where lines trip",
     )
+    safe_reconnect: bool | None = Field(
+        None,
+        description="safe mode (out of danger) reconnects disconnected lines (None: the grid's reconnect, "
+        "true on the named grids, decided at first use on an unknown network; a run records the value it "
+        "trains with)",
+    )
     max_episode_steps: int | None = Field(None, gt=0, description="cut training episodes (grid steps)")
     log_every: int = Field(50, gt=0)
     checkpoint_every: int = Field(1000, gt=0)
@@ -814,6 +832,11 @@ class TrainConfig(_Strict):
     refine: RefineConfig = RefineConfig()
     llm: LLMConfig = LLMConfig()
     dataset: DatasetRecord | None = Field(None, description="filled in when grid is a dataset path")
+
+    def trained_reconnecting(self) -> bool:
+        """As a run's recorded config: whether its safe mode reconnected lines.  A run from before
+        ``safe_reconnect`` records none, and it did: every run then reconnected."""
+        return self.safe_reconnect is not False
 
     @property
     def safe(self) -> bool:

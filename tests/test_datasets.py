@@ -27,7 +27,15 @@ from magrid.runs.teacher import check_teacher, load_card, teach
 
 DATA = Path(grid2op.__file__).parent / "data"
 SMALL_BUILD = DatasetBuildConfig(
-    states=2, keep_all_below=8, max_configs=4, workers=1, min_gap=10, chronics=1, seeds=1, target=3.0
+    states=2,
+    keep_all_below=8,
+    max_configs=4,
+    workers=1,
+    min_gap=10,
+    chronics=1,
+    seeds=1,
+    target=3.0,
+    reconnect_episodes=1,
 )
 
 
@@ -123,6 +131,10 @@ def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, mon
     meta = ActionSets.load(folder / datasets.ACTIONS_FILE, make_env(resolve_grid(str(path)))).meta
     assert meta["max_configs"] == 4 and len(meta["states"]) == 2
     assert all(r["to"] == 4 for r in meta["reduced"].values())
+    # no opponent and no trip on this split: reconnecting ties doing nothing, and a tie reconnects
+    played = yaml.safe_load((folder / datasets.SAFE_MODE_FILE).read_text())
+    assert played["reconnect"] is True and facts["reconnect"] is True
+    assert played["survival_reconnect"] == played["survival_do_nothing"] and played["seeds"] == 1
 
     # a second process (here: a fresh memo) reads the cache and builds nothing
     datasets.forget()
@@ -133,6 +145,7 @@ def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, mon
     monkeypatch.setattr(datasets, "build_assets", no_build)
     monkeypatch.setattr(datasets, "build_action_sets", no_build)
     monkeypatch.setattr(datasets, "calibrate", no_build)
+    monkeypatch.setattr(datasets, "decide_reconnect", no_build)
     again = resolve_grid(str(path), split=str(split))
     assert again.voltage_band == band and again.action_sets == facts["action_sets"]
     assert "cached" in capsys.readouterr().err
@@ -147,7 +160,8 @@ def test_actions_build_and_calibrate_rebuild_an_unknown_networks_cache(tmp_path,
     assert "built in" in out and "-> 3" in out
     assert main(["calibrate", "--env", path, "--split", split, "--target", "5"]) == 0
     out = capsys.readouterr().out
-    assert "calibrated in" in out and "voltage_band.yaml" in out
+    assert "calibrated in" in out and "voltage_band.yaml" in out and datasets.SAFE_MODE_FILE in out
+    assert "safe mode reconnects lines (the reconnect agent survives" in out
     grid = resolve_grid(path, split=split)  # both files are there now: no first-use build
     assert "cached" in capsys.readouterr().err
     env = make_env(grid)
@@ -157,6 +171,24 @@ def test_actions_build_and_calibrate_rebuild_an_unknown_networks_cache(tmp_path,
     # a named grid's network has shipped sets: a build needs an explicit --out
     assert main(["actions", "build", "--env", "ieee14"]) == 2
     assert "--out FILE" in capsys.readouterr().err
+
+
+def test_a_network_where_reconnecting_shortens_survival_leaves_cut_lines_out():
+    """l2rpn_idf_2023 (shipped with grid2op; its opponent cuts lines): on its training split the
+    reconnect agent dies sooner than doing nothing, so safe mode there leaves cut lines out: the
+    grid's ``reconnect``, which the environment agents train in and trained runs then follow."""
+    path = DATA / "l2rpn_idf_2023"
+    env = datasets.load_dataset_env(path, "test")
+    chronics = datasets._chronics(env)
+    grid = datasets.resolve_unbuilt(str(path))  # no action sets built: the decision alone is quick
+    settings = SMALL_BUILD.model_copy(update={"seeds": 2, "reconnect_episodes": 2})
+    reconnect, played = datasets.decide_reconnect(grid, env, settings, chronics)
+    env.close()
+    assert reconnect is False and played["survival_reconnect"] < played["survival_do_nothing"]
+    assert len(played["survival_steps"]["reconnect"]) == 2 and played["seeds"] == 2
+    datasets.write_safe_mode(datasets.dataset_cache(grid.fingerprint), reconnect, played)
+    datasets.forget()
+    assert datasets.resolve_unbuilt(str(path)).reconnect is False
 
 
 def test_bad_datasets_and_split_files_are_one_line_and_exit_2(tmp_path, wcci_copy, capsys):

@@ -44,6 +44,46 @@ def test_plan_validates_methods_and_overrides(tmp_path):
     assert [j.config["refine"]["every"] for j in trains] == [10, 40] and trains[0].label == "pgrl-f=10"
 
 
+def test_the_seeds_a_resumed_experiment_adds_train_with_its_runs_safe_mode(tmp_path):
+    """A run's safe mode is its grid's unless set, and an unknown network's decision lives in a cache
+    that can be rebuilt: new seeds of an experiment train as its runs did (runs from before the
+    option reconnected); no run, or runs that differ, leave it to the grid."""
+    import yaml
+
+    from magrid.config import train_config
+
+    spec = ExperimentSpec(**{**TINY, "seeds": 2})
+
+    def write_run(label: str, seed: int, **recorded) -> None:
+        config = train_config(grid="ieee14", method=label, seed=seed).model_dump(mode="json")
+        config.pop("safe_reconnect")
+        run = tmp_path / "runs" / label / f"seed-{seed}"
+        run.mkdir(parents=True)
+        (run / "config.yaml").write_text(yaml.safe_dump({**config, **recorded}))
+
+    def planned() -> list:
+        return [job.config.get("safe_reconnect") for job in plan(spec, tmp_path)[0]]
+
+    assert planned() == [None] * 4  # nothing trained yet: each run takes its grid's
+    write_run("sac", 0, safe_reconnect=False)
+    assert planned() == [False] * 4
+    write_run("pgrl", 0)  # a run from before the option: it trained reconnecting
+    assert planned() == [None] * 4  # runs that differ: nothing to keep to
+    (tmp_path / "runs" / "sac" / "seed-0" / "config.yaml").unlink()
+    assert planned() == [True] * 4
+    given = ExperimentSpec(**{**TINY, "overrides": {**TINY["overrides"], "safe_reconnect": False}})
+    assert [job.config["safe_reconnect"] for job in plan(given, tmp_path)[0]] == [False, False]  # --set wins
+
+
+def test_the_captions_say_a_compares_reconnection_option_only_where_set():
+    from magrid.experiments.report import _runs
+
+    captions = {v: _runs(ExperimentSpec(**{**TINY, "safe_reconnect": v})) for v in (None, True, False)}
+    assert "reconnect" not in captions[None]
+    assert ", reconnecting lines out of danger" in captions[True]
+    assert ", no reconnection out of danger" in captions[False]
+
+
 def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
     local = run_experiment(ExperimentSpec(**TINY), tmp_path / "local")
     tables = (local / "tables.md").read_text()
@@ -58,7 +98,7 @@ def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
     seen.clear()
     run_experiment(ExperimentSpec(**TINY), local, progress=lambda text, *_: seen.append(text))
     assert "pgrl seed 0: resumed" in seen and "pgrl evaluation seed-0: evaluated" in seen
-    with pytest.raises(MagridInputError, match="another experiment"):
+    with pytest.raises(MagridInputError, match=r"another experiment \(steps differ from its experiment"):
         run_experiment(ExperimentSpec(**{**TINY, "steps": 99}), local)
 
     from magrid.experiments.report import write_report

@@ -52,6 +52,30 @@ def test_teacher_dataset_has_a_card_and_episodes_of_expert_decisions(teacher):
     assert {"git_commit", "command", "magrid_version"} <= set(card["provenance"])
 
 
+def test_teacher_data_teaches_only_runs_of_the_safe_mode_it_played(config, teacher, tmp_path):
+    """The card records its safe mode (the grid's, ieee14's reconnects); a run that leaves cut lines
+    out is refused that data with the two ways out, and a card from before the option counts as
+    reconnecting (every safe mode then did)."""
+    import yaml
+
+    from magrid.runs.teacher import CARD, check_teacher
+
+    card = load_card(teacher)
+    assert card["safe_reconnect"] is True
+    assert check_teacher(teacher, config)["episodes"] == 2
+    out = config.model_copy(update={"safe_reconnect": False})
+    with pytest.raises(
+        MagridInputError, match="played with safe mode reconnecting lines, this run's leaving"
+    ):
+        check_teacher(teacher, out)
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / CARD).write_text(yaml.safe_dump({k: v for k, v in card.items() if k != "safe_reconnect"}))
+    assert check_teacher(old, config)["episodes"] == 2
+    with pytest.raises(MagridInputError, match="--set safe_reconnect=true"):
+        check_teacher(old, out)
+
+
 def test_teach_resumes_without_replaying_finished_episodes(config, teacher, monkeypatch):
     before = episode_path(teacher, 0).stat().st_mtime_ns
     teach(config, teacher, episodes=3, seed=1000)

@@ -1,5 +1,7 @@
 """Training end to end on the shipped 14-bus data: determinism, resume, a run as an agent."""
 
+import shutil
+
 import numpy as np
 import pytest
 import torch
@@ -194,25 +196,63 @@ def test_lagrangian_gate_lets_the_safety_critic_veto_a_change_and_the_actor_gate
     }
 
 
-def test_safe_reconnect_false_leaves_a_disconnected_line_out_of_danger(tmp_path):
+def test_safe_reconnect_false_leaves_a_disconnected_line_out_of_danger(tmp_path, monkeypatch):
     """Out of danger a trained run reconnects a line whose cooldown is over (the experts' safe mode);
-    with ``safe_reconnect=False`` it leaves it out and does nothing."""
+    with ``safe_reconnect=False`` it leaves it out and does nothing.  A run records the safe mode it
+    trained with (its grid's ``reconnect`` unless set) and acts so by default; a run from before the
+    option (no value recorded) trained reconnecting, and resumes and acts so whatever its grid says now."""
+    import yaml
+
+    from magrid.config import known_grids
+    from magrid.marl.parallel_env import SubstationParallelEnv
     from magrid.runs.policy import PolicyOptions
 
-    run = tmp_path / "run"
-    Trainer(tiny(steps=20), run).run()
+    runs = {}
+    for trained in (None, False):
+        runs[trained] = tmp_path / f"run-{trained}"
+        trainer = Trainer(tiny(steps=20, safe_reconnect=trained), runs[trained])
+        assert trainer.env.reconnect is (trained is None)  # ieee14 reconnects: GridConfig.reconnect
+        trainer.run()
+    recorded = {t: yaml.safe_load((r / "config.yaml").read_text())["safe_reconnect"] for t, r in runs.items()}
+    assert recorded == {None: True, False: False}
+    old = tmp_path / "run-old"  # as a run trained before the option: config.yaml without it
+    shutil.copytree(runs[None], old)
+    config = yaml.safe_load((old / "config.yaml").read_text())
+    del config["safe_reconnect"]
+    (old / "config.yaml").write_text(yaml.safe_dump(config))
+
     env = make_env("ieee14")
     env.reset(seed=0)
     obs, *_ = env.step(env.action_space({"set_line_status": [(3, -1)]}))
     while int(obs.time_before_cooldown_line[3]) > 0:
         obs, *_ = env.step(env.action_space({}))
     assert not obs.line_status[3] and float(obs.rho.max()) < 1.99
-    ran = {}
-    for reconnect in (True, False):
+
+    def reconnects(run, reconnect: bool | None) -> bool:
         agent = load_policy_agent(run, env, PolicyOptions(act_rho=1.99, safe_reconnect=reconnect))
-        ran[reconnect] = agent.act(obs, 0.0).as_dict()
-    assert list(ran[True].get("set_line_status", {}).get("connected_id", [])) == [3]
-    assert ran[False] == {}
+        ran = agent.act(obs, 0.0).as_dict()
+        assert ran in ({}, {"set_line_status": ran.get("set_line_status")})
+        return list(ran.get("set_line_status", {}).get("connected_id", [])) == [3]
+
+    assert reconnects(runs[None], True) and not reconnects(runs[None], False)
+    assert reconnects(runs[None], None) and not reconnects(runs[False], None)
+    assert reconnects(runs[False], True)  # the option overrides the run's own
+
+    # now the grid decides to leave cut lines out (as an unknown network's first use may)
+    grid = known_grids()["ieee14"].model_copy(update={"reconnect": False})
+    monkeypatch.setitem(known_grids(), "ieee14", grid)
+    assert SubstationParallelEnv("ieee14").reconnect is False
+    fresh = Trainer(tiny(steps=20), tmp_path / "fresh")  # a new run takes the grid's, and records it
+    assert fresh.config.safe_reconnect is False and fresh.env.reconnect is False
+    assert not bool(fresh.env._safe_mode(obs).as_dict())
+    resumed = Trainer(tiny(steps=30), old, resume=True)  # the old run resumes as it trained: reconnecting
+    assert resumed.config.safe_reconnect is True and resumed.env.reconnect is True
+    assert bool(resumed.env._safe_mode(obs).as_dict())
+    assert reconnects(old, None)
+    with pytest.raises(
+        MagridInputError, match=r"settings differ from the run's config\.yaml: safe_reconnect"
+    ):
+        Trainer(tiny(steps=30, safe_reconnect=False), old, resume=True)
 
 
 def test_inspect_policy_reports_every_agent_and_a_state(tmp_path):

@@ -27,23 +27,15 @@ from grid2op.Agent import BaseAgent
 
 from magrid.config import ExpertConfig, expert_defaults
 from magrid.grid.actions import KEEP, ActionSets
-from magrid.grid.screening import DCScreen, forecast_max, keep_forecast, simulated_max_rho
+from magrid.grid.screening import (
+    DCScreen,
+    best_reconnection,
+    forecast_max,
+    keep_forecast,
+    simulated_max_rho,
+)
 
 REFERENCE_AGENTS = ("do-nothing", "reconnect", "greedy", "greedy-exhaustive", "pgrl")
-
-
-def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
-    """The reconnection of a disconnected line (cooldown over) with the lowest simulated max loading."""
-    candidates = np.flatnonzero(
-        ~np.asarray(obs.line_status) & (np.asarray(obs.time_before_cooldown_line) == 0)
-    )
-    best: tuple[Any, float] | None = None
-    for line_id in candidates:
-        action = action_space({"set_line_status": [(int(line_id), 1)]})
-        score = simulated_max_rho(obs, action)
-        if np.isfinite(score) and (best is None or score < best[1]):
-            best = (action, score)
-    return best
 
 
 def revert_action(obs: Any, action_space: Any, action_sets: ActionSets, danger_rho: float) -> Any | None:

@@ -153,7 +153,16 @@ def build_settings(args: argparse.Namespace) -> Any:
 
     given = {
         k: getattr(args, k, None)
-        for k in ("states", "keep_all_below", "max_configs", "workers", "chronics", "seeds", "target")
+        for k in (
+            "states",
+            "keep_all_below",
+            "max_configs",
+            "workers",
+            "chronics",
+            "seeds",
+            "target",
+            "reconnect_episodes",
+        )
     }
     data = {**dataset_build_defaults().model_dump(), **{k: v for k, v in given.items() if v is not None}}
     return validated(DatasetBuildConfig, data, f"magrid {args.command}")
@@ -218,7 +227,7 @@ def add_acting_flags(parser: argparse.ArgumentParser) -> None:
         literal = next((a for a in options if get_origin(a) is Literal), None)
         if literal is not None:  # the gate, the shield's choice: one of their values
             parser.add_argument(flag, choices=list(get_args(literal)), default=field.default, help=help_text)
-        elif field.annotation is bool:
+        elif bool in options:  # a switch, or a switch whose None default means the run's own
             parser.add_argument(
                 flag, type=yes_no(flag), default=field.default, metavar="{true,false}", help=help_text
             )

@@ -50,7 +50,8 @@ def add_actions(sub: Any) -> None:
 def add_calibrate(sub: Any) -> None:
     ca = sub.add_parser(
         "calibrate",
-        help="voltage band from do-nothing on the training split (an unknown dataset path: its cache)",
+        help="voltage band from do-nothing, and whether safe mode reconnects lines (the reconnect agent "
+        "against doing nothing), on the training split (an unknown dataset path: its cache)",
     )
     ca.add_argument("--env", required=True, help="grid name or Grid2Op dataset path")
     ca.add_argument("--split", default=None, metavar="FILE", help=SPLIT_HELP)
@@ -62,6 +63,12 @@ def add_calibrate(sub: Any) -> None:
     ca.add_argument("--target", type=float, default=None, help=helped("target"))
     ca.add_argument("--chronics", type=positive_int("--chronics"), default=None, help=helped("chronics"))
     ca.add_argument("--seeds", type=positive_int("--seeds"), default=None, help=helped("seeds"))
+    ca.add_argument(
+        "--reconnect-episodes",
+        type=positive_int("--reconnect-episodes"),
+        default=None,
+        help=helped("reconnect_episodes"),
+    )
 
 
 def cmd_envs(args: argparse.Namespace) -> int:
@@ -135,6 +142,7 @@ def _show_resolved(facts: dict[str, Any], as_json: bool) -> int:
         "all_configurations",
         "voltage_band",
         "danger_rho",
+        "reconnect",
     )
     width = max(len(k) for k in keys)
     for key in keys:
@@ -183,7 +191,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     settings = build_settings(args)
     t0 = time.time()
     env = make_env(grid)
-    band, info = datasets.calibrate(grid, env, settings, chronic_names(env))
+    chronics = chronic_names(env)
+    band, info = datasets.calibrate(grid, env, settings, chronics)
+    reconnect, played = datasets.decide_reconnect(grid, env, settings, chronics)
     env.close()
     current = grid.voltage_band
     print(
@@ -191,13 +201,22 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         f"{current.low:.3f}-{current.high:.3f} pu: {info['current_band_violation_pct']:.2f} % of steps "
         f"violate; calibrated {band.low:.3f}-{band.high:.3f} pu: {info['do_nothing_violation_pct']:.2f} %"
     )
+    print(
+        f"{args.env}: safe mode {'reconnects lines' if reconnect else 'leaves cut lines out'} (the "
+        f"reconnect agent survives {played['survival_reconnect']:.1f} steps, doing nothing "
+        f"{played['survival_do_nothing']:.1f}, over {len(played['episodes']) * played['seeds']} training "
+        f"episodes; in force: {'reconnects' if grid.reconnect else 'leaves them out'})"
+    )
     if grid.fingerprint is not None and grid.recognised is None:
-        path = datasets.write_band(datasets.dataset_cache(grid.fingerprint), band, info)
+        folder = datasets.dataset_cache(grid.fingerprint)
+        path = datasets.write_band(folder, band, info)
+        datasets.write_safe_mode(folder, reconnect, played)
         datasets.forget()
-        print(f"calibrated in {time.time() - t0:.1f} s -> {path}")
+        print(f"calibrated in {time.time() - t0:.1f} s -> {path}, {folder / datasets.SAFE_MODE_FILE}")
     else:
         print(
-            f"calibrated in {time.time() - t0:.1f} s; the band of {grid.recognised or grid.name} lives in "
-            "configs/grids.yaml (voltage_band): edit it there to use this one"
+            f"calibrated in {time.time() - t0:.1f} s; the band and safe mode of "
+            f"{grid.recognised or grid.name} live in configs/grids.yaml (voltage_band, reconnect): edit "
+            "them there to use these"
         )
     return 0

@@ -75,7 +75,10 @@ def _runs(spec: Any) -> str:
     if spec.act_forecast is not None:
         acting += f", runs with a forecast acting where keep's forecast max rho reaches {spec.act_forecast}"
     acting += f", proposals picked by the {spec.gate} gate" if spec.gate != "reward" else ""
-    acting += ", no reconnection out of danger" if not spec.safe_reconnect else ""
+    if spec.safe_reconnect is not None:  # None: each run as it trained (its safe_reconnect)
+        acting += (
+            ", reconnecting lines out of danger" if spec.safe_reconnect else ", no reconnection out of danger"
+        )
     if spec.gate_margin:
         acting += f", a proposal running only where the gate values it more than {spec.gate_margin} over keep"
     return f"{seeds} x {spec.steps} grid steps{checkpoint}{acting}{shielded} (mean ± std over {over})"

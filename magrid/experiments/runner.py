@@ -96,6 +96,7 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             for v in spec.values
         ]
     train_jobs, eval_jobs = [], []
+    trained_safe_mode = _trained_safe_mode(folder)
     for label, method, variant, ablated in variants:
         for seed in range(spec.seeds):
             base = train_config(
@@ -106,6 +107,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
             config = apply_overrides(base, variant, PARAM_ALIASES)
             config = apply_overrides(config, spec.overrides, PARAM_ALIASES)
             config = apply_overrides(config, ablated, PARAM_ALIASES)
+            if config.get("safe_reconnect") is None and trained_safe_mode is not None:
+                config["safe_reconnect"] = trained_safe_mode  # a resumed experiment stays one safe mode
             checked = validated(TrainConfig, config, f"{label} seed {seed}")
             run_dir = run_folder(folder, label, seed)
             if not RunDir(run_dir).last.exists():  # a started run has its teacher's data in its checkpoint
@@ -238,6 +241,21 @@ def execute(
                 done(futures[future], status)
 
 
+def _trained_safe_mode(folder: Path) -> bool | None:
+    """Whether the runs an experiment folder already holds trained reconnecting lines out of danger
+    (None: no run yet, or runs that differ).
+
+    A run's safe mode is its grid's unless set (``TrainConfig.safe_reconnect``), and an unknown
+    network's is decided in its cache, so the seeds a resumed experiment adds could otherwise train
+    with another one than the seeds before them (runs from before the option trained reconnecting).
+    """
+    seen = {
+        RunDir(path.parent).config().trained_reconnecting()
+        for path in sorted(folder.glob("runs/*/seed-*/config.yaml"))
+    }
+    return seen.pop() if len(seen) == 1 else None
+
+
 def run_experiment(
     spec: ExperimentSpec,
     folder: str | Path,
@@ -249,9 +267,12 @@ def run_experiment(
     existing = spec_file(folder)
     if existing.exists():
         previous = validated(ExperimentSpec, load_yaml(existing), str(existing))  # corrupt: one line
-        if previous.model_dump(exclude={"workers"}) != spec.model_dump(exclude={"workers"}):
+        before, now = previous.model_dump(exclude={"workers"}), spec.model_dump(exclude={"workers"})
+        if before != now:
+            keys = ", ".join(sorted(k for k in now if before.get(k) != now[k]))
             raise MagridInputError(
-                f"{folder}: holds another experiment (see its experiment.yaml); use a new --out"
+                f"{folder}: holds another experiment ({keys} differ from its experiment.yaml); use a new "
+                "--out"
             )
     train_jobs, eval_jobs = plan(spec, folder)  # bad input: one line, before the folder exists
     folder.mkdir(parents=True, exist_ok=True)

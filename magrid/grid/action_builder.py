@@ -23,7 +23,7 @@ import numpy as np
 
 from magrid.config import EpisodeSpec, GridConfig
 from magrid.grid.actions import ActionSets, SubstationActions
-from magrid.grid.make import grid_splits, make_env, reset_episode, sized
+from magrid.grid.make import grid_splits, make_env, reset_episode, training_episodes
 from magrid.grid.screening import simulate
 
 
@@ -50,19 +50,18 @@ def find_stressed_states(
     """
     splits = grid_splits(grid, env)
     found: list[StressedState] = []
-    for spec in (sized(s, grid) for s in splits.train):
-        for seed in range(splits.train_seed_offset, splits.train_seed_offset + seeds):
-            obs = reset_episode(env, spec, seed)
-            step, done = 0, False
-            while not done:
-                obs, _, done, _info = env.step(env.action_space())
-                step += 1
-                if not done:
-                    found.append(StressedState(spec, seed, step, float(obs.rho.max())))
-                    if observe is not None:
-                        observe(obs)
-            if observe is not None:
-                observe(None)
+    for spec, seed in training_episodes(grid, splits, seeds):
+        obs = reset_episode(env, spec, seed)
+        step, done = 0, False
+        while not done:
+            obs, _, done, _info = env.step(env.action_space())
+            step += 1
+            if not done:
+                found.append(StressedState(spec, seed, step, float(obs.rho.max())))
+                if observe is not None:
+                    observe(obs)
+        if observe is not None:
+            observe(None)
     found.sort(key=lambda s: -s.max_rho)
     chosen: list[StressedState] = []
     for state in found:

@@ -13,7 +13,9 @@ name and a path.  Here:
 * An unknown network gets, on first use, reduced action sets built from stressed states of its
   training split (:mod:`magrid.grid.action_builder`) and a voltage band calibrated on the same
   do-nothing pass, cached under ``$MAGRID_CACHE/datasets/<fingerprint>/`` (default
-  ``~/.cache/magrid``).  ``magrid actions build`` and ``magrid calibrate`` rebuild them.
+  ``~/.cache/magrid``), and whether safe mode reconnects lines there (:func:`decide_reconnect`: the
+  reconnect agent against doing nothing on the same split).  ``magrid actions build`` and ``magrid
+  calibrate`` rebuild them.
 * Splits: the chronics sorted by name, the last fifth evaluates (at least one), the rest trains, unless
   a split file (``--split FILE`` or ``$MAGRID_SPLIT``) lists them; see :func:`load_split_file`.
 
@@ -55,12 +57,14 @@ from magrid.config import (
 from magrid.errors import MagridInputError
 from magrid.grid.action_builder import find_stressed_states, reduce_action_sets
 from magrid.grid.actions import ActionSets
-from magrid.grid.make import chronic_names, make_backend, make_env, reset_episode, sized
+from magrid.grid.make import chronic_names, make_backend, make_env, reset_episode, training_episodes
 from magrid.grid.safety import SafetyModel
+from magrid.grid.screening import best_reconnection
 from magrid.io import atomic_write_text
 
 ACTIONS_FILE = "actions.npz"
 BAND_FILE = "voltage_band.yaml"
+SAFE_MODE_FILE = "safe_mode.yaml"
 SPLIT_ENV = "MAGRID_SPLIT"
 
 _RESOLVED: dict[tuple[str, str | None], GridConfig] = {}
@@ -320,7 +324,15 @@ def resolve_dataset(
                     band, info = calibrate(grid, env, settings, chronics)
                     write_band(folder, band, info)
                 state = "built now"
+            if build and not (folder / SAFE_MODE_FILE).exists():
+                if state == "cached":  # a cache from before the decision: only it is missing
+                    announce(f"{what}: deciding whether safe mode reconnects lines on this network")
+                    state = "cached, safe mode decided now"
+                reconnect, info = decide_reconnect(grid, env, settings or dataset_build_defaults(), chronics)
+                write_safe_mode(folder, reconnect, info)
             update: dict[str, Any] = {}
+            if (folder / SAFE_MODE_FILE).exists():
+                update["reconnect"] = read_safe_mode(folder)
             if (folder / BAND_FILE).exists():
                 update["voltage_band"] = read_band(folder)
             if (folder / ACTIONS_FILE).exists():
@@ -328,9 +340,10 @@ def resolve_dataset(
             grid = grid.model_copy(update=update)
             if build:
                 band = grid.voltage_band
+                lines = "reconnects lines" if grid.reconnect else "leaves cut lines out"
                 announce(
-                    f"{what}: no named grid has this network (fingerprint {fp}); action sets and voltage "
-                    f"band {band.low:.3f}-{band.high:.3f} pu {state} ({folder})",
+                    f"{what}: no named grid has this network (fingerprint {fp}); action sets, voltage "
+                    f"band {band.low:.3f}-{band.high:.3f} pu and safe mode ({lines}) {state} ({folder})",
                     key=f"resolved {key}",
                 )
     finally:
@@ -476,20 +489,78 @@ def calibrate(
     assert splits is not None
     with _progress("do-nothing on the training split", len(splits.train) * settings.seeds) as tick:
         log = _VoltageLog(env, tick)
-        for spec in (sized(s, sample) for s in splits.train):
-            for seed in range(splits.train_seed_offset, splits.train_seed_offset + settings.seeds):
-                reset_episode(env, spec, seed)
-                done = False
-                while not done:
-                    obs, _, done, info = env.step(env.action_space())
-                    if done and info.get("exception"):
-                        break
-                    log(obs)
-                log(None)
+        for spec, seed in training_episodes(sample, splits, settings.seeds):
+            reset_episode(env, spec, seed)
+            done = False
+            while not done:
+                obs, _, done, info = env.step(env.action_space())
+                if done and info.get("exception"):
+                    break
+                log(obs)
+            log(None)
     band, info = _band_info(log, settings, sample)
     info["current_band_violation_pct"] = round(violation_rate(*log.arrays(), grid.voltage_band), 2)
     info["seconds"] = round(time.time() - t0, 1)
     return band, info
+
+
+def decide_reconnect(
+    grid: GridConfig, env: Any, settings: DatasetBuildConfig, chronics: list[str]
+) -> tuple[bool, dict[str, Any]]:
+    """Whether safe mode should reconnect lines on this network, and the survivals that decided it.
+
+    Every magrid agent and expert reconnects a disconnected line out of danger, as the L2RPN winners'
+    safe mode does: on the named grids a line back in service adds capacity.  On some networks it does
+    not: on ``l2rpn_idf_2023`` the reconnected grid cannot ride out the load peaks that the grid without
+    the cut lines survives, and the reconnect agent survives 221.8 of 575 steps of the training series
+    against doing nothing's 365.7 (docs/results/unseen-idf2023/).  So an unknown network plays both on
+    (a sample of) its training split, at least ``settings.reconnect_episodes`` episodes with the same
+    seeds for both, and reconnects unless that shortens survival on average (a tie reconnects).
+    The reconnect agent also reconnects in danger, where a trained run's policy or shield acts: a proxy
+    for what reconnections out of danger do, cheap enough for a first use (seconds).
+    """
+    t0 = time.time()
+    sample = sampled_train(grid, chronics, settings.chronics)
+    splits = sample.splits
+    assert splits is not None
+    seeds = max(settings.seeds, math.ceil(settings.reconnect_episodes / len(splits.train)))
+    survival: dict[str, list[int]] = {"do-nothing": [], "reconnect": []}
+    with _progress("do-nothing and reconnect on the training split", 2 * len(splits.train) * seeds) as tick:
+        for spec, seed in training_episodes(sample, splits, seeds):
+            for agent, steps in survival.items():
+                obs = reset_episode(env, spec, seed)
+                survived, done = 0, False  # env.step calls, the game over's included (as evaluate)
+                while not done:
+                    found = best_reconnection(obs, env.action_space) if agent == "reconnect" else None
+                    obs, _, done, _ = env.step(found[0] if found else env.action_space({}))
+                    survived += 1
+                steps.append(survived)
+                tick(1, f"{agent} {survived}")
+    mean = {agent: float(np.mean(steps)) for agent, steps in survival.items()}
+    reconnect = mean["reconnect"] >= mean["do-nothing"]
+    return reconnect, {
+        "survival_reconnect": round(mean["reconnect"], 1),
+        "survival_do_nothing": round(mean["do-nothing"], 1),
+        "episodes": [s.label for s in splits.train],
+        "seeds": seeds,
+        "survival_steps": survival,
+        "dataset": sample.dataset,
+        "seconds": round(time.time() - t0, 1),
+    }
+
+
+def write_safe_mode(folder: Path, reconnect: bool, info: dict[str, Any]) -> Path:
+    path = folder / SAFE_MODE_FILE
+    atomic_write_text(path, yaml.safe_dump({"reconnect": reconnect, **info}, sort_keys=False))
+    return path
+
+
+def read_safe_mode(folder: Path) -> bool:
+    raw = load_yaml(folder / SAFE_MODE_FILE)
+    value = raw.get("reconnect")
+    if not isinstance(value, bool):
+        raise MagridInputError(f"{folder / SAFE_MODE_FILE}: reconnect {value!r}: give true or false")
+    return value
 
 
 def _band_info(
@@ -639,3 +710,12 @@ def with_dataset(config: TrainConfig) -> TrainConfig:
         return config
     record = dataset_record(resolve_grid(config.grid))
     return config if record is None else config.model_copy(update={"dataset": DatasetRecord(**record)})
+
+
+def with_safe_mode(config: TrainConfig) -> TrainConfig:
+    """``config`` with ``safe_reconnect`` set to its grid's ``reconnect`` where it is None, so that a
+    run's ``config.yaml`` (and a teacher's card) says how its safe mode played, whatever a later
+    rebuild of the network's cache decides."""
+    if config.safe_reconnect is not None:
+        return config
+    return config.model_copy(update={"safe_reconnect": resolve_grid(config.grid).reconnect})

@@ -45,6 +45,7 @@ def grid_facts(grid: GridConfig) -> dict[str, Any]:
             action_sets=str(shipped_path(grid.action_sets or grid.name)),
             split=grid.split_file or "chronics sorted, the last fifth evaluates",
             danger_rho=grid.danger_rho,
+            reconnect=grid.reconnect,
         )
     env.close()
     return facts

@@ -111,6 +111,13 @@ def episode_plan(
     return plan
 
 
+def training_episodes(grid: GridConfig, splits: SplitConfig, seeds: int) -> list[tuple[EpisodeSpec, int]]:
+    """Every training episode of ``splits`` with each of its first ``seeds`` training seeds, episode by
+    episode: what the do-nothing passes of an unknown network's first use play."""
+    first = splits.train_seed_offset
+    return [(sized(spec, grid), seed) for spec in splits.train for seed in range(first, first + seeds)]
+
+
 def reset_options(env: Any, spec: EpisodeSpec, max_steps: int | None = None) -> dict[str, int]:
     """grid2op ``reset`` options that play ``spec``: time series, start offset, length."""
     options = {"time serie id": chronic_id(env, spec.chronic)}

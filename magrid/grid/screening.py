@@ -96,6 +96,20 @@ def simulated_max_rho(obs: Any, action: Any) -> float:
     return float("inf") if rho is None else float(rho.max())
 
 
+def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
+    """The reconnection of a disconnected line (cooldown over) with the lowest simulated max loading."""
+    candidates = np.flatnonzero(
+        ~np.asarray(obs.line_status) & (np.asarray(obs.time_before_cooldown_line) == 0)
+    )
+    best: tuple[Any, float] | None = None
+    for line_id in candidates:
+        action = action_space({"set_line_status": [(int(line_id), 1)]})
+        score = simulated_max_rho(obs, action)
+        if np.isfinite(score) and (best is None or score < best[1]):
+            best = (action, score)
+    return best
+
+
 def branch_susceptances(env: Any) -> np.ndarray | None:
     """DC susceptance of every grid2op line (lines then transformers, as lightsim2grid orders them).
 

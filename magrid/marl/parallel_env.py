@@ -144,6 +144,7 @@ class SubstationParallelEnv(ParallelEnv):
             skip_safe_steps=config.skip_safe_steps,
             max_steps=config.max_episode_steps if split == "train" else max_steps,
             danger_rho=config.danger_rho,
+            reconnect=config.safe_reconnect,
             safety=config.safety,
             reward=config.reward,
         )
@@ -160,6 +161,7 @@ class SubstationParallelEnv(ParallelEnv):
         danger_rho: float | None = None,
         skip_safe_steps: bool = True,
         revert_to_reference: bool = True,
+        reconnect: bool | None = None,
         max_sub_changed: int | None = None,
         scorer: Scorer | None = None,
         max_steps: int | None = None,
@@ -189,6 +191,7 @@ class SubstationParallelEnv(ParallelEnv):
         self.danger_rho = float(danger_rho if danger_rho is not None else self.grid.danger_rho)
         self.skip_safe_steps = skip_safe_steps
         self.revert_to_reference = revert_to_reference
+        self.reconnect = self.grid.reconnect if reconnect is None else reconnect
 
         self.sub_of = {f"sub_{s}": s for s in self.action_sets.sub_ids}
         self.possible_agents = list(self.sub_of)
@@ -360,9 +363,15 @@ class SubstationParallelEnv(ParallelEnv):
         return self._play_stretch(self._safe_mode(self.obs), max_grid_steps, self.last_step)
 
     def _safe_mode(self, obs: Any) -> Any:
-        """What a safe grid step runs: a reconnection or a revert when one is due, else nothing."""
+        """What a safe grid step runs: a reconnection (where the grid reconnects) or a revert when one
+        is due, else nothing."""
         return safe_mode_action(
-            obs, self.env.action_space, self.action_sets, self.danger_rho, revert=self.revert_to_reference
+            obs,
+            self.env.action_space,
+            self.action_sets,
+            self.danger_rho,
+            revert=self.revert_to_reference,
+            reconnect=self.reconnect,
         )
 
     def _play_stretch(

@@ -44,11 +44,10 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from magrid.agents.references import best_reconnection
 from magrid.config import ShieldChoice, ShieldCost
 from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
-from magrid.grid.screening import simulate
+from magrid.grid.screening import best_reconnection, simulate
 
 Candidate = tuple[int, int]  # (sub_id, action index)
 CostRule = Literal["paper", "metric"]  # one safety cost a candidate may not raise over keep's

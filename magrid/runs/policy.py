@@ -1,7 +1,8 @@
 """A trained run as a ``grid2op.Agent.BaseAgent``: decentralised execution of the learned agents.
 
 ``grid2op.Runner`` and ``magrid evaluate --agent runs/<run>`` both take it.  Out of danger it does what
-the environment did in training (reconnect, revert to the reference topology); in danger every
+the environment did in training (reconnect lines where the run trained so, revert to the reference
+topology); in danger every
 substation agent proposes its most probable action from its own node embedding, and the coordinator
 runs the proposal the central critic values most.  With a shield (``shield = K > 0``,
 :mod:`magrid.marl.shield`) keep and the K best joint actions by the critics are simulated first and
@@ -177,7 +178,9 @@ class PolicyAgent(BaseAgent):
         self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
         self.gate = options.gate
         self.gate_margin = options.gate_margin
-        self.safe_reconnect = options.safe_reconnect
+        self.safe_reconnect = (
+            config.trained_reconnecting() if options.safe_reconnect is None else options.safe_reconnect
+        )
         self.act_forecast = options.act_forecast
         require_forecast(learner, self.act_forecast, "act_forecast")
         self.coordinator = Coordinator(self.action_sets, 1)

@@ -68,7 +68,7 @@ from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.algos.sac import Learner
 from magrid.config import TrainConfig, expert_defaults, known_grids
 from magrid.errors import MagridInputError
-from magrid.grid.datasets import named_fingerprints, with_dataset
+from magrid.grid.datasets import named_fingerprints, with_dataset, with_safe_mode
 from magrid.grid.screening import forecast_max
 from magrid.io import atomic_path, atomic_write_text, stop_with_parent
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
@@ -232,7 +232,7 @@ def teach(
 ) -> Path:
     """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable.  ``roll_in``:
     a run's policy decides part of the steps (module docstring)."""
-    config = with_dataset(config)  # a dataset path: the card records which data and which network
+    config = with_safe_mode(with_dataset(config))  # the card records the data, network and safe mode
     folder = Path(out)
     card_path = folder / CARD
     if card_path.exists():
@@ -242,6 +242,7 @@ def teach(
             "seed": seed,
             "frame_stack": config.model.frame_stack,
             "danger_rho": config.danger_rho,
+            "safe_reconnect": config.safe_reconnect,
             "max_episode_steps": config.max_episode_steps,
             "augment": _augment_record(config),
             "roll_in": None if roll_in is None else roll_in.record(),
@@ -334,6 +335,7 @@ def write_card(
         "topology_changes": int(sum(changes)),
         "mean_survival": float(np.mean(survival)),
         "danger_rho": config.danger_rho,
+        "safe_reconnect": config.safe_reconnect,
         "frame_stack": config.model.frame_stack,
         "max_episode_steps": config.max_episode_steps,
         "augment": _augment_record(config),
@@ -360,6 +362,7 @@ def load_card(folder: str | Path) -> dict[str, Any]:
         raise MagridInputError(f"--teacher {folder}: {CARD} is corrupt (rerun magrid teach)") from None
     if not isinstance(card, dict) or card.get("format") != FORMAT:
         raise MagridInputError(f"--teacher {folder}: {CARD} is not a magrid teacher card (format {FORMAT})")
+    card.setdefault("safe_reconnect", True)  # a card from before the option: its safe mode reconnected
     return card
 
 
@@ -403,6 +406,15 @@ def check_teacher(folder: str | Path, config: TrainConfig) -> dict[str, Any]:
             f"--teacher {folder}: made for {card['grid']} with frame stack {card['frame_stack']}, "
             f"not {config.grid} with {config.model.frame_stack}"
             + (_record_hint(folder, card) if unrecorded else "")
+        )
+    played = card["safe_reconnect"]
+    wanted = with_safe_mode(config).safe_reconnect
+    if played != wanted:  # its decisions were made in grids that another safe mode leads elsewhere
+        mode = {True: "reconnecting lines", False: "leaving cut lines out"}
+        raise MagridInputError(
+            f"--teacher {folder}: played with safe mode {mode[played]}, this run's {mode[bool(wanted)]} "
+            f"(its safe_reconnect, else its grid's); make teacher data for it (magrid teach) or train with "
+            f"--set safe_reconnect={str(played).lower()}"
         )
     return card
 

@@ -62,7 +62,7 @@ from magrid.algos.replay import SOURCES, ReplayBuffer, Transition, discounted_su
 from magrid.algos.sac import Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
-from magrid.grid.datasets import with_dataset
+from magrid.grid.datasets import with_dataset, with_safe_mode
 from magrid.grid.screening import forecast_max, keep_forecast
 from magrid.io import atomic_path, atomic_write_text, load_checkpoint, orphaned
 from magrid.llm.refiner import make_refiner
@@ -153,10 +153,13 @@ def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallel
 class Trainer:
     def __init__(self, config: TrainConfig, run_dir: str | Path, resume: bool = False) -> None:
         torch.set_num_threads(config.threads)
-        config = with_dataset(config)  # a dataset path: config.yaml records which data and network
+        files = RunDir(run_dir)
+        if resume and config.safe_reconnect is None and files.config_file.exists():
+            config = config.model_copy(update={"safe_reconnect": files.config().trained_reconnecting()})
+        config = with_safe_mode(with_dataset(config))  # config.yaml records the data, network, safe mode
         self.config = config
         self.run_dir = Path(run_dir)
-        self.files = RunDir(run_dir)
+        self.files = files
         self.env, self.learner, self.layout = build(config)
         require_forecast(self.learner, config.eval.act_forecast, "eval.act_forecast")
         g = self.env.graphs
@@ -271,7 +274,8 @@ class Trainer:
         """``shield = K > 0``: the policy's proposals checked by the simulation shield (one changed agent).
 
         The same rule as a shielded evaluation (magrid/marl/shield.py); a reconnection the shield would
-        choose is left to the environment's safe mode, so here it keeps.
+        choose is left to the environment's safe mode (which runs it where the run reconnects lines),
+        so here it keeps.
         """
         env, layout = self.env, self.layout
         if getattr(self, "_shield", None) is None:
@@ -711,7 +715,8 @@ class Trainer:
             total, cost, done, terminated = 0.0, 0.0, False, False
             while not done:
                 # keep where eval.act_rho / act_forecast say the pure policy would (PolicyAgent there
-                # also reconnects lines; here the environment's safe mode does on its next safe step)
+                # also reconnects lines where the run does; here the environment's safe mode does so
+                # on its next safe step)
                 ev = cfg.eval
                 proposals = pure_policy_proposals(
                     self.learner, self.layout, env, ev.gate, ev.act_rho, ev.act_forecast
@@ -869,6 +874,7 @@ class Trainer:
         so another count rounds differently and the run goes elsewhere (docs/methods.md).
         """
         recorded = self.files.config()
+        recorded = recorded.model_copy(update={"safe_reconnect": recorded.trained_reconnecting()})
         given = self.config.model_dump(exclude=RESUMABLE_CHANGES)
         wanted = recorded.model_dump(exclude=RESUMABLE_CHANGES)
         if given != wanted:
