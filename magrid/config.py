@@ -326,6 +326,11 @@ class EvalConfig(PolicyOptions):
         description="the held-out windows (final numbers), or the training windows (to choose an "
         "execution setting on training data)",
     )
+    acting: str | None = Field(
+        None,
+        description="the magrid choose folder whose chosen acting options these are (results.json "
+        "records it)",
+    )
     augment: AugmentConfig | None = Field(
         None,
         description="split train: perturb the training episodes as a training run's augmentation does "
@@ -347,6 +352,53 @@ class EvalConfig(PolicyOptions):
                 "augment perturbs training episodes only (split=train): held-out ones stay as they are"
             )
         return self
+
+
+class ChoiceSpec(PolicyOptions):
+    """One ``magrid choose`` (magrid/experiments/choose.py): the runs, the training episodes, and the
+    candidates.
+
+    Its :class:`PolicyOptions` fields are the setting every candidate starts from (the runs' own
+    where unset); ``tries`` the values tried for some of them, every combination a candidate.
+    """
+
+    grid: str
+    agents: list[str] = Field(description="the trained run folders the setting is chosen for")
+    tries: dict[str, list[Any]] = Field(
+        default_factory=dict, description="option -> values tried (PolicyOptions fields)"
+    )
+    episodes: int = Field(20, gt=0, description="training episodes each candidate plays per run")
+    seed: int = Field(0, description="base seed: episode i plays training episode i mod n with seed S+i")
+    workers: int = Field(1, ge=1)
+    backend: Backend = "lightsim2grid"
+    max_steps: int | None = Field(None, gt=0, description="cut every episode (quick looks only)")
+    augment: AugmentConfig | None = Field(
+        None,
+        description="perturb the training episodes as a training run's augmentation does, for a "
+        "selection set unlike the windows the runs trained on",
+    )
+
+    @field_validator("agents")
+    @classmethod
+    def _some_runs(cls, value: list[str]) -> list[str]:
+        if not value:
+            raise ValueError("at least one trained run is needed")
+        return value
+
+    @field_validator("tries")
+    @classmethod
+    def _known_options(cls, value: dict[str, list[Any]]) -> dict[str, list[Any]]:
+        for name, values in value.items():
+            if name not in PolicyOptions.model_fields:
+                valid = ", ".join(PolicyOptions.model_fields)
+                raise ValueError(f"{name!r} is not an acting option; valid: {valid}")
+            if not values:
+                raise ValueError(f"{name}: give at least one value")
+        return value
+
+    def base(self) -> dict[str, Any]:
+        """The setting every candidate starts from: the spec's own acting options."""
+        return {name: getattr(self, name) for name in PolicyOptions.model_fields}
 
 
 def _one_line(error: ValidationError, what: str) -> str:

@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_teach(sub)
     evaluate.add_export(sub)
     experiments.add_report(sub)
+    experiments.add_choose(sub)
     grids.add_actions(sub)
     grids.add_calibrate(sub)
     return parser
@@ -43,6 +44,7 @@ COMMANDS = {
     "compare": experiments.cmd_experiment,
     "ablate": experiments.cmd_experiment,
     "report": experiments.cmd_report,
+    "choose": experiments.cmd_choose,
     "export": evaluate.cmd_export,
     "inspect": inspect.cmd_inspect,
     "evaluate": evaluate.cmd_evaluate,

@@ -61,7 +61,14 @@ def add_evaluate(sub: Any) -> None:
         metavar="DIR",
         help="also save every episode in grid2op's format (EpisodeData: DIR/<agent>/<episode>)",
     )
-    checkpoint_flag(ev)
+    checkpoint_flag(ev, default=None)
+    ev.add_argument(
+        "--acting",
+        default=None,
+        metavar="DIR",
+        help="trained runs act with the options a magrid choose folder chose on training episodes (its "
+        "choice.yaml); --checkpoint, --shield and --set given here still override them",
+    )
     ev.add_argument(
         "--shield",
         type=nonnegative_int("--shield"),
@@ -109,9 +116,25 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         from magrid.grid.make import make_env
 
         ActionSets.load(args.action_sets, make_env(grid))
+    chosen: dict[str, Any] = {}
+    if args.acting:
+        from magrid.experiments.choose import load_choice
+
+        choice = load_choice(args.acting)
+        chosen = {**choice["chosen"], "acting": str(args.acting)}
+        trained = {str(Path(a).resolve()) for a in agents if Path(a).expanduser().exists()}
+        others = trained - {str(Path(a).resolve()) for a in choice["agents"]}
+        say(
+            f"acting as {args.acting} chose on {choice['episodes']} training episodes: "
+            f"{choice['chosen_label']}"
+            + (f" ({len(others)} of these runs were not among those it chose for)" if others else "")
+        )
+    given = {"shield": args.shield, "checkpoint": args.checkpoint}
     config = validated(
         EvalConfig,
         {
+            **chosen,
+            **{k: v for k, v in given.items() if v is not None},
             "grid": args.env,
             "agents": agents,
             "episodes": args.episodes,
@@ -122,8 +145,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             "max_steps": args.max_steps,
             "action_sets": args.action_sets,
             "save_episodes": args.save_episodes,
-            "shield": args.shield,
-            "checkpoint": args.checkpoint,
         },
         "evaluate",
     )

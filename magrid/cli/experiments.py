@@ -13,6 +13,8 @@ from magrid.cli.flags import (
     SPLIT_HELP,
     acting_options,
     add_acting_flags,
+    field_help,
+    integer,
     nonnegative_int,
     number_list,
     overrides,
@@ -22,6 +24,7 @@ from magrid.cli.flags import (
     teacher_path,
 )
 from magrid.config import METHODS
+from magrid.errors import MagridInputError
 
 
 def add_compare_ablate(sub: Any) -> None:
@@ -170,4 +173,107 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     load_spec(args.experiment)
     print(f"report: {write_report(args.experiment)}")
+    return 0
+
+
+def add_choose(sub: Any) -> None:
+    from magrid.config import ChoiceSpec
+
+    ch = sub.add_parser(
+        "choose",
+        help="choose how trained runs act (acting options) on training episodes, beside doing nothing",
+    )
+    ch.add_argument("--env", required=True, help="grid name or Grid2Op dataset path")
+    ch.add_argument("--split", default=None, metavar="FILE", help=SPLIT_HELP)
+    ch.add_argument(
+        "--agent", required=True, help="trained run folders, comma-separated (e.g. a method's seeds)"
+    )
+    ch.add_argument(
+        "--try",
+        dest="tries",
+        action="append",
+        default=[],
+        metavar="OPTION=V1,V2",
+        help="values of an acting option to try (repeatable; every combination is a candidate, the runs' "
+        "own setting first), e.g. --try act_rho=0.85,0.95 --try gate=reward,actor; options: those of "
+        "magrid evaluate's acting flags, shield and checkpoint",
+    )
+    ch.add_argument(
+        "--episodes",
+        type=positive_int("--episodes"),
+        default=None,
+        help=field_help(ChoiceSpec, "episodes"),
+    )
+    ch.add_argument("--seed", type=integer("--seed"), default=None, help=field_help(ChoiceSpec, "seed"))
+    ch.add_argument("--workers", type=positive_int("--workers"), default=None, help="parallel processes")
+    ch.add_argument(
+        "--max-steps", type=positive_int("--max-steps"), default=None, help="cut every episode (quick looks)"
+    )
+    set_flag(ch, "safe_reconnect=false")
+    ch.add_argument("--out", required=True, help="folder for the choice (resumes with the same command)")
+
+
+def tried_values(items: list[str]) -> dict[str, list[Any]]:
+    """``--try OPTION=V1,V2`` -> option -> values, each value read as YAML (null, true, 0.95, actor)."""
+    import yaml
+
+    tries: dict[str, list[Any]] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name or not text.strip():
+            raise MagridInputError(f"--try {item}: give OPTION=V1,V2, e.g. --try act_rho=0.85,0.95")
+        try:
+            tries[name.strip()] = [yaml.safe_load(v) for v in text.split(",") if v.strip()]
+        except yaml.YAMLError:
+            raise MagridInputError(f"--try {item}: not YAML values (quote strings)") from None
+    return tries
+
+
+def cmd_choose(args: argparse.Namespace) -> int:
+    from magrid.config import ChoiceSpec, apply_overrides, validated
+    from magrid.experiments.choose import check_choice, choose, option_text
+
+    resolve_env(args.env, args.split)
+    given = {
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "workers": args.workers,
+        "max_steps": args.max_steps,
+    }
+    data = {
+        "grid": args.env,
+        "agents": [a.strip() for a in args.agent.split(",") if a.strip()],
+        "tries": tried_values(args.tries),
+        **{k: v for k, v in given.items() if v is not None},
+    }
+    data = apply_overrides(data, overrides(args.set))
+    spec = validated(ChoiceSpec, data, "magrid choose")
+    count = 0
+
+    def episode(result: Any) -> None:
+        nonlocal count
+        count += 1
+        if count % 10 == 0:
+            say(f"  {count} episodes played")
+
+    def candidate(label: str, row: dict[str, Any]) -> None:
+        say(
+            f"{label}: survival {row['survival_steps']:.1f} ± {row['survival_std']:.1f}, SafetyCost "
+            f"{row['safety_cost']:.3f}, {row['episodes_shorter_than_do_nothing']} episodes shorter and "
+            f"{row['episodes_longer_than_do_nothing']} longer than doing nothing"
+        )
+
+    plan = check_choice(spec, Path(args.out))  # one line on bad input, before anything is played
+    say(
+        f"choosing among {len(plan)} settings on {spec.episodes} training episodes of {args.env}, for "
+        f"{len(spec.agents)} run{'s' if len(spec.agents) > 1 else ''}, beside doing nothing"
+    )
+    try:
+        choice = choose(spec, args.out, on_episode=episode, on_candidate=candidate)
+    except KeyboardInterrupt:
+        say(f"interrupted: finished candidates are kept; rerun the same command to resume ({args.out})")
+        return 130
+    print((Path(args.out) / "choice.md").read_text())  # with a line where nothing outlives doing nothing
+    options = " ".join(f"--set {k}={option_text(v)}" for k, v in choice["chosen"].items()) or "none set"
+    print(f"chosen: {choice['chosen_label']} ({options}); held out: magrid evaluate --acting {args.out} ...")
     return 0

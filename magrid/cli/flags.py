@@ -31,13 +31,15 @@ def positive_int(name: str):
     return parse
 
 
-def checkpoint_flag(parser: argparse.ArgumentParser) -> None:
-    """``--checkpoint last|best``: which of a trained run's checkpoints is loaded (RunDir.checkpoint)."""
+def checkpoint_flag(parser: argparse.ArgumentParser, default: str | None = "last") -> None:
+    """``--checkpoint last|best``: which of a trained run's checkpoints is loaded (RunDir.checkpoint);
+    ``default`` None where another source may set it (``magrid evaluate --acting``), last after it."""
     parser.add_argument(
         "--checkpoint",
         choices=["last", "best"],
-        default="last",
-        help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training)",
+        default=default,
+        help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training; "
+        "default last)",
     )
 
 

@@ -386,6 +386,8 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     if config.augment is not None and config.augment.enabled:  # perturbed training episodes
         summary["augment"] = config.augment.model_dump()
     summary["policy"] = policy_options(config).model_dump()
+    if config.acting is not None:  # the options as a choice on training episodes made them
+        summary["acting_choice"] = config.acting
     record = dataset_record(grid)
     if record is not None:  # a dataset path: which data and which network were evaluated
         summary["dataset"] = record

@@ -1,0 +1,322 @@
+"""``magrid choose``: how trained runs act, chosen on training episodes, never on held-out ones.
+
+A trained run's acting options (:class:`~magrid.config.PolicyOptions`: from which loading it acts,
+which gate, a gate margin, safe mode's reconnections, the shield and its settings) change what it
+does without changing what it learned, and on a grid where the pure policy harms they decide whether
+it does.  A held-out figure is honest only if the option was chosen without the held-out episodes.
+``choose`` makes that choice the same way every time, for any grid or dataset path: each candidate
+setting (the runs' own first, then the product of the values tried for each option) plays the grid's
+training split with every run, beside doing nothing on the same episodes, and the rule picks:
+
+    the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie (the same two
+    figures) the earlier candidate, so the runs' own setting stands unless another does better.
+
+Its folder resumes (a candidate whose evaluation finished is not played again)::
+
+    choose.yaml               the spec (:class:`~magrid.config.ChoiceSpec`): the same command resumes
+    do-nothing/               the reference on the same episodes (``magrid evaluate``'s files)
+    candidates/<i>-<label>/   one evaluation per candidate, every run an agent
+    choice.yaml               the chosen options and every candidate's figures (``magrid evaluate --acting``)
+    choice.md, choice.png     the same as a table and as bars, do-nothing's survival the line
+
+``magrid evaluate --acting DIR`` then plays the held-out episodes with the chosen options.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, load_yaml, validated
+from magrid.errors import MagridInputError
+from magrid.evaluation.runner import EpisodeResult, evaluate, validate_agents
+from magrid.io import atomic_write_text, check_output_dir
+
+SPEC = "choose.yaml"
+CHOICE = "choice.yaml"
+RULE = (
+    "the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie the earlier "
+    "candidate (the runs' own setting first)"
+)
+REFERENCE = "do-nothing"
+
+
+def candidates(spec: ChoiceSpec) -> list[tuple[str, dict[str, Any]]]:
+    """(label, options) of every distinct candidate: the base setting first ("as trained", the runs' own,
+    or "as --set"), then each combination of ``tries`` in the order given.  A combination that acts
+    as an earlier one does (e.g. ``gate=reward``, the default) is left out."""
+    base = spec.base()
+    first = "as --set" if changed_options(base) else "as trained"  # the base: the runs' own, or --set's
+    names = list(spec.tries)
+    out: list[tuple[str, dict[str, Any]]] = []
+    seen: list[dict[str, Any]] = []
+    combos = [(), *itertools.product(*(spec.tries[n] for n in names))]
+    for combo in combos:
+        tried = dict(zip(names, combo, strict=False)) if combo else {}
+        options = validated(PolicyOptions, {**base, **tried}, _what(tried)).model_dump()
+        if options in seen:
+            continue
+        seen.append(options)
+        label = " ".join(f"{k}={option_text(v)}" for k, v in tried.items()) if tried else first
+        out.append((label, options))
+    return out
+
+
+def _what(tried: dict[str, Any]) -> str:
+    return (
+        "--try " + " ".join(f"{k}={option_text(v)}" for k, v in tried.items())
+        if tried
+        else "the base setting"
+    )
+
+
+def option_text(value: Any) -> str:
+    """An option's value as ``--set`` and ``--try`` read it (YAML: null, true, 0.95, actor)."""
+    return "null" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def _folder_name(index: int, label: str) -> str:
+    return f"{index}-" + "".join(c if c.isalnum() or c in "._=-" else "_" for c in label.replace(" ", "+"))
+
+
+def _finished(folder: Path) -> dict[str, Any] | None:
+    """An evaluation folder's results, where its evaluation ran to the end (not interrupted)."""
+    path = folder / "results.json"
+    if not path.is_file():
+        return None
+    summary = json.loads(path.read_text())
+    return None if "interrupted" in summary else summary
+
+
+def _evaluation(spec: ChoiceSpec, agents: list[str], options: dict[str, Any], out: Path) -> EvalConfig:
+    return validated(
+        EvalConfig,
+        {
+            **options,
+            "grid": spec.grid,
+            "agents": agents,
+            "episodes": spec.episodes,
+            "seed": spec.seed,
+            "workers": spec.workers,
+            "backend": spec.backend,
+            "max_steps": spec.max_steps,
+            "split": "train",  # the point of choosing: never the held-out episodes
+            "augment": None if spec.augment is None else spec.augment.model_dump(),
+            "out": str(out),
+        },
+        "magrid choose",
+    )
+
+
+def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, Any]:
+    """A candidate's figures over its runs, and per run how many episodes end sooner or later than
+    doing nothing's on the same (time series, seed)."""
+    nothing = {(e["scenario"], e["seed"]): e["survival_steps"] for e in reference["episodes"]}
+    survival, cost, voltage, danger_ms, shorter, longer = [], [], [], [], 0, 0
+    for block in summary["results"].values():
+        survival.append(float(block["mean"]["survival_steps"]))
+        cost.append(float(block["mean"]["safety_cost"]))
+        voltage.append(float(block["mean"]["voltage_violation_rate"]))
+        danger_ms.append(float(block["mean"].get("decision_ms_danger", float("nan"))))
+        for e in block["episodes"]:
+            base = nothing[(e["scenario"], e["seed"])]
+            shorter += int(e["survival_steps"] < base)
+            longer += int(e["survival_steps"] > base)
+    return {
+        "survival_steps": float(np.mean(survival)),
+        "survival_std": float(np.std(survival)),
+        "survival_per_run": [round(v, 2) for v in survival],
+        "safety_cost": float(np.mean(cost)),
+        "safety_cost_std": float(np.std(cost)),
+        "voltage_violation_rate": float(np.mean(voltage)),
+        "decision_ms_danger": float(np.mean(danger_ms)),
+        "episodes_shorter_than_do_nothing": shorter,
+        "episodes_longer_than_do_nothing": longer,
+    }
+
+
+def pick(rows: list[dict[str, Any]]) -> int:
+    """The index of the chosen row (the module's rule; earlier rows win ties)."""
+    best = 0
+    for i, row in enumerate(rows):
+        top = rows[best]
+        if row["survival_steps"] > top["survival_steps"] + 1e-9 or (
+            abs(row["survival_steps"] - top["survival_steps"]) <= 1e-9
+            and row["safety_cost"] < top["safety_cost"] - 1e-9
+        ):
+            best = i
+    return best
+
+
+def changed_options(options: dict[str, Any]) -> dict[str, Any]:
+    """The options of a setting that differ from the defaults (None: the run's own): what
+    ``choice.yaml`` names, so the file reads as the settings to apply."""
+    defaults = PolicyOptions().model_dump()
+    return {k: v for k, v in options.items() if v != defaults[k]}
+
+
+def check_choice(spec: ChoiceSpec, folder: Path) -> list[tuple[str, dict[str, Any]]]:
+    """Every input of a choice checked, one line on the first bad one, before anything is written or
+    played: the folder, the runs (trained run folders, not references), each candidate's options, and a
+    folder that holds another choice.  Returns the candidates."""
+    check_output_dir(folder, "--out")
+    references = [a for a in validate_agents(spec.agents) if not Path(a).expanduser().exists()]
+    if references:
+        raise MagridInputError(
+            f"--agent {references[0]}: a reference agent acts as it is; give trained run folders"
+        )
+    plan = candidates(spec)
+    existing = folder / SPEC
+    if existing.exists():
+        previous = validated(ChoiceSpec, load_yaml(existing), str(existing))
+        before, now = previous.model_dump(exclude={"workers"}), spec.model_dump(exclude={"workers"})
+        if before != now:
+            keys = ", ".join(sorted(k for k in now if before.get(k) != now[k]))
+            raise MagridInputError(
+                f"--out {folder}: holds another choice ({keys} differ from its {SPEC}); use a new --out"
+            )
+    return plan
+
+
+def choose(
+    spec: ChoiceSpec,
+    folder: str | Path,
+    on_episode: Callable[[EpisodeResult], None] | None = None,
+    on_candidate: Callable[[str, dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
+    """Play every candidate on the training episodes (resuming ``folder``), write the choice and
+    return it (the module docstring's format)."""
+    folder = Path(folder)
+    plan = check_choice(spec, folder)
+    existing = folder / SPEC
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(existing, yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False))
+
+    def played(agents: list[str], options: dict[str, Any], out: Path) -> dict[str, Any]:
+        summary = _finished(out)
+        if summary is None:
+            summary = evaluate(_evaluation(spec, agents, options, out), on_episode=on_episode)
+        return summary
+
+    reference = played([REFERENCE], PolicyOptions().model_dump(), folder / REFERENCE)
+    nothing = reference["results"][REFERENCE]
+    rows = []
+    for index, (label, options) in enumerate(plan):
+        summary = played(spec.agents, options, folder / "candidates" / _folder_name(index, label))
+        row = {"label": label, "options": changed_options(options), **_figures(summary, nothing)}
+        rows.append(row)
+        if on_candidate is not None:
+            on_candidate(label, row)
+    chosen = pick(rows)
+    choice = {
+        "grid": spec.grid,
+        "agents": spec.agents,
+        "split": "train",
+        "episodes": spec.episodes,
+        "seed": spec.seed,
+        "augment": None if spec.augment is None else spec.augment.model_dump(),
+        "rule": RULE,
+        "chosen": rows[chosen]["options"],
+        "chosen_label": rows[chosen]["label"],
+        "outlives_do_nothing": rows[chosen]["survival_steps"] > nothing["mean"]["survival_steps"] + 1e-9,
+        "do_nothing": {
+            "survival_steps": float(nothing["mean"]["survival_steps"]),
+            "safety_cost": float(nothing["mean"]["safety_cost"]),
+            "voltage_violation_rate": float(nothing["mean"]["voltage_violation_rate"]),
+        },
+        "candidates": rows,
+    }
+    atomic_write_text(folder / CHOICE, yaml.safe_dump(choice, sort_keys=False))
+    atomic_write_text(folder / "choice.md", choice_table(choice))
+    plot_choice(choice, folder / "choice.png")
+    return choice
+
+
+def choice_table(choice: dict[str, Any]) -> str:
+    """``choice.md``: every candidate beside doing nothing, the chosen one in bold."""
+    ref = choice["do_nothing"]
+    lines = [
+        f"# {choice['grid']}: acting options chosen on {choice['episodes']} training episodes"
+        + (" (perturbed as in training)" if (choice["augment"] or {}).get("enabled") else ""),
+        "",
+        f"Runs: {', '.join(choice['agents'])}.  Rule: {choice['rule']}.",
+        "",
+        "| setting | survival (mean ± std over runs) | per run | SafetyCost | voltage % | episodes shorter / "
+        "longer than doing nothing | decision ms, danger steps |",
+        "|---|---|---|---|---|---|---|",
+        f"| do-nothing | {ref['survival_steps']:.1f} | | {ref['safety_cost']:.3f} | "
+        f"{ref['voltage_violation_rate']:.2f} | | |",
+    ]
+    for row in choice["candidates"]:
+        chosen = row["label"] == choice["chosen_label"]
+        label = f"**{row['label']} (chosen)**" if chosen else row["label"]
+        lines.append(
+            f"| {label} | {row['survival_steps']:.1f} ± {row['survival_std']:.1f} | "
+            f"{', '.join(f'{v:.1f}' for v in row['survival_per_run'])} | {row['safety_cost']:.3f} | "
+            f"{row['voltage_violation_rate']:.2f} | {row['episodes_shorter_than_do_nothing']} / "
+            f"{row['episodes_longer_than_do_nothing']} | {row['decision_ms_danger']:.1f} |"
+        )
+    if not choice["outlives_do_nothing"]:
+        lines += ["", no_better_than_nothing(choice)]
+    return "\n".join(lines) + "\n"
+
+
+def no_better_than_nothing(choice: dict[str, Any]) -> str:
+    return (
+        f"No setting tried outlives doing nothing on these episodes (chosen {choice['chosen_label']}: "
+        f"{_chosen(choice)['survival_steps']:.1f} "
+        f"against {choice['do_nothing']['survival_steps']:.1f}): as they act here the runs harm this grid "
+        "or do what doing nothing does; try the shield (--try shield=16) or a gate margin that refuses "
+        "their proposals."
+    )
+
+
+def _chosen(choice: dict[str, Any]) -> dict[str, Any]:
+    return next(r for r in choice["candidates"] if r["label"] == choice["chosen_label"])
+
+
+def plot_choice(choice: dict[str, Any], path: Path) -> None:
+    """Mean survival per candidate (bars, std over the runs), doing nothing's as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = choice["candidates"]
+    fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 1.6))
+    y = np.arange(len(rows))[::-1]
+    colours = ["tab:green" if r["label"] == choice["chosen_label"] else "tab:blue" for r in rows]
+    ax.barh(y, [r["survival_steps"] for r in rows], xerr=[r["survival_std"] for r in rows], color=colours)
+    ax.axvline(choice["do_nothing"]["survival_steps"], color="black", linestyle="--", label="do-nothing")
+    ax.set_yticks(y, [r["label"] for r in rows])
+    ax.set_xlabel("mean survival on training episodes (grid steps; std over runs)")
+    ax.set_title(f"{choice['grid']}: acting options, chosen in green", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def load_choice(path: str | Path) -> dict[str, Any]:
+    """The options a ``magrid choose`` folder (or its ``choice.yaml``) chose, validated; one line when
+    it is not one."""
+    path = Path(path)
+    file = path / CHOICE if path.is_dir() else path
+    if not file.is_file():
+        raise MagridInputError(f"--acting {path}: no {CHOICE} there (make one with magrid choose)")
+    try:
+        choice = yaml.safe_load(file.read_text())
+    except yaml.YAMLError:
+        raise MagridInputError(f"--acting {path}: {file.name} is not YAML (rerun magrid choose)") from None
+    if not isinstance(choice, dict) or not isinstance(choice.get("chosen"), dict):
+        raise MagridInputError(f"--acting {path}: {file.name} names no chosen options (rerun magrid choose)")
+    validated(PolicyOptions, choice["chosen"], f"--acting {path}")
+    return choice

@@ -1,0 +1,112 @@
+"""``magrid choose``: acting options chosen on training episodes, by one rule, resumably; and
+``magrid evaluate --acting`` playing the choice.  Real runs and episodes on the shipped 14-bus data."""
+
+import json
+
+import pytest
+import yaml
+
+from magrid.cli.app import main
+from magrid.config import ChoiceSpec
+from magrid.errors import MagridInputError
+from magrid.experiments.choose import candidates, choose, load_choice, pick
+from magrid.runs.trainer import Trainer
+from tests.test_train import tiny
+
+EVAL14 = ["evaluate", "--env", "ieee14", "--episodes", "1", "--max-steps", "10", "--agent"]
+
+
+def row(label, survival, cost):
+    return {"label": label, "survival_steps": survival, "safety_cost": cost}
+
+
+def test_the_rule_is_survival_then_safety_cost_and_ties_keep_the_earlier_candidate():
+    rows = [row("as trained", 10.0, 0.5), row("a", 12.0, 0.9), row("b", 12.0, 0.4), row("c", 12.0, 0.4)]
+    assert pick(rows) == 2  # the longest survival; of those the lower cost; of equals the earlier
+    assert pick([row("as trained", 12.0, 0.4), row("a", 12.0, 0.4)]) == 0  # the runs' own setting stands
+
+
+def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_are_one_line():
+    spec = ChoiceSpec(
+        grid="ieee14", agents=["run"], tries={"act_rho": [0.9, 1.2], "gate": ["reward", "actor"]}, shield=0
+    )
+    labels = [label for label, _ in candidates(spec)]
+    assert labels == [
+        "as --set",  # shield=0 is set for every candidate
+        "act_rho=0.9 gate=reward",
+        "act_rho=0.9 gate=actor",
+        "act_rho=1.2 gate=reward",
+        "act_rho=1.2 gate=actor",
+    ]
+    assert all(options["shield"] == 0 for _, options in candidates(spec))  # the base reaches every one
+    # a combination that acts as an earlier one is not played twice (reward is the default gate)
+    assert [label for label, _ in candidates(spec.model_copy(update={"tries": {"gate": ["reward"]}}))] == [
+        "as --set"
+    ]
+    with pytest.raises(MagridInputError, match=r"--try gate=bogus: gate"):
+        candidates(spec.model_copy(update={"tries": {"gate": ["bogus"]}}))
+    with pytest.raises(ValueError, match="not an acting option"):
+        ChoiceSpec(grid="ieee14", agents=["run"], tries={"nonsense": [1]})
+
+
+def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_plays_it(tmp_path, capsys):
+    run = tmp_path / "run"
+    Trainer(tiny(), run).run()  # acts at every step (danger 0.01): acting options change what it does
+    folder = tmp_path / "choice"
+    tried = ["--try", "act_rho=0.5,1.9", "--episodes", "2", "--max-steps", "30"]
+    perturbed = ["--set", "augment.enabled=true", "--set", "augment.noise=0.02"]
+    code = main(["choose", "--env", "ieee14", "--agent", str(run), *tried, *perturbed, "--out", str(folder)])
+    assert code == 0 and "chosen: " in capsys.readouterr().out
+    choice = load_choice(folder)
+    assert [r["label"] for r in choice["candidates"]] == ["as trained", "act_rho=0.5", "act_rho=1.9"]
+    # every figure comes from an evaluation on the training split, the rule picks among them
+    for index, candidate in enumerate(choice["candidates"]):
+        (evaluation,) = (folder / "candidates").glob(f"{index}-*")
+        summary = json.loads((evaluation / "results.json").read_text())
+        assert summary["split"] == "train" and summary["augment"]["noise"] == 0.02  # perturbed as asked
+        assert [e["scenario"] for e in summary["episodes"]] == ["0000@0", "0001@0"]  # ieee14's training
+        assert candidate["survival_steps"] == pytest.approx(summary["mean"]["survival_steps"])
+        assert candidate["safety_cost"] == pytest.approx(summary["mean"]["safety_cost"])
+    reference = json.loads((folder / "do-nothing" / "results.json").read_text())
+    assert reference["split"] == "train"
+    assert choice["do_nothing"]["survival_steps"] == pytest.approx(reference["mean"]["survival_steps"])
+    rows = choice["candidates"]
+    chosen = next(r for r in rows if r["label"] == choice["chosen_label"])
+    assert (chosen["survival_steps"], -chosen["safety_cost"]) == max(
+        (r["survival_steps"], -r["safety_cost"]) for r in rows
+    )
+    assert (folder / "choice.png").stat().st_size > 0
+    assert "(chosen)" in (folder / "choice.md").read_text()
+
+    # the same spec resumes without playing an episode; another one is refused, naming what differs
+    spec = ChoiceSpec(**yaml.safe_load((folder / "choose.yaml").read_text()))
+    again = []
+    assert choose(spec, folder, on_episode=again.append) == choice and again == []
+    with pytest.raises(MagridInputError, match="episodes differ"):
+        choose(spec.model_copy(update={"episodes": 3}), folder)
+
+    # held out with the choice: the options it names reach the evaluation, which records where from
+    out = tmp_path / "held"
+    code = main([*EVAL14, str(run), "--acting", str(folder), "--out", str(out)])
+    assert code == 0
+    held = json.loads((out / "results.json").read_text())
+    assert held["split"] == "eval" and held["acting_choice"] == str(folder)
+    # (a run acting at every step after 60 training steps ends sooner than one that never acts)
+    assert choice["chosen"] == {"act_rho": 1.9} and held["policy"]["act_rho"] == 1.9
+    # an explicit flag still wins over the choice
+    chosen = ["--acting", str(folder), "--set", "act_rho=0.7"]
+    main([*EVAL14, str(run), *chosen, "--out", str(tmp_path / "set")])
+    assert json.loads((tmp_path / "set" / "results.json").read_text())["policy"]["act_rho"] == 0.7
+
+
+def test_choose_refuses_references_and_bad_folders_in_one_line(tmp_path, capsys):
+    code = main(["choose", "--env", "ieee14", "--agent", "do-nothing", "--out", str(tmp_path / "c")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and err.count("\n") == 0 and "give trained run folders" in err
+    assert not (tmp_path / "c").exists()  # nothing written before the input is checked
+    code = main(
+        ["choose", "--env", "ieee14", "--agent", "x", "--try", "act_rho", "--out", str(tmp_path / "c")]
+    )
+    assert code == 2 and "give OPTION=V1,V2" in capsys.readouterr().err
+    code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--acting", str(tmp_path)])
+    assert code == 2 and "no choice.yaml there" in capsys.readouterr().err
