@@ -377,12 +377,21 @@ class ChoiceSpec(PolicyOptions):
         description="perturb the training episodes as a training run's augmentation does, for a "
         "selection set unlike the windows the runs trained on",
     )
+    split: str | None = Field(
+        None, description="a dataset path's split file (--split, resolved): which chronics are training ones"
+    )
 
     @field_validator("agents")
     @classmethod
-    def _some_runs(cls, value: list[str]) -> list[str]:
+    def _some_distinct_runs(cls, value: list[str]) -> list[str]:
         if not value:
             raise ValueError("at least one trained run is needed")
+        seen: set[str] = set()
+        for run in value:
+            where = str(Path(run).expanduser().resolve())
+            if where in seen:  # its episodes would count twice in the means over runs
+                raise ValueError(f"{run} is given twice")
+            seen.add(where)
         return value
 
     @field_validator("tries")

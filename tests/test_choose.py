@@ -9,7 +9,7 @@ import yaml
 from magrid.cli.app import main
 from magrid.config import ChoiceSpec
 from magrid.errors import MagridInputError
-from magrid.experiments.choose import candidates, choose, load_choice, pick
+from magrid.experiments.choose import _figures, candidates, choose, load_choice, pick
 from magrid.runs.trainer import Trainer
 from tests.test_train import tiny
 
@@ -32,7 +32,7 @@ def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_
     )
     labels = [label for label, _ in candidates(spec)]
     assert labels == [
-        "as --set",  # shield=0 is set for every candidate
+        "as set: shield=0",  # the base reaches every candidate
         "act_rho=0.9 gate=reward",
         "act_rho=0.9 gate=actor",
         "act_rho=1.2 gate=reward",
@@ -41,7 +41,7 @@ def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_
     assert all(options["shield"] == 0 for _, options in candidates(spec))  # the base reaches every one
     # a combination that acts as an earlier one is not played twice (reward is the default gate)
     assert [label for label, _ in candidates(spec.model_copy(update={"tries": {"gate": ["reward"]}}))] == [
-        "as --set"
+        "as set: shield=0"
     ]
     with pytest.raises(MagridInputError, match=r"--try gate=bogus: gate"):
         candidates(spec.model_copy(update={"tries": {"gate": ["bogus"]}}))
@@ -93,10 +93,40 @@ def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_p
     assert held["split"] == "eval" and held["acting_choice"] == str(folder)
     # (a run acting at every step after 60 training steps ends sooner than one that never acts)
     assert choice["chosen"] == {"act_rho": 1.9} and held["policy"]["act_rho"] == 1.9
-    # an explicit flag still wins over the choice
-    chosen = ["--acting", str(folder), "--set", "act_rho=0.7"]
-    main([*EVAL14, str(run), *chosen, "--out", str(tmp_path / "set")])
-    assert json.loads((tmp_path / "set" / "results.json").read_text())["policy"]["act_rho"] == 0.7
+    # explicit flags still win over the choice
+    chosen = ["--acting", str(folder), "--set", "act_rho=0.7", "--shield", "2", "--checkpoint", "last"]
+    assert main([*EVAL14, str(run), *chosen, "--out", str(tmp_path / "set")]) == 0
+    policy = json.loads((tmp_path / "set" / "results.json").read_text())["policy"]
+    assert (policy["act_rho"], policy["shield"], policy["checkpoint"]) == (0.7, 2, "last")
+    # a choice made on another grid is refused in one line
+    code = main(["evaluate", "--env", "ieee36", "--agent", "do-nothing", "--acting", str(folder)])
+    assert code == 2 and "chosen on ieee14, not ieee36" in capsys.readouterr().err
+
+    # a candidate whose results are not the ones its options would play is played again, not reused
+    (evaluation,) = (folder / "candidates").glob("2-*")
+    stale = json.loads((evaluation / "results.json").read_text())
+    stale["policy"]["act_rho"] = 0.5
+    (evaluation / "results.json").write_text(json.dumps(stale))
+    replayed = []
+    assert choose(spec, folder, on_episode=replayed.append) == choice and len(replayed) == 2
+
+
+def test_a_candidates_figures_are_means_over_runs_and_counts_over_their_episodes():
+    def episodes(*survivals):
+        return [{"scenario": f"000{i}@0", "seed": i, "survival_steps": s} for i, s in enumerate(survivals)]
+
+    def block(*survivals, cost):
+        mean = {"survival_steps": sum(survivals) / len(survivals), "safety_cost": cost}
+        return {"episodes": episodes(*survivals), "mean": {**mean, "voltage_violation_rate": 0.0}}
+
+    nothing = {"episodes": episodes(10, 30)}  # doing nothing loses the first episode at step 10
+    summary = {"results": {"run-a": block(20, 30, cost=1.0), "run-b": block(5, 40, cost=3.0)}}
+    figures = _figures(summary, nothing)
+    assert (figures["survival_steps"], figures["survival_std"]) == (23.75, 1.25)  # 25 and 22.5
+    assert figures["survival_per_run"] == [25.0, 22.5] and figures["safety_cost"] == 2.0
+    # run-a outlives doing nothing on episode 0; run-b ends sooner there and lasts longer on episode 1
+    assert (figures["run_episodes"], figures["run_episodes_shorter_than_do_nothing"]) == (4, 1)
+    assert figures["run_episodes_longer_than_do_nothing"] == 2
 
 
 def test_choose_refuses_references_and_bad_folders_in_one_line(tmp_path, capsys):
@@ -108,5 +138,16 @@ def test_choose_refuses_references_and_bad_folders_in_one_line(tmp_path, capsys)
         ["choose", "--env", "ieee14", "--agent", "x", "--try", "act_rho", "--out", str(tmp_path / "c")]
     )
     assert code == 2 and "give OPTION=V1,V2" in capsys.readouterr().err
+    twice = ["--try", "gate=actor", "--try", "gate=reward"]
+    code = main(["choose", "--env", "ieee14", "--agent", "x", *twice, "--out", str(tmp_path / "c")])
+    assert code == 2 and "gate is tried twice" in capsys.readouterr().err
+    (tmp_path / "file").write_text("")
+    code = main(["choose", "--env", "ieee14", "--agent", "do-nothing", "--out", str(tmp_path / "file")])
+    assert code == 2 and "is an existing file" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="given twice"):
+        ChoiceSpec(grid="ieee14", agents=[str(tmp_path), f"{tmp_path}/."])
     code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--acting", str(tmp_path)])
     assert code == 2 and "no choice.yaml there" in capsys.readouterr().err
+    (tmp_path / "choice.yaml").write_text("chosen: {act_rho: 0.9}\n")  # not what magrid choose writes
+    code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--acting", str(tmp_path)])
+    assert code == 2 and "not a magrid choose record" in capsys.readouterr().err

@@ -204,3 +204,35 @@ def test_teacher_variants_take_one_teacher_folder_or_several_resolved(tmp_path, 
     with pytest.raises(MagridInputError, match=f"--teacher {tmp_path / 'missing'}: no teacher data"):
         run_experiment(spec, tmp_path / "experiment")
     assert not (tmp_path / "experiment").exists()  # so the corrected command can use the same --out
+
+
+def test_compare_holds_out_each_methods_runs_acting_as_their_training_episodes_chose(tmp_path):
+    spec = ExperimentSpec(
+        **{**TINY, "methods": ["sac"], "choose": {"act_rho": [0.5, 1.9]}, "choose_episodes": 2}
+    )
+    with pytest.raises(MagridInputError, match=r"--try act_rho=0.5 gate=bogus: gate"):
+        run_experiment(
+            spec.model_copy(update={"choose": {**spec.choose, "gate": ["bogus"]}}), tmp_path / "bad"
+        )
+    assert not (tmp_path / "bad").exists()  # refused before any folder or run
+
+    folder = run_experiment(spec, tmp_path / "chosen")
+    import json
+
+    import yaml
+
+    choice = yaml.safe_load((folder / "choose" / "sac" / "choice.yaml").read_text())
+    assert [r["label"] for r in choice["candidates"]] == ["as set: shield=0", "act_rho=0.5", "act_rho=1.9"]
+    for evaluation in (folder / "choose" / "sac" / "candidates").glob("*/results.json"):
+        assert json.loads(evaluation.read_text())["split"] == "train"  # chosen without held-out episodes
+    held = json.loads((folder / "eval" / "sac+chosen" / "seed-0" / "results.json").read_text())
+    assert held["split"] == "eval" and held["acting_choice"] == str(folder / "choose" / "sac")
+    chosen = {"act_rho": None, **choice["chosen"]}
+    assert held["policy"]["act_rho"] == chosen["act_rho"] and held["policy"]["shield"] == 0
+    tables = (folder / "tables.md").read_text()
+    assert "| sac+chosen |" in tables and f"sac {choice['chosen_label']}" in tables
+
+    seen: list[str] = []
+    run_experiment(spec, folder, progress=lambda text, *_: seen.append(text))
+    assert all(text.endswith("cached") for text in seen if "evaluation" in text or "seed" in text)
+    assert any("acting chosen on training episodes" in text for text in seen)

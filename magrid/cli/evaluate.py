@@ -20,6 +20,7 @@ from magrid.cli.flags import (
     set_flag,
     with_overrides,
 )
+from magrid.errors import MagridInputError
 
 
 def add_evaluate(sub: Any) -> None:
@@ -121,11 +122,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         from magrid.experiments.choose import load_choice
 
         choice = load_choice(args.acting)
-        chosen = {**choice["chosen"], "acting": str(args.acting)}
-        trained = {str(Path(a).resolve()) for a in agents if Path(a).expanduser().exists()}
-        others = trained - {str(Path(a).resolve()) for a in choice["agents"]}
+        if not _same_grid(choice["grid"], args.env):
+            raise MagridInputError(
+                f"--acting {args.acting}: chosen on {choice['grid']}, not {args.env}; choose on this grid "
+                "(magrid choose --env ...)"
+            )
+        chosen = {**choice["chosen"], "acting": str(Path(args.acting).expanduser().resolve())}
+        trained = {_where(a) for a in agents if Path(a).expanduser().exists()}
+        others = trained - {_where(a) for a in choice["agents"]}
+        cut = f", cut to {choice['max_steps']} steps" if choice.get("max_steps") else ""
         say(
-            f"acting as {args.acting} chose on {choice['episodes']} training episodes: "
+            f"acting as {args.acting} chose on {choice['episodes']} training episodes{cut}: "
             f"{choice['chosen_label']}"
             + (f" ({len(others)} of these runs were not among those it chose for)" if others else "")
         )
@@ -220,6 +227,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.save_episodes:
         print(f"episodes (grid2op EpisodeData): {args.save_episodes}/<agent>/<episode>")
     return 0
+
+
+def _where(path: str) -> str:
+    return str(Path(path).expanduser().resolve())
+
+
+def _same_grid(chosen_on: str, env: str) -> bool:
+    """A grid name, or the same dataset folder however it is spelled."""
+    return chosen_on == env or (Path(chosen_on).expanduser().exists() and _where(chosen_on) == _where(env))
 
 
 def _evaluation_interrupted(stop: Any, args: argparse.Namespace) -> int:

@@ -28,6 +28,8 @@ from magrid.errors import MagridInputError
 
 
 def add_compare_ablate(sub: Any) -> None:
+    from magrid.config import ChoiceSpec
+
     for name, helptext in (
         ("compare", "train and evaluate methods over seeds; the paper's tables and training curves"),
         ("ablate", "train and evaluate one method over values of a parameter (r_thr, f, N_LLM, K, or a.b.c)"),
@@ -56,6 +58,28 @@ def add_compare_ablate(sub: Any) -> None:
                 help="the simulation shield's K each run is evaluated with, comma-separated (0: pure policy)",
             )
             add_acting_flags(ex)
+            ex.add_argument(
+                "--choose",
+                action="append",
+                default=[],
+                metavar="OPTION=V1,V2",
+                help="also hold out each method's runs acting as their training episodes choose among "
+                "these values (magrid choose; repeatable, every combination a candidate): the rows "
+                "<method>+chosen",
+            )
+            ex.add_argument(
+                "--choose-episodes",
+                type=positive_int("--choose-episodes"),
+                default=None,
+                help="--choose: " + field_help(ChoiceSpec, "episodes"),
+            )
+            ex.add_argument(
+                "--choose-augment",
+                default=None,
+                metavar="YAML",
+                help="perturb the --choose training episodes as training augmentation does, e.g. "
+                "'{scale_jitter: 0.1, noise: 0.02, offset_jitter: 72}' (docs/grids.md)",
+            )
         else:
             ex.add_argument("--method", default="ours", choices=list(METHODS))
             ex.add_argument("--param", required=True, help="r_thr, f, N_LLM, K, or a dotted config path")
@@ -122,6 +146,14 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["shields"] = [nonnegative_int("--shields")(k) for k in args.shields.split(",") if k.strip()]
         data["teacher"] = teacher_path(args.teacher)
         data.update(acting_options(args))
+        data["choose"] = tried_values(args.choose, "--choose")
+        if args.choose_episodes is not None:
+            data["choose_episodes"] = args.choose_episodes
+        if args.choose_augment is not None:
+            data["choose_augment"] = {
+                "enabled": True,
+                **yaml_mapping("--choose-augment", args.choose_augment),
+            }
     else:
         data.update(methods=[args.method], param=args.param, values=number_list("--values", args.values))
     spec = validated(ExperimentSpec, data, f"magrid {args.command}")
@@ -177,7 +209,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def add_choose(sub: Any) -> None:
-    from magrid.config import ChoiceSpec
+    from magrid.config import ChoiceSpec, PolicyOptions
 
     ch = sub.add_parser(
         "choose",
@@ -194,9 +226,9 @@ def add_choose(sub: Any) -> None:
         action="append",
         default=[],
         metavar="OPTION=V1,V2",
-        help="values of an acting option to try (repeatable; every combination is a candidate, the runs' "
-        "own setting first), e.g. --try act_rho=0.85,0.95 --try gate=reward,actor; options: those of "
-        "magrid evaluate's acting flags, shield and checkpoint",
+        help="values of an acting option to try (repeatable; every combination is a candidate, the base "
+        "setting first: the runs' own, or --set's), e.g. --try act_rho=0.85,0.95 --try gate=reward,actor; "
+        f"options: {', '.join(PolicyOptions.model_fields)}",
     )
     ch.add_argument(
         "--episodes",
@@ -213,7 +245,7 @@ def add_choose(sub: Any) -> None:
     ch.add_argument("--out", required=True, help="folder for the choice (resumes with the same command)")
 
 
-def tried_values(items: list[str]) -> dict[str, list[Any]]:
+def tried_values(items: list[str], flag: str = "--try") -> dict[str, list[Any]]:
     """``--try OPTION=V1,V2`` -> option -> values, each value read as YAML (null, true, 0.95, actor)."""
     import yaml
 
@@ -221,12 +253,31 @@ def tried_values(items: list[str]) -> dict[str, list[Any]]:
     for item in items:
         name, sep, text = item.partition("=")
         if not sep or not name or not text.strip():
-            raise MagridInputError(f"--try {item}: give OPTION=V1,V2, e.g. --try act_rho=0.85,0.95")
+            raise MagridInputError(f"{flag} {item}: give OPTION=V1,V2, e.g. {flag} act_rho=0.85,0.95")
+        if name.strip() in tries:
+            raise MagridInputError(
+                f"{flag} {item}: {name.strip()} is tried twice; give its values once, comma-separated"
+            )
         try:
             tries[name.strip()] = [yaml.safe_load(v) for v in text.split(",") if v.strip()]
         except yaml.YAMLError:
-            raise MagridInputError(f"--try {item}: not YAML values (quote strings)") from None
+            raise MagridInputError(f"{flag} {item}: not YAML values (quote strings)") from None
     return tries
+
+
+def yaml_mapping(flag: str, text: str) -> dict[str, Any]:
+    """A flag's YAML mapping (``{noise: 0.02}``), or one line saying what to give."""
+    import yaml
+
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        value = None
+    if not isinstance(value, dict):
+        raise MagridInputError(
+            f"{flag} {text}: give a YAML mapping, e.g. '{{noise: 0.02, offset_jitter: 72}}'"
+        )
+    return value
 
 
 def cmd_choose(args: argparse.Namespace) -> int:
@@ -244,6 +295,7 @@ def cmd_choose(args: argparse.Namespace) -> int:
         "grid": args.env,
         "agents": [a.strip() for a in args.agent.split(",") if a.strip()],
         "tries": tried_values(args.tries),
+        "split": None if args.split is None else str(Path(args.split).resolve()),
         **{k: v for k, v in given.items() if v is not None},
     }
     data = apply_overrides(data, overrides(args.set))
@@ -259,8 +311,9 @@ def cmd_choose(args: argparse.Namespace) -> int:
     def candidate(label: str, row: dict[str, Any]) -> None:
         say(
             f"{label}: survival {row['survival_steps']:.1f} ± {row['survival_std']:.1f}, SafetyCost "
-            f"{row['safety_cost']:.3f}, {row['episodes_shorter_than_do_nothing']} episodes shorter and "
-            f"{row['episodes_longer_than_do_nothing']} longer than doing nothing"
+            f"{row['safety_cost']:.3f}; of {row['run_episodes']} run-episodes "
+            f"{row['run_episodes_shorter_than_do_nothing']} shorter and "
+            f"{row['run_episodes_longer_than_do_nothing']} longer than doing nothing"
         )
 
     plan = check_choice(spec, Path(args.out))  # one line on bad input, before anything is played

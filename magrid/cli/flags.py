@@ -32,14 +32,15 @@ def positive_int(name: str):
 
 
 def checkpoint_flag(parser: argparse.ArgumentParser, default: str | None = "last") -> None:
-    """``--checkpoint last|best``: which of a trained run's checkpoints is loaded (RunDir.checkpoint);
-    ``default`` None where another source may set it (``magrid evaluate --acting``), last after it."""
+    """``--checkpoint last|best``: which of a trained run's checkpoints is loaded (RunDir.checkpoint).
+    ``default`` None where another source may set it (``magrid evaluate --acting``): the typed
+    config's default, last, applies after that source."""
     parser.add_argument(
         "--checkpoint",
         choices=["last", "best"],
         default=default,
         help="trained runs: checkpoints/last.pt, or best.pt (the best evaluation during training; "
-        "default last)",
+        + ("default last)" if default else "default last, or the --acting choice's)"),
     )
 
 

@@ -5,11 +5,12 @@ which gate, a gate margin, safe mode's reconnections, the shield and its setting
 does without changing what it learned, and on a grid where the pure policy harms they decide whether
 it does.  A held-out figure is honest only if the option was chosen without the held-out episodes.
 ``choose`` makes that choice the same way every time, for any grid or dataset path: each candidate
-setting (the runs' own first, then the product of the values tried for each option) plays the grid's
+setting (the base first: the runs' own, or the one given with ``--set``; then the product of the
+values tried for each option) plays the grid's
 training split with every run, beside doing nothing on the same episodes, and the rule picks:
 
     the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie (the same two
-    figures) the earlier candidate, so the runs' own setting stands unless another does better.
+    figures) the earlier candidate, so the base setting stands unless another does better.
 
 Its folder resumes (a candidate whose evaluation finished is not played again)::
 
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -35,30 +37,37 @@ import yaml
 
 from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, load_yaml, validated
 from magrid.errors import MagridInputError
-from magrid.evaluation.runner import EpisodeResult, evaluate, validate_agents
-from magrid.io import atomic_write_text, check_output_dir
+from magrid.evaluation.runner import EpisodeResult, evaluate, policy_options, validate_agents
+from magrid.grid.datasets import SPLIT_ENV
+from magrid.io import atomic_path, atomic_write_text, check_output_dir
 
 SPEC = "choose.yaml"
 CHOICE = "choice.yaml"
 RULE = (
     "the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie the earlier "
-    "candidate (the runs' own setting first)"
+    "candidate (the base setting first)"
 )
 REFERENCE = "do-nothing"
 
 
 def candidates(spec: ChoiceSpec) -> list[tuple[str, dict[str, Any]]]:
     """(label, options) of every distinct candidate: the base setting first ("as trained", the runs' own,
-    or "as --set"), then each combination of ``tries`` in the order given.  A combination that acts
-    as an earlier one does (e.g. ``gate=reward``, the default) is left out."""
+    or "as set: shield=0"), then each combination of ``tries`` in the order given.  A combination with the
+    same options as an earlier one (e.g. ``gate=reward``, the default gate) is left out; one that
+    names a run's own value explicitly (its danger threshold as ``act_rho``) is not recognised as it."""
     base = spec.base()
-    first = "as --set" if changed_options(base) else "as trained"  # the base: the runs' own, or --set's
+    changed = changed_options(base)  # the base: the runs' own setting, or the one given
+    first = (
+        "as set: " + " ".join(f"{k}={option_text(v)}" for k, v in changed.items())
+        if changed
+        else "as trained"
+    )
     names = list(spec.tries)
     out: list[tuple[str, dict[str, Any]]] = []
     seen: list[dict[str, Any]] = []
     combos = [(), *itertools.product(*(spec.tries[n] for n in names))]
     for combo in combos:
-        tried = dict(zip(names, combo, strict=False)) if combo else {}
+        tried = dict(zip(names, combo, strict=True)) if combo else {}
         options = validated(PolicyOptions, {**base, **tried}, _what(tried)).model_dump()
         if options in seen:
             continue
@@ -85,13 +94,24 @@ def _folder_name(index: int, label: str) -> str:
     return f"{index}-" + "".join(c if c.isalnum() or c in "._=-" else "_" for c in label.replace(" ", "+"))
 
 
-def _finished(folder: Path) -> dict[str, Any] | None:
-    """An evaluation folder's results, where its evaluation ran to the end (not interrupted)."""
-    path = folder / "results.json"
+def _finished(config: EvalConfig) -> dict[str, Any] | None:
+    """The results in ``config.out`` where they are the ones ``config`` would play, to the end: not
+    interrupted, the same agents, episodes, acting options and perturbation (else they are played
+    again, never reused)."""
+    path = Path(str(config.out)) / "results.json"
     if not path.is_file():
         return None
     summary = json.loads(path.read_text())
-    return None if "interrupted" in summary else summary
+    augment = config.augment.model_dump() if config.augment is not None and config.augment.enabled else None
+    same = (
+        "interrupted" not in summary
+        and list(summary["results"]) == config.agents
+        and summary.get("split") == config.split
+        and summary.get("policy") == policy_options(config).model_dump()
+        and summary.get("augment") == augment
+        and all(len(block["episodes"]) == config.episodes for block in summary["results"].values())
+    )
+    return summary if same else None
 
 
 def _evaluation(spec: ChoiceSpec, agents: list[str], options: dict[str, Any], out: Path) -> EvalConfig:
@@ -115,10 +135,10 @@ def _evaluation(spec: ChoiceSpec, agents: list[str], options: dict[str, Any], ou
 
 
 def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, Any]:
-    """A candidate's figures over its runs, and per run how many episodes end sooner or later than
-    doing nothing's on the same (time series, seed)."""
+    """A candidate's figures: means over its runs (each run's mean over its episodes), and over every
+    run's episodes how many end sooner or later than doing nothing's on the same (time series, seed)."""
     nothing = {(e["scenario"], e["seed"]): e["survival_steps"] for e in reference["episodes"]}
-    survival, cost, voltage, danger_ms, shorter, longer = [], [], [], [], 0, 0
+    survival, cost, voltage, danger_ms, shorter, longer, played = [], [], [], [], 0, 0, 0
     for block in summary["results"].values():
         survival.append(float(block["mean"]["survival_steps"]))
         cost.append(float(block["mean"]["safety_cost"]))
@@ -128,6 +148,7 @@ def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, An
             base = nothing[(e["scenario"], e["seed"])]
             shorter += int(e["survival_steps"] < base)
             longer += int(e["survival_steps"] > base)
+            played += 1
     return {
         "survival_steps": float(np.mean(survival)),
         "survival_std": float(np.std(survival)),
@@ -136,8 +157,9 @@ def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, An
         "safety_cost_std": float(np.std(cost)),
         "voltage_violation_rate": float(np.mean(voltage)),
         "decision_ms_danger": float(np.mean(danger_ms)),
-        "episodes_shorter_than_do_nothing": shorter,
-        "episodes_longer_than_do_nothing": longer,
+        "run_episodes": played,
+        "run_episodes_shorter_than_do_nothing": shorter,
+        "run_episodes_longer_than_do_nothing": longer,
     }
 
 
@@ -176,8 +198,8 @@ def check_choice(spec: ChoiceSpec, folder: Path) -> list[tuple[str, dict[str, An
     if existing.exists():
         previous = validated(ChoiceSpec, load_yaml(existing), str(existing))
         before, now = previous.model_dump(exclude={"workers"}), spec.model_dump(exclude={"workers"})
-        if before != now:
-            keys = ", ".join(sorted(k for k in now if before.get(k) != now[k]))
+        if before != now or list(previous.tries) != list(spec.tries):  # the order ranks the ties
+            keys = ", ".join(sorted(k for k in now if before.get(k) != now[k])) or "the order of tries"
             raise MagridInputError(
                 f"--out {folder}: holds another choice ({keys} differ from its {SPEC}); use a new --out"
             )
@@ -194,15 +216,15 @@ def choose(
     return it (the module docstring's format)."""
     folder = Path(folder)
     plan = check_choice(spec, folder)
+    if spec.split is not None:  # a dataset path's training chronics, in this process and its workers
+        os.environ[SPLIT_ENV] = spec.split
     existing = folder / SPEC
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(existing, yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False))
 
     def played(agents: list[str], options: dict[str, Any], out: Path) -> dict[str, Any]:
-        summary = _finished(out)
-        if summary is None:
-            summary = evaluate(_evaluation(spec, agents, options, out), on_episode=on_episode)
-        return summary
+        config = _evaluation(spec, agents, options, out)
+        return _finished(config) or evaluate(config, on_episode=on_episode)
 
     reference = played([REFERENCE], PolicyOptions().model_dump(), folder / REFERENCE)
     nothing = reference["results"][REFERENCE]
@@ -221,6 +243,9 @@ def choose(
         "episodes": spec.episodes,
         "seed": spec.seed,
         "augment": None if spec.augment is None else spec.augment.model_dump(),
+        "max_steps": spec.max_steps,
+        "backend": spec.backend,
+        "split_file": spec.split,
         "rule": RULE,
         "chosen": rows[chosen]["options"],
         "chosen_label": rows[chosen]["label"],
@@ -241,14 +266,15 @@ def choose(
 def choice_table(choice: dict[str, Any]) -> str:
     """``choice.md``: every candidate beside doing nothing, the chosen one in bold."""
     ref = choice["do_nothing"]
+    played = choice["candidates"][0]["run_episodes"]
     lines = [
         f"# {choice['grid']}: acting options chosen on {choice['episodes']} training episodes"
-        + (" (perturbed as in training)" if (choice["augment"] or {}).get("enabled") else ""),
+        + episodes_note(choice),
         "",
         f"Runs: {', '.join(choice['agents'])}.  Rule: {choice['rule']}.",
         "",
-        "| setting | survival (mean ± std over runs) | per run | SafetyCost | voltage % | episodes shorter / "
-        "longer than doing nothing | decision ms, danger steps |",
+        "| setting | survival (mean ± std over runs) | per run | SafetyCost | voltage % | of the "
+        f"{played} run-episodes: shorter / longer than doing nothing | decision ms, danger steps |",
         "|---|---|---|---|---|---|---|",
         f"| do-nothing | {ref['survival_steps']:.1f} | | {ref['safety_cost']:.3f} | "
         f"{ref['voltage_violation_rate']:.2f} | | |",
@@ -259,15 +285,24 @@ def choice_table(choice: dict[str, Any]) -> str:
         lines.append(
             f"| {label} | {row['survival_steps']:.1f} ± {row['survival_std']:.1f} | "
             f"{', '.join(f'{v:.1f}' for v in row['survival_per_run'])} | {row['safety_cost']:.3f} | "
-            f"{row['voltage_violation_rate']:.2f} | {row['episodes_shorter_than_do_nothing']} / "
-            f"{row['episodes_longer_than_do_nothing']} | {row['decision_ms_danger']:.1f} |"
+            f"{row['voltage_violation_rate']:.2f} | {row['run_episodes_shorter_than_do_nothing']} / "
+            f"{row['run_episodes_longer_than_do_nothing']} | {row['decision_ms_danger']:.1f} |"
         )
     if not choice["outlives_do_nothing"]:
         lines += ["", no_better_than_nothing(choice)]
     return "\n".join(lines) + "\n"
 
 
+def episodes_note(choice: dict[str, Any]) -> str:
+    """How the choice's episodes differ from whole training windows: perturbed, or cut short."""
+    notes = ["perturbed as in training"] if (choice.get("augment") or {}).get("enabled") else []
+    if choice.get("max_steps"):
+        notes.append(f"cut to {choice['max_steps']} steps: a quick look, not a choice for whole episodes")
+    return f" ({'; '.join(notes)})" if notes else ""
+
+
 def no_better_than_nothing(choice: dict[str, Any]) -> str:
+    """The line a choice gets where no candidate outlives doing nothing: what that says, what to try."""
     return (
         f"No setting tried outlives doing nothing on these episodes (chosen {choice['chosen_label']}: "
         f"{_chosen(choice)['survival_steps']:.1f} "
@@ -299,10 +334,9 @@ def plot_choice(choice: dict[str, Any], path: Path) -> None:
     ax.set_title(f"{choice['grid']}: acting options, chosen in green", fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def load_choice(path: str | Path) -> dict[str, Any]:
@@ -316,7 +350,13 @@ def load_choice(path: str | Path) -> dict[str, Any]:
         choice = yaml.safe_load(file.read_text())
     except yaml.YAMLError:
         raise MagridInputError(f"--acting {path}: {file.name} is not YAML (rerun magrid choose)") from None
-    if not isinstance(choice, dict) or not isinstance(choice.get("chosen"), dict):
-        raise MagridInputError(f"--acting {path}: {file.name} names no chosen options (rerun magrid choose)")
+    kinds = {"chosen": dict, "chosen_label": str, "grid": str, "agents": list, "episodes": int}
+    wrong = [
+        k for k, kind in kinds.items() if not isinstance(choice, dict) or not isinstance(choice.get(k), kind)
+    ]
+    if wrong:
+        raise MagridInputError(
+            f"--acting {path}: {file.name} is not a magrid choose record (no {wrong[0]}; rerun magrid choose)"
+        )
     validated(PolicyOptions, choice["chosen"], f"--acting {path}")
     return choice

@@ -22,10 +22,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from magrid.config import SHIELD_OPTIONS
 from magrid.experiments.spec import (
     ablation_label,
+    choice_folder,
     eval_folder,
     format_value,
     load_spec,
@@ -120,10 +122,31 @@ def tables_markdown(folder: Path) -> str:
         if len(t3) > 2
         else []
     )
+    head += _chosen_caption(spec, folder)
     return "\n".join(
         [head, "", "Reward and survival (paper Tables 2 and 4)", "", *t1, "",
          "Safety (paper Tables 3 and 5)", "", *t2, "", *decisions, *where_doing_nothing_fails(spec, res)]
     )  # fmt: skip
+
+
+def _chosen_caption(spec: Any, folder: Path) -> str:
+    """What each ``<label>+chosen`` row plays: the acting options its runs' training episodes chose
+    (``choose/<label>/choice.md`` has every candidate)."""
+    if not spec.choose:
+        return ""
+    tried = "; ".join(f"{k} in {', '.join(map(str, v))}" for k, v in spec.choose.items())
+    picked = []
+    for label in spec.methods:
+        path = choice_folder(folder, label) / "choice.yaml"
+        if path.is_file():
+            choice = yaml.safe_load(path.read_text())
+            picked.append(f"{label} {choice['chosen_label']}")
+    augmented = ", perturbed as in training" if spec.choose_augment and spec.choose_augment.enabled else ""
+    return (
+        f"  `+chosen`: acting options chosen per method on {spec.choose_episodes} training episodes"
+        f"{augmented} among every combination of {tried} (longest survival, then SafetyCost; "
+        f"choose/<method>/choice.md){': ' + ', '.join(picked) if picked else ''}."
+    )
 
 
 def where_doing_nothing_fails(spec: Any, res: dict[str, Any]) -> list[str]:

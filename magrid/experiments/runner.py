@@ -25,6 +25,7 @@ import yaml
 from magrid.config import (
     SHIELD_OPTIONS,
     ActingOptions,
+    ChoiceSpec,
     EvalConfig,
     PolicyOptions,
     TrainConfig,
@@ -35,6 +36,7 @@ from magrid.config import (
 )
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import evaluate
+from magrid.experiments.choose import candidates, choose
 from magrid.experiments.report import write_ablation, write_tables
 from magrid.experiments.spec import (
     DONE,
@@ -42,6 +44,8 @@ from magrid.experiments.spec import (
     ExperimentSpec,
     ablation_label,
     cast_value,
+    choice_folder,
+    chosen_label,
     eval_folder,
     method_variant,
     run_folder,
@@ -74,6 +78,7 @@ class EvalJob:
     reference: bool = False  # a reference agent: needs no training run, so it can start at once
     # trained runs: how they act (checkpoint, shield K, ...; None: the run's own); references ignore it
     policy: PolicyOptions = field(default_factory=PolicyOptions)
+    acting: str | None = None  # the magrid choose folder whose choice ``policy`` is (results.json says)
 
 
 def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJob]]:
@@ -155,6 +160,38 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
     return train_jobs, eval_jobs
 
 
+def choice_specs(spec: ExperimentSpec, train_jobs: list[TrainJob]) -> dict[str, ChoiceSpec]:
+    """Per trained label, the ``magrid choose`` of its runs (``spec.choose``, validated: a bad option or
+    value is one line before any folder is made): the compare's acting options as the base, pure
+    (shield 0) unless the shield is among the options tried, on the grid's training episodes."""
+    if not spec.choose:
+        return {}
+    if spec.kind != "compare":
+        raise MagridInputError("--choose: compare only (an ablation's rows are its values)")
+    by_label: dict[str, list[TrainJob]] = {}
+    for job in train_jobs:
+        by_label.setdefault(job.label, []).append(job)
+    specs = {}
+    for label, jobs in by_label.items():
+        base = {name: getattr(spec, name) for name in ActingOptions.model_fields}
+        # runs without the forecast have nothing to act on: they act as they are (as in plan)
+        base["act_forecast"] = spec.act_forecast if jobs[0].config["sac"]["forecast"] else None
+        data = {
+            **base,
+            "shield": 0,
+            "grid": spec.grid,
+            "agents": [job.run_dir for job in jobs],
+            "tries": spec.choose,
+            "episodes": spec.choose_episodes,
+            "workers": spec.workers,
+            "max_steps": spec.eval_max_steps,
+            "augment": None if spec.choose_augment is None else spec.choose_augment.model_dump(),
+        }
+        specs[label] = validated(ChoiceSpec, data, f"--choose ({label})")
+        candidates(specs[label])
+    return specs
+
+
 # -- the jobs (top-level functions: they run in other processes) -------------------------------------
 def run_train_job(job: TrainJob) -> str:
     run_dir = Path(job.run_dir)
@@ -185,6 +222,7 @@ def run_eval_job(job: EvalJob) -> str:
             seed=job.seed,
             out=job.out,
             max_steps=job.max_steps,
+            acting=job.acting,
             **job.policy.model_dump(),
         )
     )
@@ -275,9 +313,11 @@ def run_experiment(
                 "--out"
             )
     train_jobs, eval_jobs = plan(spec, folder)  # bad input: one line, before the folder exists
+    choices = choice_specs(spec, train_jobs)
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(existing, yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False))
-    total, count = len(train_jobs) + len(eval_jobs), 0
+    total = len(train_jobs) + len(eval_jobs) + len(choices) + (len(train_jobs) if choices else 0)
+    count = 0
 
     def done(job: Any, status: str) -> None:
         nonlocal count
@@ -292,6 +332,29 @@ def run_experiment(
     run_evals = [job for job in eval_jobs if not job.reference]
     execute([*references, *train_jobs], run_job, spec.workers, ray_address, done)
     execute(run_evals, run_eval_job, spec.workers, ray_address, done)
+    # then each label's acting options chosen on training episodes, and its runs held out as chosen
+    chosen_jobs = []
+    for label, choice_spec in choices.items():
+        choice = choose(choice_spec, choice_folder(folder, label))
+        count += 1
+        if progress:
+            progress(f"{label} acting chosen on training episodes: {choice['chosen_label']}", count, total)
+        policy = PolicyOptions(**choice["chosen"])
+        for job in (job for job in train_jobs if job.label == label):
+            chosen_jobs.append(
+                EvalJob(
+                    chosen_label(label),
+                    job.run_dir,
+                    spec.grid,
+                    spec.episodes,
+                    spec.eval_seed,
+                    str(eval_folder(folder, chosen_label(label), job.seed)),
+                    spec.eval_max_steps,
+                    policy=policy,
+                    acting=str(choice_folder(folder, label)),
+                )
+            )
+    execute(chosen_jobs, run_eval_job, spec.workers, ray_address, done)
     if spec.kind == "compare":
         write_tables(folder)
     else:

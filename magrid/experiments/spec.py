@@ -7,6 +7,8 @@ An experiment folder holds everything it needs to be resumed and reported::
     eval/<label>/seed-<s>/results.json   its evaluation on the grid's held-out episodes (+ steps.csv)
     eval/<reference>/results.json        the references (do-nothing, greedy, ...)
     eval/<label>+shield<K>/seed-<s>/     the same run evaluated with the simulation shield's K (``shields``)
+    choose/<label>/                      ``choose``: the label's acting options chosen on training episodes
+    eval/<label>+chosen/seed-<s>/        the same run held out acting as chosen there
     tables.md, curves.png, results.json  the paper's tables and training curves (compare)
     ablation_<param>.md / .png           reward and survival against the value (ablate)
 
@@ -24,7 +26,16 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field
 
-from magrid.config import CONFIG_DIR, DANGER_RHO_MAX, METHODS, ActingOptions, load_yaml, validated
+from magrid.config import (
+    CONFIG_DIR,
+    DANGER_RHO_MAX,
+    METHODS,
+    ActingOptions,
+    AugmentConfig,
+    ChoiceSpec,
+    load_yaml,
+    validated,
+)
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import METRIC_KEYS
 
@@ -60,15 +71,38 @@ class ExperimentSpec(ActingOptions):
     teacher: str | list[str] | None = Field(
         None, description="teacher data for the +teacher variants (magrid teach); several folders are pooled"
     )
+    choose: dict[str, list[Any]] = Field(
+        default_factory=dict,
+        description="acting options tried on training episodes for each trained label's runs (magrid "
+        "choose; option -> values); the held-out row <label>+chosen plays the choice",
+    )
+    choose_episodes: int = Field(
+        ChoiceSpec.model_fields["episodes"].default,  # magrid choose's, one default for both
+        gt=0,
+        description="training episodes each candidate plays per run",
+    )
+    choose_augment: AugmentConfig | None = Field(
+        None, description="perturb the choice's training episodes as training augmentation does"
+    )
 
     def eval_labels(self, label: str) -> list[str]:
-        """The evaluation labels of one trained label: one per shield value."""
-        return [shield_label(label, k) for k in self.shields]
+        """The evaluation labels of one trained label: one per shield value, and its chosen acting."""
+        return [shield_label(label, k) for k in self.shields] + ([chosen_label(label)] if self.choose else [])
 
 
 def shield_label(label: str, k: int) -> str:
     """``safety-sac`` (the pure policy, K = 0) or ``safety-sac+shield16``."""
     return label if k == 0 else f"{label}+shield{k}"
+
+
+def chosen_label(label: str) -> str:
+    """``safety-sac+chosen``: the runs of ``label`` acting as their training episodes chose."""
+    return f"{label}+chosen"
+
+
+def choice_folder(folder: str | Path, label: str) -> Path:
+    """``choose/<label>``: the ``magrid choose`` folder of one trained label's runs."""
+    return Path(folder) / "choose" / label
 
 
 def method_variant(

@@ -2,8 +2,8 @@
 # issue #12: `magrid choose` on ieee36, the bar grid.  The D0+D1 safety-sac+teacher runs remade exactly as
 # ../dagger-ieee36/run.sh made them (the expert's 300 training episodes, 3 seeds, one DAgger round,
 # the pooled data, 3 seeds), then their pure policy's acting options chosen by `magrid choose` on
-# ../train-choice/'s 45 augmented training episodes: where it acts (0.85, its danger threshold, or 0.95)
-# x the gate (reward, actor) x a gate margin (0, as trained; 1, 10), so the hand-made choice of
+# ../train-choice/'s 45 augmented training episodes: where it acts (null: its danger threshold, 0.85; or 0.95)
+# x the gate (reward, actor) x a gate margin (0, as trained; 1), so the hand-made choice of
 # ../shield-choice/pure.sh is redone by the command and the margin, never tried on ieee36, is tried
 # beside it.  Then the held-out episodes with the choice (`magrid evaluate --acting`), the references
 # in the same folder.  Run from the repository root; each step resumes what is done; MAGRID overrides
@@ -23,8 +23,8 @@ time $M compare $common --teacher $X/teach-expert $X/teach-dagger1 --set sac.buf
   --out $X/aggregated
 runs=$(ls -d $X/aggregated/runs/safety-sac+teacher/seed-* | paste -sd,)
 AUG="--set augment.enabled=true --set augment.scale_jitter=0.1 --set augment.noise=0.02 --set augment.offset_jitter=72"
-time $M choose --env ieee36 --agent "$runs" --episodes 45 --workers 2 $AUG --try act_rho=0.85,0.95 \
-  --try gate=reward,actor --try gate_margin=0,1,10 --out $C/choice
+time $M choose --env ieee36 --agent "$runs" --episodes 45 --workers 2 $AUG --try act_rho=null,0.95 \
+  --try gate=reward,actor --try gate_margin=0,1 --out $C/choice
 [ -f $C/held-chosen/results.json ] || time $M evaluate --env ieee36 --agent "$runs" --episodes 9 --workers 2 \
   --acting $C/choice --out $C/held-chosen
 [ -f $C/held-references/results.json ] || time $M evaluate --env ieee36 --agent do-nothing,greedy \
