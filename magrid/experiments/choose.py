@@ -6,8 +6,8 @@ does without changing what it learned, and on a grid where the pure policy harms
 it does.  A held-out figure is honest only if the option was chosen without the held-out episodes.
 ``choose`` makes that choice the same way every time, for any grid or dataset path: each candidate
 setting (the base first: the runs' own, or the one given with ``--set``; then the product of the
-values tried for each option) plays the grid's
-training split with every run, beside doing nothing on the same episodes, and the rule picks:
+values tried for each option) plays the grid's training split with every run, beside doing nothing on
+the same episodes, and the rule picks:
 
     the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie (the same two
     figures) the earlier candidate, so the base setting stands unless another does better.
