@@ -76,7 +76,10 @@ def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_p
         (r["survival_steps"], -r["safety_cost"]) for r in rows
     )
     assert (folder / "choice.png").stat().st_size > 0
-    assert "(chosen)" in (folder / "choice.md").read_text()
+    table = (folder / "choice.md").read_text()
+    assert "(chosen)" in table and "cut to 30 steps" in table
+    # doing nothing survives ieee14's first 30 steps: nothing can outlive it, and the table says so
+    assert choice["do_nothing"]["episodes_lost"] == 0 and "survives every one of these episodes" in table
 
     # the same spec resumes without playing an episode; another one is refused, naming what differs
     spec = ChoiceSpec(**yaml.safe_load((folder / "choose.yaml").read_text()))

@@ -251,6 +251,7 @@ def choose(
         "chosen_label": rows[chosen]["label"],
         "outlives_do_nothing": rows[chosen]["survival_steps"] > nothing["mean"]["survival_steps"] + 1e-9,
         "do_nothing": {
+            "episodes_lost": sum(e["survival_steps"] < e["episode_length"] for e in nothing["episodes"]),
             "survival_steps": float(nothing["mean"]["survival_steps"]),
             "safety_cost": float(nothing["mean"]["safety_cost"]),
             "voltage_violation_rate": float(nothing["mean"]["voltage_violation_rate"]),
@@ -303,12 +304,23 @@ def episodes_note(choice: dict[str, Any]) -> str:
 
 def no_better_than_nothing(choice: dict[str, Any]) -> str:
     """The line a choice gets where no candidate outlives doing nothing: what that says, what to try."""
+    shielded = any((row["options"].get("shield") or 0) > 0 for row in choice["candidates"])
+    then = (
+        "a larger K or the shield's own options (shield_act_rho, shield_screen) may do better, else doing "
+        "nothing is the honest choice here"
+        if shielded
+        else "try the shield (--try shield=0,16) or a gate margin that refuses their proposals"
+    )
+    if choice["do_nothing"].get("episodes_lost") == 0:
+        return (
+            "Doing nothing survives every one of these episodes whole, so no setting can outlive it here "
+            "and the SafetyCost chose; episodes where it fails (more of them, or perturbed: "
+            "--set augment.enabled=true ...) would tell the settings apart."
+        )
     return (
         f"No setting tried outlives doing nothing on these episodes (chosen {choice['chosen_label']}: "
-        f"{_chosen(choice)['survival_steps']:.1f} "
-        f"against {choice['do_nothing']['survival_steps']:.1f}): as they act here the runs harm this grid "
-        "or do what doing nothing does; try the shield (--try shield=16) or a gate margin that refuses "
-        "their proposals."
+        f"{_chosen(choice)['survival_steps']:.1f} against {choice['do_nothing']['survival_steps']:.1f}): "
+        f"as they act here the runs harm this grid or do what doing nothing does; {then}."
     )
 
 
