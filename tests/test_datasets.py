@@ -124,8 +124,16 @@ def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, mon
     assert facts["recognised"].startswith("none")
     assert facts["actions"] < facts["all_configurations"]  # large substations reduced to 4
     assert (facts["train_episodes"], facts["eval_episodes"]) == (1, 1)
-    folder = datasets.dataset_cache(facts["fingerprint"])
+    folder = datasets.assets_folder(resolve_grid(str(path), split=str(split)))
     assert facts["action_sets"] == str(folder / datasets.ACTIONS_FILE)
+    # built on this split's training chronics alone: a folder of its own, not the default split's
+    assert folder.parent == datasets.dataset_cache(facts["fingerprint"]) and folder.name.startswith("split-")
+    assert not (folder.parent / datasets.ACTIONS_FILE).exists()
+    assert {p.name for p in folder.iterdir()} >= {
+        datasets.ACTIONS_FILE,
+        datasets.BAND_FILE,
+        datasets.SAFE_MODE_FILE,
+    }
     band = datasets.read_band(folder)
     assert facts["voltage_band"] == f"{band.low:.3f}-{band.high:.3f}"
     meta = ActionSets.load(folder / datasets.ACTIONS_FILE, make_env(resolve_grid(str(path)))).meta
@@ -186,7 +194,7 @@ def test_a_network_where_reconnecting_shortens_survival_leaves_cut_lines_out():
     env.close()
     assert reconnect is False and played["survival_reconnect"] < played["survival_do_nothing"]
     assert len(played["survival_steps"]["reconnect"]) == 2 and played["seeds"] == 2
-    datasets.write_safe_mode(datasets.dataset_cache(grid.fingerprint), reconnect, played)
+    datasets.write_safe_mode(datasets.assets_folder(grid), reconnect, played)
     datasets.forget()
     assert datasets.resolve_unbuilt(str(path)).reconnect is False
 

@@ -164,7 +164,7 @@ def cmd_actions(args: argparse.Namespace) -> int:
             f"--env {args.env}: the network of {grid.recognised or grid.name} has shipped action sets; give "
             "--out FILE to build others (and pass them with --action-sets)"
         )
-    out = Path(args.out) if args.out else datasets.dataset_cache(grid.fingerprint) / datasets.ACTIONS_FILE
+    out = Path(args.out) if args.out else datasets.assets_folder(grid) / datasets.ACTIONS_FILE
     t0 = time.time()
     env = make_env(grid)
     sets = datasets.build_action_sets(grid, env, settings, chronic_names(env))
@@ -208,7 +208,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         f"episodes; in force: {'reconnects' if grid.reconnect else 'leaves them out'})"
     )
     if grid.fingerprint is not None and grid.recognised is None:
-        folder = datasets.dataset_cache(grid.fingerprint)
+        folder = datasets.assets_folder(grid)
         path = datasets.write_band(folder, band, info)
         datasets.write_safe_mode(folder, reconnect, played)
         datasets.forget()

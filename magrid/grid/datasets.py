@@ -81,6 +81,22 @@ def dataset_cache(fingerprint: str) -> Path:
 
 
 # -- fingerprints -----------------------------------------------------------------------------------
+def assets_folder(grid: GridConfig) -> Path:
+    """Where an unknown network's built action sets, band and safe mode live: its fingerprint's folder
+    for the default split, a subfolder per split file (by the chronics it lists) otherwise.
+
+    Each is built on its own split's training chronics only: one folder for every split would let a
+    chronic that one split holds out have shaped the sets, band and safe mode another split evaluates
+    with (held-out episodes are for final numbers only).
+    """
+    assert grid.fingerprint is not None
+    folder = dataset_cache(grid.fingerprint)
+    if grid.split_file is None or grid.splits is None:
+        return folder
+    listed = json.dumps(grid.splits.model_dump(mode="json"), sort_keys=True)
+    return folder / f"split-{hashlib.sha256(listed.encode()).hexdigest()[:12]}"
+
+
 def fingerprint(env: Any) -> str:
     """A short hash of the power network of ``env``: what the action sets and the agents depend on.
 
@@ -307,7 +323,7 @@ def resolve_dataset(
                 description=f"Grid2Op dataset at {path} (a network magrid does not name)",
                 voltage_band=default_voltage_band(),
             )
-            folder = dataset_cache(fp)
+            folder = assets_folder(grid)
             need_sets, need_band = not (folder / ACTIONS_FILE).exists(), not (folder / BAND_FILE).exists()
             state = "cached"
             if build and (need_sets or need_band):
@@ -637,8 +653,7 @@ def build_assets(
     grid: GridConfig, env: Any, settings: DatasetBuildConfig, chronics: list[str]
 ) -> dict[str, Any]:
     """Action sets and voltage band of an unknown network, into its cache folder (one do-nothing pass)."""
-    assert grid.fingerprint is not None
-    folder = dataset_cache(grid.fingerprint)
+    folder = assets_folder(grid)
     t0 = time.time()
     log = _VoltageLog(env)
     sets = build_action_sets(grid, env, settings, chronics, observe=log)
