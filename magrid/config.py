@@ -380,6 +380,11 @@ class ChoiceSpec(PolicyOptions):
     split: str | None = Field(
         None, description="a dataset path's split file (--split, resolved): which chronics are training ones"
     )
+    rule: Literal["survival", "no-harm"] = Field(
+        "survival",
+        description="how the candidates rank: survival (the longest mean survival, then the lowest "
+        "SafetyCost) or no-harm (first the fewest episodes ending sooner than doing nothing's)",
+    )
 
     @field_validator("agents")
     @classmethod

@@ -16,14 +16,22 @@ from tests.test_train import tiny
 EVAL14 = ["evaluate", "--env", "ieee14", "--episodes", "1", "--max-steps", "10", "--agent"]
 
 
-def row(label, survival, cost):
-    return {"label": label, "survival_steps": survival, "safety_cost": cost}
+def row(label, survival, cost, shorter=0):
+    return {
+        "label": label,
+        "survival_steps": survival,
+        "safety_cost": cost,
+        "run_episodes_shorter_than_do_nothing": shorter,
+    }
 
 
-def test_the_rule_is_survival_then_safety_cost_and_ties_keep_the_earlier_candidate():
-    rows = [row("as trained", 10.0, 0.5), row("a", 12.0, 0.9), row("b", 12.0, 0.4), row("c", 12.0, 0.4)]
+def test_the_rules_rank_survival_or_harm_first_then_safety_cost_and_ties_keep_the_earlier_candidate():
+    rows = [row("as trained", 10.0, 0.5), row("a", 12.0, 0.9), row("b", 12.0, 0.4, 1), row("c", 12.0, 0.4)]
     assert pick(rows) == 2  # the longest survival; of those the lower cost; of equals the earlier
     assert pick([row("as trained", 12.0, 0.4), row("a", 12.0, 0.4)]) == 0  # the runs' own setting stands
+    # no-harm: b ends one episode sooner than doing nothing, so c (as long, never sooner) goes first
+    assert pick(rows, "no-harm") == 3
+    assert pick([row("long", 30.0, 0.1, 2), row("short", 11.0, 0.9, 0)], "no-harm") == 1
 
 
 def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_are_one_line():

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 from magrid.cli.console import fit_line, say
 from magrid.cli.flags import (
@@ -72,6 +72,12 @@ def add_compare_ablate(sub: Any) -> None:
                 type=positive_int("--choose-episodes"),
                 default=None,
                 help="--choose: " + field_help(ChoiceSpec, "episodes"),
+            )
+            ex.add_argument(
+                "--choose-rule",
+                choices=list(get_args(ChoiceSpec.model_fields["rule"].annotation)),
+                default=None,
+                help="--choose: " + field_help(ChoiceSpec, "rule"),
             )
             ex.add_argument(
                 "--choose-augment",
@@ -149,6 +155,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["choose"] = tried_values(args.choose, "--choose")
         if args.choose_episodes is not None:
             data["choose_episodes"] = args.choose_episodes
+        if args.choose_rule is not None:
+            data["choose_rule"] = args.choose_rule
         if args.choose_augment is not None:
             data["choose_augment"] = {
                 "enabled": True,
@@ -241,6 +249,12 @@ def add_choose(sub: Any) -> None:
     ch.add_argument(
         "--max-steps", type=positive_int("--max-steps"), default=None, help="cut every episode (quick looks)"
     )
+    ch.add_argument(
+        "--rule",
+        choices=list(get_args(ChoiceSpec.model_fields["rule"].annotation)),
+        default=None,
+        help=field_help(ChoiceSpec, "rule"),
+    )
     set_flag(ch, "safe_reconnect=false")
     ch.add_argument("--out", required=True, help="folder for the choice (resumes with the same command)")
 
@@ -290,6 +304,7 @@ def cmd_choose(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "workers": args.workers,
         "max_steps": args.max_steps,
+        "rule": args.rule,
     }
     data = {
         "grid": args.env,

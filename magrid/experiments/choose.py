@@ -43,10 +43,12 @@ from magrid.io import atomic_path, atomic_write_text, check_output_dir
 
 SPEC = "choose.yaml"
 CHOICE = "choice.yaml"
-RULE = (
-    "the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie the earlier "
-    "candidate (the base setting first)"
-)
+RULES = {
+    "survival": "the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie the "
+    "earlier candidate (the base setting first)",
+    "no-harm": "the fewest run-episodes ending sooner than doing nothing's, then the longest mean survival, "
+    "then the lowest mean SafetyCost; on a tie the earlier candidate (the base setting first)",
+}
 REFERENCE = "do-nothing"
 
 
@@ -163,15 +165,20 @@ def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, An
     }
 
 
-def pick(rows: list[dict[str, Any]]) -> int:
-    """The index of the chosen row (the module's rule; earlier rows win ties)."""
+def pick(rows: list[dict[str, Any]], rule: str = "survival") -> int:
+    """The index of the chosen row by ``rule`` (:data:`RULES`); earlier rows win ties.
+
+    ``survival`` is the paper's measure first; ``no-harm`` is an operator's: a setting that sometimes
+    loses an episode doing nothing survives ranks below one that never does, whatever its mean.
+    """
+
+    def key(row: dict[str, Any]) -> tuple[float, ...]:  # larger is better, rounded so equal figures tie
+        figures = (round(row["survival_steps"], 9), -round(row["safety_cost"], 9))
+        return (-row["run_episodes_shorter_than_do_nothing"], *figures) if rule == "no-harm" else figures
+
     best = 0
     for i, row in enumerate(rows):
-        top = rows[best]
-        if row["survival_steps"] > top["survival_steps"] + 1e-9 or (
-            abs(row["survival_steps"] - top["survival_steps"]) <= 1e-9
-            and row["safety_cost"] < top["safety_cost"] - 1e-9
-        ):
+        if key(row) > key(rows[best]):
             best = i
     return best
 
@@ -235,7 +242,7 @@ def choose(
         rows.append(row)
         if on_candidate is not None:
             on_candidate(label, row)
-    chosen = pick(rows)
+    chosen = pick(rows, spec.rule)
     choice = {
         "grid": spec.grid,
         "agents": spec.agents,
@@ -246,7 +253,7 @@ def choose(
         "max_steps": spec.max_steps,
         "backend": spec.backend,
         "split_file": spec.split,
-        "rule": RULE,
+        "rule": RULES[spec.rule],
         "chosen": rows[chosen]["options"],
         "chosen_label": rows[chosen]["label"],
         "outlives_do_nothing": rows[chosen]["survival_steps"] > nothing["mean"]["survival_steps"] + 1e-9,

@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from magrid.config import SHIELD_OPTIONS
+from magrid.experiments.choose import RULES
 from magrid.experiments.spec import (
     ablation_label,
     choice_folder,
@@ -144,7 +145,7 @@ def _chosen_caption(spec: Any, folder: Path) -> str:
     augmented = ", perturbed as in training" if spec.choose_augment and spec.choose_augment.enabled else ""
     return (
         f"  `+chosen`: acting options chosen per method on {spec.choose_episodes} training episodes"
-        f"{augmented} among every combination of {tried} (longest survival, then SafetyCost; "
+        f"{augmented} among every combination of {tried} ({RULES[spec.choose_rule]}; "
         f"choose/<method>/choice.md){': ' + ', '.join(picked) if picked else ''}."
     )
 

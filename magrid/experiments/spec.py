@@ -81,6 +81,9 @@ class ExperimentSpec(ActingOptions):
         gt=0,
         description="training episodes each candidate plays per run",
     )
+    choose_rule: Literal["survival", "no-harm"] = Field(
+        ChoiceSpec.model_fields["rule"].default, description="how the choice ranks its candidates"
+    )
     choose_augment: AugmentConfig | None = Field(
         None, description="perturb the choice's training episodes as training augmentation does"
     )
