@@ -4,6 +4,7 @@
 import json
 
 import pytest
+import torch
 import yaml
 
 from magrid.cli.app import main
@@ -121,6 +122,25 @@ def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_p
     replayed = []
     assert choose(spec, folder, on_episode=replayed.append) == choice and len(replayed) == 2
 
+    # a run trained again in its folder is another learner: every candidate plays again, doing
+    # nothing (the same agent on the same episodes) does not
+    checkpoint = run / "checkpoints" / "last.pt"
+    state = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    weight = next(t for t in _tensors(state) if t.is_floating_point() and t.numel() > 1)
+    weight += 0.01
+    torch.save(state, checkpoint)
+    replayed = []
+    choose(spec, folder, on_episode=replayed.append)
+    assert len(replayed) == 3 * 2 and {r.agent for r in replayed} == {str(run)}
+
+
+def _tensors(tree):
+    if isinstance(tree, torch.Tensor):
+        yield tree
+    elif isinstance(tree, dict):
+        for value in tree.values():
+            yield from _tensors(value)
+
 
 def test_a_candidates_figures_are_means_over_runs_and_counts_over_their_episodes():
     def episodes(*survivals):
@@ -159,6 +179,8 @@ def test_choose_refuses_references_and_bad_folders_in_one_line(tmp_path, capsys)
         ChoiceSpec(grid="ieee14", agents=[str(tmp_path), f"{tmp_path}/."])
     code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--acting", str(tmp_path)])
     assert code == 2 and "no choice.yaml there" in capsys.readouterr().err
+    code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--set", f"acting={tmp_path}"])
+    assert code == 2 and "--set acting: not settable" in capsys.readouterr().err
     (tmp_path / "choice.yaml").write_text("chosen: {act_rho: 0.9}\n")  # not what magrid choose writes
     code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--acting", str(tmp_path)])
     assert code == 2 and "not a magrid choose record" in capsys.readouterr().err

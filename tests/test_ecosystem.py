@@ -61,3 +61,16 @@ def test_l2rpn_score_comes_from_grid2op():
     assert scores["do-nothing"]["scorer"] == "ScoreL2RPN2020"
     assert scores["do-nothing"]["score"] == pytest.approx(0.0, abs=1e-6)  # the 2020 scale's zero
     assert scores["reconnect"]["total"] == scores["do-nothing"]["total"]
+
+
+def test_l2rpn_score_plays_trained_runs_as_the_evaluation_acts(trained):
+    from magrid.config import PolicyOptions
+    from magrid.evaluation.scores import l2rpn_scores
+
+    agents = ["do-nothing", str(trained)]
+    as_trained = l2rpn_scores("ieee14", agents, episodes=1)
+    # the run acts from max loading 0.8 (its danger threshold) and so differs from doing nothing...
+    assert as_trained[str(trained)]["per_scenario"] != as_trained["do-nothing"]["per_scenario"]
+    # ...until the evaluation's acting options say it acts only above any loading the episode reaches
+    never = l2rpn_scores("ieee14", agents, episodes=1, options=PolicyOptions(act_rho=1.99))
+    assert never[str(trained)]["per_scenario"] == never["do-nothing"]["per_scenario"]

@@ -156,6 +156,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         "evaluate",
     )
     config = with_overrides(EvalConfig, config, args.set)
+    if config.acting != chosen.get("acting"):  # a record of where the options came from, not an option
+        raise MagridInputError(
+            "--set acting: not settable; --acting DIR names a magrid choose folder and plays its choice"
+        )
     console = Console(stderr=True)
     total = len(agents) * args.episodes
 
@@ -201,7 +205,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         from magrid.evaluation.scores import l2rpn_scores
 
         say("computing the L2RPN score (grid2op.utils: baselines first, then each agent)")
-        scores = l2rpn_scores(args.env, agents, args.episodes, args.seed)
+        from magrid.evaluation.runner import policy_options
+
+        options = policy_options(config)  # the agents as they acted above
+        scores = l2rpn_scores(args.env, agents, args.episodes, args.seed, options, args.action_sets)
         summary["l2rpn_score"] = scores
         for agent, block in summary["results"].items():
             block["mean"]["l2rpn_score"] = scores[agent]["score"]

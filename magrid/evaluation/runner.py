@@ -7,7 +7,8 @@ episode is reset with its own seed.  Outputs, written atomically into ``--out``:
 * ``metrics.md``: a markdown table per agent, per episode and on average;
 * ``results.json``: ``{"grid", "results": {agent: {"episodes": [...], "mean": {...}}}}``, plus
   top-level ``episodes`` and ``mean`` when one agent was evaluated, the ``split`` played and the
-  trained runs' acting ``policy`` (:class:`~magrid.config.PolicyOptions`);
+  trained runs' acting ``policy`` (:class:`~magrid.config.PolicyOptions`) and the ``checkpoints``
+  they played (each file's sha256, 16 hex digits);
 * ``steps.csv``: one row per step (agent, episode, step, reward, max rho, C_v, C_l, C, action).
 """
 
@@ -310,6 +311,14 @@ def _sigint(handler: Any) -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+def trained_checkpoints(config: EvalConfig) -> dict[str, str]:
+    """Which learner each trained run of ``config`` plays: its checkpoint file's digest.  Results kept
+    to be reused (``magrid choose``'s candidates) are checked against it, so a run trained again in
+    its folder is played again."""
+    which = policy_options(config).checkpoint
+    return {a: RunDir(a).checkpoint_digest(which) for a in config.agents if a not in REFERENCE_AGENTS}
+
+
 def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | None = None) -> dict[str, Any]:
     """Run ``config``'s evaluation and return the results (see the module docstring).
 
@@ -321,6 +330,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     for folder, flag in ((config.out, "--out"), (config.save_episodes, "--save-episodes")):
         if folder is not None:
             check_output_dir(folder, flag)  # before any episode runs: a bad folder loses no work
+    checkpoints = trained_checkpoints(config)  # read before any episode runs
     runner = (
         EpisodeRunner(
             grid,
@@ -386,6 +396,8 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     if config.augment is not None and config.augment.enabled:  # perturbed training episodes
         summary["augment"] = config.augment.model_dump()
     summary["policy"] = policy_options(config).model_dump()
+    if checkpoints:  # sha256 (16 hex digits) of the checkpoint file each trained run played
+        summary["checkpoints"] = checkpoints
     if config.acting is not None:  # the options as a choice on training episodes made them
         summary["acting_choice"] = config.acting
     record = dataset_record(grid)

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from magrid.agents.references import make_reference_agent
+from magrid.config import PolicyOptions
 from magrid.errors import MagridInputError
 from magrid.grid.actions import load_action_sets
 from magrid.grid.datasets import resolve_grid
@@ -80,9 +81,18 @@ def score_class(dataset: str) -> Any:
 
 
 def l2rpn_scores(
-    grid_name: str, agents: list[str], episodes: int, seed: int = 0
+    grid_name: str,
+    agents: list[str],
+    episodes: int,
+    seed: int = 0,
+    options: PolicyOptions | None = None,
+    action_sets: str | None = None,
 ) -> dict[str, dict[str, Any]]:
-    """Per agent: mean score, per-scenario scores, steps survived and scenario lengths."""
+    """Per agent: mean score, per-scenario scores, steps survived and scenario lengths.
+
+    Trained runs act as ``options`` say (``magrid evaluate``'s checkpoint, shield and acting options,
+    default as each run was configured) and the references draw from ``action_sets`` where given, so
+    the score is of the agents the same command evaluated."""
     import numpy as np
 
     grid = resolve_grid(grid_name)
@@ -102,7 +112,7 @@ def l2rpn_scores(
         max_step=int(length),
         verbose=0,
     )
-    sets = load_action_sets(env, grid.action_sets or grid.name)
+    sets = load_action_sets(env, grid.action_sets or grid.name, action_sets)
     described = (
         f"grid2op's protocol, not the evaluation episodes: time series {', '.join(names[:n])} from their "
         f"first step, {int(length)} steps each, seeds {seed}..{seed + n - 1}"
@@ -110,7 +120,7 @@ def l2rpn_scores(
     out: dict[str, dict[str, Any]] = {}
     for name in agents:
         agent = (
-            load_policy_agent(name, env)
+            load_policy_agent(name, env, options)
             if RunDir(name).is_run()
             else make_reference_agent(name, env, sets, grid.danger_rho)
         )

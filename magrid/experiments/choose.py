@@ -37,7 +37,13 @@ import yaml
 
 from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, load_yaml, validated
 from magrid.errors import MagridInputError
-from magrid.evaluation.runner import EpisodeResult, evaluate, policy_options, validate_agents
+from magrid.evaluation.runner import (
+    EpisodeResult,
+    evaluate,
+    policy_options,
+    trained_checkpoints,
+    validate_agents,
+)
 from magrid.grid.datasets import SPLIT_ENV
 from magrid.io import atomic_path, atomic_write_text, check_output_dir
 
@@ -98,8 +104,8 @@ def _folder_name(index: int, label: str) -> str:
 
 def _finished(config: EvalConfig) -> dict[str, Any] | None:
     """The results in ``config.out`` where they are the ones ``config`` would play, to the end: not
-    interrupted, the same agents, episodes, acting options and perturbation (else they are played
-    again, never reused)."""
+    interrupted, the same agents (each run's checkpoint file unchanged: not trained again in its
+    folder), episodes, acting options and perturbation (else they are played again, never reused)."""
     path = Path(str(config.out)) / "results.json"
     if not path.is_file():
         return None
@@ -111,6 +117,7 @@ def _finished(config: EvalConfig) -> dict[str, Any] | None:
         and summary.get("split") == config.split
         and summary.get("policy") == policy_options(config).model_dump()
         and summary.get("augment") == augment
+        and summary.get("checkpoints", {}) == trained_checkpoints(config)
         and all(len(block["episodes"]) == config.episodes for block in summary["results"].values())
     )
     return summary if same else None

@@ -13,6 +13,7 @@ is spelled once.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from dataclasses import dataclass
@@ -115,6 +116,16 @@ class RunDir:
                 + (f" ({why})" if which == "best" else " (the run has not written one yet)")
             )
         return path
+
+    def checkpoint_digest(self, which: str = "last") -> str:
+        """The sha256 of a checkpoint file (its first 16 hex digits): which learner an evaluation played,
+        so results kept to be reused (``magrid choose``'s candidates) are not taken for a run trained
+        again in the same folder."""
+        digest = hashlib.sha256()
+        with self.checkpoint(which).open("rb") as stream:
+            for block in iter(lambda: stream.read(1 << 20), b""):
+                digest.update(block)
+        return digest.hexdigest()[:16]
 
     def config(self) -> TrainConfig:
         """The run's settings (``config.yaml``), validated."""
