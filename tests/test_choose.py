@@ -8,7 +8,7 @@ import torch
 import yaml
 
 from magrid.cli.app import main
-from magrid.config import ChoiceSpec
+from magrid.config import ChoiceSpec, train_config
 from magrid.errors import MagridInputError
 from magrid.experiments.choose import _figures, candidates, choose, load_choice, pick
 from magrid.runs.trainer import Trainer
@@ -52,6 +52,14 @@ def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_
     assert [label for label, _ in candidates(spec.model_copy(update={"tries": {"gate": ["reward"]}}))] == [
         "as set: shield=0"
     ]
+    # given the runs, a combination each run acts on as on an earlier one is not played either: act_rho
+    # at the runs' danger threshold (0.9 here) is how they act already, a shield setting without a shield
+    runs = [(train_config(grid="ieee14", method="sac", danger_rho=0.9), 0.95)] * 2
+    tries = {"act_rho": [0.9, 1.2], "shield_screen": [2, 4]}
+    labels = [label for label, _ in candidates(spec.model_copy(update={"tries": tries}), runs)]
+    assert labels == ["as set: shield=0", "act_rho=1.2 shield_screen=2"]
+    shielded = spec.model_copy(update={"tries": tries, "shield": 4})
+    assert len(candidates(shielded, runs)) == 4  # the base and act_rho=0.9 shield_screen=4 act alike
     with pytest.raises(MagridInputError, match=r"--try gate=bogus: gate"):
         candidates(spec.model_copy(update={"tries": {"gate": ["bogus"]}}))
     with pytest.raises(ValueError, match="not an acting option"):

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, load_yaml, validated
+from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, TrainConfig, load_yaml, validated
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import (
     EpisodeResult,
@@ -44,8 +44,9 @@ from magrid.evaluation.runner import (
     trained_checkpoints,
     validate_agents,
 )
-from magrid.grid.datasets import SPLIT_ENV
+from magrid.grid.datasets import SPLIT_ENV, resolve_grid
 from magrid.io import atomic_path, atomic_write_text, check_output_dir
+from magrid.runs.rundir import RunDir
 
 SPEC = "choose.yaml"
 CHOICE = "choice.yaml"
@@ -58,11 +59,15 @@ RULES = {
 REFERENCE = "do-nothing"
 
 
-def candidates(spec: ChoiceSpec) -> list[tuple[str, dict[str, Any]]]:
+def candidates(
+    spec: ChoiceSpec, runs: list[tuple[TrainConfig, float]] | None = None
+) -> list[tuple[str, dict[str, Any]]]:
     """(label, options) of every distinct candidate: the base setting first ("as trained", the runs' own,
-    or "as set: shield=0"), then each combination of ``tries`` in the order given.  A combination with the
-    same options as an earlier one (e.g. ``gate=reward``, the default gate) is left out; one that
-    names a run's own value explicitly (its danger threshold as ``act_rho``) is not recognised as it."""
+    or "as set: shield=0"), then each combination of ``tries`` in the order given.  A combination that
+    acts as an earlier one on every run is left out: with the same options (``gate=reward``, the
+    default gate) or, given ``runs`` (each run's config and its grid's danger threshold), the same
+    options as each run resolves them (:meth:`~magrid.config.PolicyOptions.as_acted`: ``act_rho``
+    at the runs' own danger threshold, a shield option where there is no shield)."""
     base = spec.base()
     changed = changed_options(base)  # the base: the runs' own setting, or the one given
     first = (
@@ -72,16 +77,17 @@ def candidates(spec: ChoiceSpec) -> list[tuple[str, dict[str, Any]]]:
     )
     names = list(spec.tries)
     out: list[tuple[str, dict[str, Any]]] = []
-    seen: list[dict[str, Any]] = []
+    seen: list[Any] = []
     combos = [(), *itertools.product(*(spec.tries[n] for n in names))]
     for combo in combos:
         tried = dict(zip(names, combo, strict=True)) if combo else {}
-        options = validated(PolicyOptions, {**base, **tried}, _what(tried)).model_dump()
-        if options in seen:
+        options = validated(PolicyOptions, {**base, **tried}, _what(tried))
+        acts = options.model_dump() if runs is None else [options.as_acted(c, rho) for c, rho in runs]
+        if acts in seen:
             continue
-        seen.append(options)
+        seen.append(acts)
         label = " ".join(f"{k}={option_text(v)}" for k, v in tried.items()) if tried else first
-        out.append((label, options))
+        out.append((label, options.model_dump()))
     return out
 
 
@@ -207,7 +213,8 @@ def check_choice(spec: ChoiceSpec, folder: Path) -> list[tuple[str, dict[str, An
         raise MagridInputError(
             f"--agent {references[0]}: a reference agent acts as it is; give trained run folders"
         )
-    plan = candidates(spec)
+    runs = [RunDir(a).config() for a in spec.agents]
+    plan = candidates(spec, [(c, resolve_grid(c.grid).danger_rho) for c in runs])
     existing = folder / SPEC
     if existing.exists():
         previous = validated(ChoiceSpec, load_yaml(existing), str(existing))

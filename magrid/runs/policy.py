@@ -167,21 +167,19 @@ class PolicyAgent(BaseAgent):
         safety = SafetyModel(env, grid.voltage_band, config.safety)
         self.graphs = GraphBuilder(env, safety, config.model.frame_stack)
         options = options or PolicyOptions()
-        own = options.or_run  # each option where set, else the run's own
+        acts = options.as_acted(config, grid.danger_rho)  # each option where set, else the run's own
         self.shield = run_shield(self.action_sets, safety, config, grid.danger_rho, options)
-        self.shield_screen = min(own("shield_screen", config), self.shield.k)
-        self.shield_unsafe = own("shield_unsafe", config) if self.shield.k else 0
+        self.shield_screen = acts.get("shield_screen", 0)
+        self.shield_unsafe = acts.get("shield_unsafe", 0)
         screened = self.shield_screen > 0 or self.shield_unsafe > 0
         self.screen = DCScreen(env, self.action_sets) if screened else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
         self._joint = self.layout.joint_actions  # (sub_id, index) in the critics' joint order
-        self.danger_rho = options.act_rho or config.danger_rho or grid.danger_rho
-        self.gate = options.gate
-        self.gate_margin = options.gate_margin
-        self.safe_reconnect = (
-            config.trained_reconnecting() if options.safe_reconnect is None else options.safe_reconnect
-        )
-        self.act_forecast = options.act_forecast
+        self.danger_rho = acts["act_rho"]
+        self.gate = acts["gate"]
+        self.gate_margin = acts["gate_margin"]
+        self.safe_reconnect = acts["safe_reconnect"]
+        self.act_forecast = acts["act_forecast"]
         require_forecast(learner, self.act_forecast, "act_forecast")
         self.coordinator = Coordinator(self.action_sets, 1)
         self.grid_layout = dict(env.grid_layout or {})
