@@ -94,7 +94,7 @@ def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_p
     )
     assert (folder / "choice.png").stat().st_size > 0
     table = (folder / "choice.md").read_text()
-    assert "(chosen)" in table and "cut to 30 steps" in table
+    assert "(chosen)" in table and "cut to 30 steps" in table and "leads the next by the rule" in table
     # doing nothing survives ieee14's first 30 steps: nothing can outlive it, and the table says so
     assert choice["do_nothing"]["episodes_lost"] == 0 and "survives every one of these episodes" in table
 

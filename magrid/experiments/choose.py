@@ -298,21 +298,44 @@ def choice_table(choice: dict[str, Any]) -> str:
         "| setting | survival (mean ± std over runs) | per run | SafetyCost | voltage % | of the "
         f"{played} run-episodes: shorter / longer than doing nothing | decision ms, danger steps |",
         "|---|---|---|---|---|---|---|",
-        f"| do-nothing | {ref['survival_steps']:.1f} | | {ref['safety_cost']:.3f} | "
+        f"| do-nothing | {ref['survival_steps']:.2f} | | {ref['safety_cost']:.3f} | "
         f"{ref['voltage_violation_rate']:.2f} | | |",
     ]
     for row in choice["candidates"]:
         chosen = row["label"] == choice["chosen_label"]
         label = f"**{row['label']} (chosen)**" if chosen else row["label"]
         lines.append(
-            f"| {label} | {row['survival_steps']:.1f} ± {row['survival_std']:.1f} | "
-            f"{', '.join(f'{v:.1f}' for v in row['survival_per_run'])} | {row['safety_cost']:.3f} | "
+            f"| {label} | {row['survival_steps']:.2f} ± {row['survival_std']:.2f} | "
+            f"{', '.join(f'{v:.2f}' for v in row['survival_per_run'])} | {row['safety_cost']:.3f} | "
             f"{row['voltage_violation_rate']:.2f} | {row['run_episodes_shorter_than_do_nothing']} / "
             f"{row['run_episodes_longer_than_do_nothing']} | {row['decision_ms_danger']:.1f} |"
         )
+    lines += ["", lead(choice)]
     if not choice["outlives_do_nothing"]:
         lines += ["", no_better_than_nothing(choice)]
     return "\n".join(lines) + "\n"
+
+
+def lead(choice: dict[str, Any]) -> str:
+    """By how much the chosen setting leads the one the rule ranks next, in the figure that decided:
+    a lead of a few hundredths of a step is a near tie, which a reader should see as one."""
+    rows = choice["candidates"]
+    if len(rows) < 2:
+        return "One setting: nothing to choose between."
+    rule = "no-harm" if choice["rule"] == RULES["no-harm"] else "survival"
+    chosen = next(r for r in rows if r["label"] == choice["chosen_label"])
+    others = [r for r in rows if r is not chosen]
+    runner_up = others[pick(others, rule)]
+    shorter = "run_episodes_shorter_than_do_nothing"
+    if rule == "no-harm" and chosen[shorter] != runner_up[shorter]:
+        by = f"{runner_up[shorter] - chosen[shorter]} fewer run-episodes shorter than doing nothing's"
+    elif round(chosen["survival_steps"], 9) != round(runner_up["survival_steps"], 9):
+        by = f"{chosen['survival_steps'] - runner_up['survival_steps']:.2f} steps of mean survival"
+    elif round(chosen["safety_cost"], 9) != round(runner_up["safety_cost"], 9):
+        by = f"{runner_up['safety_cost'] - chosen['safety_cost']:.3f} of SafetyCost at the same survival"
+    else:
+        by = "nothing: the same figures, and the earlier setting stands"
+    return f"The chosen setting leads the next by the rule ({runner_up['label']}) by {by}."
 
 
 def episodes_note(choice: dict[str, Any]) -> str:
@@ -340,7 +363,7 @@ def no_better_than_nothing(choice: dict[str, Any]) -> str:
         )
     return (
         f"No setting tried outlives doing nothing on these episodes (chosen {choice['chosen_label']}: "
-        f"{_chosen(choice)['survival_steps']:.1f} against {choice['do_nothing']['survival_steps']:.1f}): "
+        f"{_chosen(choice)['survival_steps']:.2f} against {choice['do_nothing']['survival_steps']:.2f}): "
         f"as they act here the runs harm this grid or do what doing nothing does; {then}."
     )
 
