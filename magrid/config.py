@@ -305,17 +305,16 @@ class PolicyOptions(ActingOptions):
     )
 
     def as_acted(self, config: TrainConfig, grid_danger_rho: float) -> dict[str, Any]:
-        """Every option as a run of ``config`` acts on it (:class:`~magrid.runs.policy.PolicyAgent`
-        reads them from here): each unset one resolved to the run's own, the thresholds to the grid's
-        where the run sets none, and the shield's settings left out where it has no K (a pure policy
-        reads none of them).  Two settings with the same result act alike (``magrid choose`` plays
-        them once)."""
+        """Every option as a run of ``config`` acts on it, the one home of that resolution (the
+        shield and :class:`~magrid.runs.policy.PolicyAgent` read it): each unset one resolved to the
+        run's own, the thresholds to the grid's where the run sets none, the shield's screen and
+        reserve to none without a shield."""
 
         def own(name: str) -> Any:
             return self.or_run(name, config)
 
         k = own("shield")
-        acts = {
+        return {
             "checkpoint": self.checkpoint,
             "act_rho": self.act_rho or config.danger_rho or grid_danger_rho,
             "act_forecast": self.act_forecast,
@@ -325,16 +324,12 @@ class PolicyOptions(ActingOptions):
                 config.trained_reconnecting() if self.safe_reconnect is None else self.safe_reconnect
             ),
             "shield": k,
+            "shield_act_rho": own("shield_act_rho") or grid_danger_rho,
+            "shield_screen": min(own("shield_screen"), k),
+            "shield_unsafe": own("shield_unsafe") if k else 0,
+            "shield_choice": own("shield_choice"),
+            "shield_cost": own("shield_cost"),
         }
-        if k:
-            acts.update(
-                shield_act_rho=own("shield_act_rho") or grid_danger_rho,
-                shield_screen=min(own("shield_screen"), k),
-                shield_unsafe=own("shield_unsafe"),
-                shield_choice=own("shield_choice"),
-                shield_cost=own("shield_cost"),
-            )
-        return acts
 
 
 class EvalConfig(PolicyOptions):

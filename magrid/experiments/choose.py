@@ -35,7 +35,15 @@ from typing import Any
 import numpy as np
 import yaml
 
-from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, TrainConfig, load_yaml, validated
+from magrid.config import (
+    SHIELD_OPTIONS,
+    ChoiceSpec,
+    EvalConfig,
+    PolicyOptions,
+    TrainConfig,
+    load_yaml,
+    validated,
+)
 from magrid.errors import MagridInputError
 from magrid.evaluation.runner import (
     EpisodeResult,
@@ -82,13 +90,20 @@ def candidates(
     for combo in combos:
         tried = dict(zip(names, combo, strict=True)) if combo else {}
         options = validated(PolicyOptions, {**base, **tried}, _what(tried))
-        acts = options.model_dump() if runs is None else [options.as_acted(c, rho) for c, rho in runs]
+        acts = options.model_dump() if runs is None else [_acts(options, c, rho) for c, rho in runs]
         if acts in seen:
             continue
         seen.append(acts)
         label = " ".join(f"{k}={option_text(v)}" for k, v in tried.items()) if tried else first
         out.append((label, options.model_dump()))
     return out
+
+
+def _acts(options: PolicyOptions, config: TrainConfig, grid_danger_rho: float) -> dict[str, Any]:
+    """What a run acts on: ``options`` as it resolves them, less the shield's settings where it has no
+    K (a pure policy reads none of them)."""
+    acts = options.as_acted(config, grid_danger_rho)
+    return {k: v for k, v in acts.items() if acts["shield"] or k not in SHIELD_OPTIONS}
 
 
 def _what(tried: dict[str, Any]) -> str:

@@ -52,14 +52,14 @@ def run_shield(
     """The shield a run acts with, in training (its own settings) and evaluated (``options`` over
     them); where neither sets the trigger, ``shield_act_rho`` is the grid's danger threshold, where the
     greedy expert acts."""
-    own = (options or PolicyOptions()).or_run
+    acts = (options or PolicyOptions()).as_acted(config, grid_danger_rho)
     return Shield(
         action_sets,
         safety,
-        own("shield", config),
-        own("shield_act_rho", config) or grid_danger_rho,
-        own("shield_choice", config),
-        own("shield_cost", config),
+        acts["shield"],
+        acts["shield_act_rho"],
+        acts["shield_choice"],
+        acts["shield_cost"],
     )
 
 
@@ -169,8 +169,8 @@ class PolicyAgent(BaseAgent):
         options = options or PolicyOptions()
         acts = options.as_acted(config, grid.danger_rho)  # each option where set, else the run's own
         self.shield = run_shield(self.action_sets, safety, config, grid.danger_rho, options)
-        self.shield_screen = acts.get("shield_screen", 0)
-        self.shield_unsafe = acts.get("shield_unsafe", 0)
+        self.shield_screen = acts["shield_screen"]
+        self.shield_unsafe = acts["shield_unsafe"]
         screened = self.shield_screen > 0 or self.shield_unsafe > 0
         self.screen = DCScreen(env, self.action_sets) if screened else None
         self.shield_log = {"danger_decisions": 0, "overrides": 0, "simulations": 0}
