@@ -364,6 +364,11 @@ class EvalConfig(PolicyOptions):
         "(the same draws from each episode's seed), for a selection set unlike the windows as they are; "
         "never the held-out ones",
     )
+    episode_indices: list[int] | None = Field(
+        None,
+        description="split train: play only these of the `episodes` (0-based, each with its own seed "
+        "and perturbation as the whole plan has them): the hardest that magrid choose --screen keeps",
+    )
 
     @field_validator("agents")
     @classmethod
@@ -379,6 +384,24 @@ class EvalConfig(PolicyOptions):
                 "augment perturbs training episodes only (split=train): held-out ones stay as they are"
             )
         return self
+
+    @model_validator(mode="after")
+    def _indices_of_training_episodes(self) -> EvalConfig:
+        if self.episode_indices is None:
+            return self
+        if self.split != "train":  # a subset of held-out episodes would be a choice made on them
+            raise ValueError("episode_indices picks training episodes only (split=train)")
+        wrong = [i for i in self.episode_indices if not 0 <= i < self.episodes]
+        if wrong or not self.episode_indices or len(set(self.episode_indices)) < len(self.episode_indices):
+            raise ValueError(
+                f"episode_indices: give distinct indices in 0..{self.episodes - 1} "
+                f"(got {self.episode_indices})"
+            )
+        return self
+
+    def played_episodes(self) -> int:
+        """How many episodes each agent plays."""
+        return self.episodes if self.episode_indices is None else len(self.episode_indices)
 
 
 class ChoiceSpec(PolicyOptions):
@@ -406,6 +429,13 @@ class ChoiceSpec(PolicyOptions):
     )
     split: str | None = Field(
         None, description="a dataset path's split file (--split, resolved): which chronics are training ones"
+    )
+    screen: int | None = Field(
+        None,
+        gt=0,
+        description="doing nothing plays this many training episodes first and the candidates play "
+        "only the `episodes` on which it survives least (then is most often in danger): a selection set "
+        "where decisions matter (None: the first `episodes`)",
     )
     rule: Literal["survival", "no-harm"] = Field(
         "survival",
@@ -436,6 +466,14 @@ class ChoiceSpec(PolicyOptions):
             if not values:
                 raise ValueError(f"{name}: give at least one value")
         return value
+
+    @model_validator(mode="after")
+    def _screen_at_least_the_episodes(self) -> ChoiceSpec:
+        if self.screen is not None and self.screen < self.episodes:
+            raise ValueError(
+                f"screen {self.screen}: doing nothing screens at least the {self.episodes} episodes kept"
+            )
+        return self
 
     def base(self) -> dict[str, Any]:
         """The setting every candidate starts from: the spec's own acting options."""

@@ -8,9 +8,10 @@ import torch
 import yaml
 
 from magrid.cli.app import main
-from magrid.config import ChoiceSpec, train_config
+from magrid.config import ChoiceSpec, EvalConfig, train_config
 from magrid.errors import MagridInputError
 from magrid.experiments.choose import _figures, candidates, choose, load_choice, pick
+from magrid.grid.make import hardest_first
 from magrid.runs.trainer import Trainer
 from tests.test_train import tiny
 
@@ -192,3 +193,52 @@ def test_choose_refuses_references_and_bad_folders_in_one_line(tmp_path, capsys)
     (tmp_path / "choice.yaml").write_text("chosen: {act_rho: 0.9}\n")  # not what magrid choose writes
     code = main(["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--acting", str(tmp_path)])
     assert code == 2 and "not a magrid choose record" in capsys.readouterr().err
+
+
+def test_hardest_first_ranks_by_doing_nothings_survival_then_its_danger_steps_then_the_index():
+    passes = {0: (60.0, 0), 1: (3.0, 2), 2: (60.0, 5), 3: (3.0, 2), 4: (40.0, 9)}
+    assert hardest_first(passes, 3) == [1, 3, 4]  # the two losses at step 3 (earlier first), then step 40
+    assert hardest_first(passes, 4)[-1] == 2  # of the two whole episodes, the one more often in danger
+    assert hardest_first(passes, 9) == [1, 3, 4, 2, 0]  # fewer than asked: all of them
+
+
+def test_choose_with_a_screen_plays_the_episodes_where_doing_nothing_survives_least(tmp_path, capsys):
+    run = tmp_path / "run"
+    Trainer(tiny(), run).run()
+    folder = tmp_path / "choice"
+    # perturbed hard (loads and productions scaled by up to 40 %), doing nothing loses some of ieee14's
+    # training episodes within a few steps and survives the others' first 60
+    harsh = ["--set", "augment.enabled=true", "--set", "augment.scale_jitter=0.4", "--max-steps", "60"]
+    args = ["choose", "--env", "ieee14", "--agent", str(run), "--try", "act_rho=0.5,1.9", *harsh]
+    code = main([*args, "--episodes", "2", "--screen", "6", "--out", str(folder)])
+    said = capsys.readouterr()
+    assert code == 0 and "(of 6 doing nothing plays first" in said.out + said.err
+    screened = json.loads((folder / "screen" / "results.json").read_text())["episodes"]
+    assert len(screened) == 6
+    ranked = sorted(screened, key=lambda e: (e["survival_steps"], -e["danger_steps"], e["seed"]))
+    hardest = sorted(e["seed"] for e in ranked[:2])
+    assert min(e["survival_steps"] for e in ranked[:2]) < 60 and hardest != [100000, 100001]  # not the first
+    choice = load_choice(folder)
+    assert (choice["screen"], choice["episodes"]) == (6, 2)
+    assert choice["episode_indices"] == [s - 100000 for s in hardest]  # plan index i plays seed S + i
+    nothing = json.loads((folder / "do-nothing" / "results.json").read_text())
+    assert sorted(e["seed"] for e in nothing["episodes"]) == hardest
+    by_seed = {e["seed"]: e for e in screened}
+    for e in nothing["episodes"]:  # the same episodes, perturbed alike: doing nothing plays them alike
+        assert e["survival_steps"] == by_seed[e["seed"]]["survival_steps"]
+    for evaluation in (folder / "candidates").iterdir():
+        summary = json.loads((evaluation / "results.json").read_text())
+        assert summary["episode_indices"] == choice["episode_indices"]
+        assert sorted(e["seed"] for e in summary["episodes"]) == hardest
+    assert "the 2 of 6 where doing nothing survives least" in (folder / "choice.md").read_text()
+    spec = ChoiceSpec(**yaml.safe_load((folder / "choose.yaml").read_text()))
+    again = []
+    assert choose(spec, folder, on_episode=again.append) == choice and again == []  # resumes, plays none
+    # a screen smaller than the episodes it keeps, or a subset of held-out episodes, is refused
+    code = main([*args, "--episodes", "2", "--screen", "1", "--out", str(tmp_path / "small")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and err.count("\n") == 0 and "screen 1" in err
+    with pytest.raises(ValueError, match="training episodes only"):
+        EvalConfig(grid="ieee14", agents=["do-nothing"], episodes=3, episode_indices=[0])
+    with pytest.raises(ValueError, match=r"distinct indices in 0\.\.2"):
+        EvalConfig(grid="ieee14", agents=["do-nothing"], episodes=3, split="train", episode_indices=[3])

@@ -74,6 +74,13 @@ def add_compare_ablate(sub: Any) -> None:
                 help="--choose: " + field_help(ChoiceSpec, "episodes"),
             )
             ex.add_argument(
+                "--choose-screen",
+                type=positive_int("--choose-screen"),
+                default=None,
+                metavar="M",
+                help="--choose: " + field_help(ChoiceSpec, "screen"),
+            )
+            ex.add_argument(
                 "--choose-rule",
                 choices=list(get_args(ChoiceSpec.model_fields["rule"].annotation)),
                 default=None,
@@ -155,6 +162,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         data["choose"] = tried_values(args.choose, "--choose")
         if args.choose_episodes is not None:
             data["choose_episodes"] = args.choose_episodes
+        if args.choose_screen is not None:
+            data["choose_screen"] = args.choose_screen
         if args.choose_rule is not None:
             data["choose_rule"] = args.choose_rule
         if args.choose_augment is not None:
@@ -244,6 +253,13 @@ def add_choose(sub: Any) -> None:
         default=None,
         help=field_help(ChoiceSpec, "episodes"),
     )
+    ch.add_argument(
+        "--screen",
+        type=positive_int("--screen"),
+        default=None,
+        metavar="M",
+        help=field_help(ChoiceSpec, "screen"),
+    )
     ch.add_argument("--seed", type=integer("--seed"), default=None, help=field_help(ChoiceSpec, "seed"))
     ch.add_argument("--workers", type=positive_int("--workers"), default=None, help="parallel processes")
     ch.add_argument(
@@ -301,6 +317,7 @@ def cmd_choose(args: argparse.Namespace) -> int:
     resolve_env(args.env, args.split)
     given = {
         "episodes": args.episodes,
+        "screen": args.screen,
         "seed": args.seed,
         "workers": args.workers,
         "max_steps": args.max_steps,
@@ -333,7 +350,9 @@ def cmd_choose(args: argparse.Namespace) -> int:
 
     plan = check_choice(spec, Path(args.out))  # one line on bad input, before anything is played
     say(
-        f"choosing among {len(plan)} settings on {spec.episodes} training episodes of {args.env}, for "
+        f"choosing among {len(plan)} settings on {spec.episodes} training episodes of {args.env}"
+        + (f" (of {spec.screen} doing nothing plays first, where it survives least)" if spec.screen else "")
+        + ", for "
         f"{len(spec.agents)} run{'s' if len(spec.agents) > 1 else ''}, beside doing nothing"
     )
     try:

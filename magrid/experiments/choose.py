@@ -15,6 +15,8 @@ the same episodes, and the rule picks:
 Its folder resumes (a candidate whose evaluation finished is not played again)::
 
     choose.yaml               the spec (:class:`~magrid.config.ChoiceSpec`): the same command resumes
+    screen/                   with --screen M: doing nothing on M training episodes, of which the
+                              candidates play the --episodes N where it survives least
     do-nothing/               the reference on the same episodes (``magrid evaluate``'s files)
     candidates/<i>-<label>/   one evaluation per candidate, every run an agent
     choice.yaml               the chosen options and every candidate's figures (``magrid evaluate --acting``)
@@ -53,10 +55,12 @@ from magrid.evaluation.runner import (
     validate_agents,
 )
 from magrid.grid.datasets import SPLIT_ENV, resolve_grid
+from magrid.grid.make import hardest_first
 from magrid.io import atomic_path, atomic_write_text, check_output_dir
 from magrid.runs.rundir import RunDir
 
 SPEC = "choose.yaml"
+SCREEN = "screen"  # doing nothing on every screened episode (--screen)
 CHOICE = "choice.yaml"
 RULES = {
     "survival": "the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie the "
@@ -139,19 +143,30 @@ def _finished(config: EvalConfig) -> dict[str, Any] | None:
         and summary.get("policy") == policy_options(config).model_dump()
         and summary.get("augment") == augment
         and summary.get("checkpoints", {}) == trained_checkpoints(config)
-        and all(len(block["episodes"]) == config.episodes for block in summary["results"].values())
+        and summary.get("episode_indices")
+        == (None if config.episode_indices is None else sorted(config.episode_indices))
+        and all(len(block["episodes"]) == config.played_episodes() for block in summary["results"].values())
     )
     return summary if same else None
 
 
-def _evaluation(spec: ChoiceSpec, agents: list[str], options: dict[str, Any], out: Path) -> EvalConfig:
+def _evaluation(
+    spec: ChoiceSpec,
+    agents: list[str],
+    options: dict[str, Any],
+    out: Path,
+    indices: list[int] | None = None,
+) -> EvalConfig:
+    """``agents`` on the choice's training episodes: the first ``spec.episodes``, or with a screen
+    those ``indices`` of its ``spec.screen`` (None: every screened one, the screen itself)."""
     return validated(
         EvalConfig,
         {
             **options,
             "grid": spec.grid,
             "agents": agents,
-            "episodes": spec.episodes,
+            "episodes": spec.episodes if spec.screen is None else spec.screen,
+            "episode_indices": indices,
             "seed": spec.seed,
             "workers": spec.workers,
             "backend": spec.backend,
@@ -162,6 +177,13 @@ def _evaluation(spec: ChoiceSpec, agents: list[str], options: dict[str, Any], ou
         },
         "magrid choose",
     )
+
+
+def screen_passes(episodes: list[dict[str, Any]]) -> dict[int, tuple[float, int]]:
+    """Doing nothing's screened episodes as plan index -> (survival steps, danger steps).  Episode
+    ``i`` of a plan plays with the ``i``-th seed (``episode_plan``), so the seeds order them."""
+    ordered = sorted(episodes, key=lambda e: e["seed"])
+    return {i: (float(e["survival_steps"]), int(e["danger_steps"])) for i, e in enumerate(ordered)}
 
 
 def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, Any]:
@@ -258,15 +280,22 @@ def choose(
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(existing, yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False))
 
-    def played(agents: list[str], options: dict[str, Any], out: Path) -> dict[str, Any]:
-        config = _evaluation(spec, agents, options, out)
+    def played(
+        agents: list[str], options: dict[str, Any], out: Path, indices: list[int] | None = None
+    ) -> dict[str, Any]:
+        config = _evaluation(spec, agents, options, out, indices)
         return _finished(config) or evaluate(config, on_episode=on_episode)
 
-    reference = played([REFERENCE], PolicyOptions().model_dump(), folder / REFERENCE)
+    nothing_options = PolicyOptions().model_dump()
+    indices = None
+    if spec.screen is not None:  # doing nothing on every screened episode; the hardest are kept
+        screened = played([REFERENCE], nothing_options, folder / SCREEN)["results"][REFERENCE]
+        indices = sorted(hardest_first(screen_passes(screened["episodes"]), spec.episodes))
+    reference = played([REFERENCE], nothing_options, folder / REFERENCE, indices)
     nothing = reference["results"][REFERENCE]
     rows = []
     for index, (label, options) in enumerate(plan):
-        summary = played(spec.agents, options, folder / "candidates" / _folder_name(index, label))
+        summary = played(spec.agents, options, folder / "candidates" / _folder_name(index, label), indices)
         row = {"label": label, "options": changed_options(options), **_figures(summary, nothing)}
         rows.append(row)
         if on_candidate is not None:
@@ -278,6 +307,8 @@ def choose(
         "split": "train",
         "episodes": spec.episodes,
         "seed": spec.seed,
+        "screen": spec.screen,
+        "episode_indices": indices,
         "augment": None if spec.augment is None else spec.augment.model_dump(),
         "max_steps": spec.max_steps,
         "backend": spec.backend,
@@ -354,8 +385,12 @@ def lead(choice: dict[str, Any]) -> str:
 
 
 def episodes_note(choice: dict[str, Any]) -> str:
-    """How the choice's episodes differ from whole training windows: perturbed, or cut short."""
-    notes = ["perturbed as in training"] if (choice.get("augment") or {}).get("enabled") else []
+    """How the choice's episodes differ from whole training windows: screened, perturbed, cut short."""
+    notes = []
+    if choice.get("screen"):
+        notes.append(f"the {choice['episodes']} of {choice['screen']} where doing nothing survives least")
+    if (choice.get("augment") or {}).get("enabled"):
+        notes.append("perturbed as in training")
     if choice.get("max_steps"):
         notes.append(f"cut to {choice['max_steps']} steps: a quick look, not a choice for whole episodes")
     return f" ({'; '.join(notes)})" if notes else ""

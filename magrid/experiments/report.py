@@ -143,8 +143,9 @@ def _chosen_caption(spec: Any, folder: Path) -> str:
             choice = yaml.safe_load(path.read_text())
             picked.append(f"{label} {choice['chosen_label']}")
     augmented = ", perturbed as in training" if spec.choose_augment and spec.choose_augment.enabled else ""
+    screened = f" (of {spec.choose_screen} where doing nothing survives least)" if spec.choose_screen else ""
     return (
-        f"  `+chosen`: acting options chosen per method on {spec.choose_episodes} training episodes"
+        f"  `+chosen`: acting options chosen per method on {spec.choose_episodes} training episodes{screened}"
         f"{augmented} among every combination of {tried} ({RULES[spec.choose_rule]}; "
         f"choose/<method>/choice.md){': ' + ', '.join(picked) if picked else ''}."
     )

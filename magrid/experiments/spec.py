@@ -81,6 +81,12 @@ class ExperimentSpec(ActingOptions):
         gt=0,
         description="training episodes each candidate plays per run",
     )
+    choose_screen: int | None = Field(
+        None,
+        gt=0,
+        description="doing nothing screens this many training episodes; the choice plays the "
+        "choose_episodes where it survives least (magrid choose --screen)",
+    )
     choose_rule: Literal["survival", "no-harm"] = Field(
         ChoiceSpec.model_fields["rule"].default, description="how the choice ranks its candidates"
     )

@@ -13,6 +13,7 @@ with grid2op alone.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -109,6 +110,14 @@ def episode_plan(
     for i in range(n_episodes):
         plan.append((sized(specs[i % len(specs)], grid), seed + offset + i))
     return plan
+
+
+def hardest_first(passes: Mapping[int, tuple[float, int]], n: int) -> list[int]:
+    """The ``n`` episodes of ``passes`` (episode -> doing nothing's survival steps and danger steps)
+    where doing nothing survives least, then is most often in danger, then the earliest.  Episodes that
+    doing nothing plays safely tell two policies or settings apart by nothing; these are where a
+    decision matters (the training runs' validation windows, ``magrid choose --screen``)."""
+    return sorted(passes, key=lambda i: (passes[i][0], -passes[i][1], i))[:n]
 
 
 def training_episodes(grid: GridConfig, splits: SplitConfig, seeds: int) -> list[tuple[EpisodeSpec, int]]:

@@ -63,6 +63,7 @@ from magrid.algos.sac import Learner, build_model
 from magrid.config import TrainConfig
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import with_dataset, with_safe_mode
+from magrid.grid.make import hardest_first
 from magrid.grid.screening import forecast_max, keep_forecast
 from magrid.io import atomic_path, atomic_write_text, load_checkpoint, orphaned
 from magrid.llm.refiner import make_refiner
@@ -131,8 +132,7 @@ def hardest_windows(env: SubstationParallelEnv, n: int, candidates: int, seed: i
     size = env.split_size
     screened = sorted({int(i) for i in np.linspace(0, size - 1, min(candidates, size)).round()})
     passes = {i: env.do_nothing_pass(i, seed) for i in screened}
-    ranked = sorted(screened, key=lambda i: (passes[i].survived, -passes[i].danger_steps, i))
-    return ranked[:n]
+    return hardest_first({i: (p.survived, p.danger_steps) for i, p in passes.items()}, n)
 
 
 def build(config: TrainConfig, split: str = "train") -> tuple[SubstationParallelEnv, Learner, ActionLayout]:
