@@ -19,8 +19,8 @@ import numpy as np
 
 from magrid.config import VoltageBand
 from magrid.errors import run_script
-from magrid.grid.datasets import resolve_unbuilt
-from magrid.grid.make import grid_splits, make_env, reset_episode, sized
+from magrid.grid.datasets import resolve_unbuilt, violation_rate
+from magrid.grid.make import do_nothing_observations, grid_splits, make_env, sized
 from magrid.grid.safety import SafetyModel
 
 
@@ -32,20 +32,11 @@ def collect(env_name: str, seeds: int) -> tuple[np.ndarray, np.ndarray]:
     v_min, v_max = [], []
     for spec in (sized(s, grid) for s in [*splits.train, *splits.eval]):
         for seed in range(seeds):
-            reset_episode(env, spec, seed)
-            done = False
-            while not done:
-                obs, _, done, info = env.step(env.action_space())
-                if done and info.get("exception"):
-                    break
+            for obs in do_nothing_observations(env, spec, seed):
                 v_pu, _ = model.bus_voltages_pu(obs)
                 v_min.append(v_pu.min())
                 v_max.append(v_pu.max())
     return np.asarray(v_min), np.asarray(v_max)
-
-
-def violation_rate(v_min: np.ndarray, v_max: np.ndarray, band: VoltageBand) -> float:
-    return 100.0 * float(np.mean((v_min < band.low) | (v_max > band.high)))
 
 
 def main() -> None:

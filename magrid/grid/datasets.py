@@ -57,7 +57,14 @@ from magrid.config import (
 from magrid.errors import MagridInputError
 from magrid.grid.action_builder import find_stressed_states, reduce_action_sets
 from magrid.grid.actions import ActionSets
-from magrid.grid.make import chronic_names, make_backend, make_env, reset_episode, training_episodes
+from magrid.grid.make import (
+    chronic_names,
+    do_nothing_observations,
+    make_backend,
+    make_env,
+    reset_episode,
+    training_episodes,
+)
 from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import best_reconnection
 from magrid.io import atomic_write_text
@@ -506,12 +513,7 @@ def calibrate(
     with _progress("do-nothing on the training split", len(splits.train) * settings.seeds) as tick:
         log = _VoltageLog(env, tick)
         for spec, seed in training_episodes(sample, splits, settings.seeds):
-            reset_episode(env, spec, seed)
-            done = False
-            while not done:
-                obs, _, done, info = env.step(env.action_space())
-                if done and info.get("exception"):
-                    break
+            for obs in do_nothing_observations(env, spec, seed):
                 log(obs)
             log(None)
     band, info = _band_info(log, settings, sample)

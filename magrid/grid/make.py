@@ -13,7 +13,7 @@ with grid2op alone.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -110,6 +110,19 @@ def episode_plan(
     for i in range(n_episodes):
         plan.append((sized(specs[i % len(specs)], grid), seed + offset + i))
     return plan
+
+
+def do_nothing_observations(env: Any, spec: EpisodeSpec, seed: int) -> Iterator[Any]:
+    """Every observation doing nothing meets on ``spec`` played with ``seed``, to the episode's end
+    (a game over's last observation, which describes no grid, is not given): the do-nothing passes of
+    an unknown network's calibration and of ``scripts/calibrate_voltage_bands.py``."""
+    reset_episode(env, spec, seed)
+    done = False
+    while not done:
+        obs, _, done, info = env.step(env.action_space())
+        if done and info.get("exception"):
+            return
+        yield obs
 
 
 def hardest_first(passes: Mapping[int, tuple[float, int]], n: int) -> list[int]:
