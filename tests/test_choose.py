@@ -10,7 +10,7 @@ import yaml
 from magrid.cli.app import main
 from magrid.config import ChoiceSpec, EvalConfig, train_config
 from magrid.errors import MagridInputError
-from magrid.experiments.choose import _figures, candidates, choose, load_choice, pick
+from magrid.experiments.choose import _figures, candidates, choose, load_choice, pick, screen_passes
 from magrid.grid.make import hardest_first
 from magrid.runs.trainer import Trainer
 from tests.test_train import tiny
@@ -200,6 +200,15 @@ def test_hardest_first_ranks_by_doing_nothings_survival_then_its_danger_steps_th
     assert hardest_first(passes, 3) == [1, 3, 4]  # the two losses at step 3 (earlier first), then step 40
     assert hardest_first(passes, 4)[-1] == 2  # of the two whole episodes, the one more often in danger
     assert hardest_first(passes, 9) == [1, 3, 4, 2, 0]  # fewer than asked: all of them
+    # magrid choose's screen ranks by the share survived (a dataset's windows may differ in length),
+    # its episodes in plan order by their seeds whatever order the results list them in
+    episodes = [
+        {"seed": 12, "survival_steps": 600, "episode_length": 600, "danger_steps": 0},  # whole
+        {"seed": 10, "survival_steps": 700, "episode_length": 864, "danger_steps": 3},  # lost at 81 %
+        {"seed": 11, "survival_steps": 864, "episode_length": 864, "danger_steps": 7},
+    ]
+    assert screen_passes(episodes) == {0: (700 / 864, 3), 1: (1.0, 7), 2: (1.0, 0)}
+    assert hardest_first(screen_passes(episodes), 2) == [0, 1]  # the loss, then more danger
 
 
 def test_choose_with_a_screen_plays_the_episodes_where_doing_nothing_survives_least(tmp_path, capsys):
@@ -215,7 +224,8 @@ def test_choose_with_a_screen_plays_the_episodes_where_doing_nothing_survives_le
     assert code == 0 and "(of 6 doing nothing plays first" in said.out + said.err
     screened = json.loads((folder / "screen" / "results.json").read_text())["episodes"]
     assert len(screened) == 6
-    ranked = sorted(screened, key=lambda e: (e["survival_steps"], -e["danger_steps"], e["seed"]))
+    share = {e["seed"]: e["survival_steps"] / e["episode_length"] for e in screened}
+    ranked = sorted(screened, key=lambda e: (share[e["seed"]], -e["danger_steps"], e["seed"]))
     hardest = sorted(e["seed"] for e in ranked[:2])
     assert min(e["survival_steps"] for e in ranked[:2]) < 60 and hardest != [100000, 100001]  # not the first
     choice = load_choice(folder)

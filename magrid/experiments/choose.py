@@ -180,10 +180,13 @@ def _evaluation(
 
 
 def screen_passes(episodes: list[dict[str, Any]]) -> dict[int, tuple[float, int]]:
-    """Doing nothing's screened episodes as plan index -> (survival steps, danger steps).  Episode
-    ``i`` of a plan plays with the ``i``-th seed (``episode_plan``), so the seeds order them."""
+    """Doing nothing's screened episodes as plan index -> (the share of the episode it survives, its
+    danger steps): a share, as a dataset's windows may differ in length.  Episode ``i`` of a plan
+    plays with the ``i``-th seed (``episode_plan``), so the seeds order them."""
     ordered = sorted(episodes, key=lambda e: e["seed"])
-    return {i: (float(e["survival_steps"]), int(e["danger_steps"])) for i, e in enumerate(ordered)}
+    return {
+        i: (e["survival_steps"] / e["episode_length"], int(e["danger_steps"])) for i, e in enumerate(ordered)
+    }
 
 
 def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, Any]:
