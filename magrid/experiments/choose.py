@@ -426,22 +426,27 @@ def _chosen(choice: dict[str, Any]) -> dict[str, Any]:
 
 
 def plot_choice(choice: dict[str, Any], path: Path) -> None:
-    """Mean survival per candidate (bars, std over the runs), doing nothing's as a line."""
+    """Mean survival per candidate (std over the runs, each run a dot), doing nothing's as a line.
+    Points, not bars from zero: candidates often differ by a few steps of several hundred."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = choice["candidates"]
-    fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 1.6))
+    fig, ax = plt.subplots(figsize=(9.5, 0.45 * len(rows) + 1.8))
     y = np.arange(len(rows))[::-1]
-    colours = ["tab:green" if r["label"] == choice["chosen_label"] else "tab:blue" for r in rows]
-    ax.barh(y, [r["survival_steps"] for r in rows], xerr=[r["survival_std"] for r in rows], color=colours)
+    for row, at in zip(rows, y, strict=True):
+        colour = "tab:green" if row["label"] == choice["chosen_label"] else "tab:blue"
+        runs = row.get("survival_per_run", [])
+        ax.plot(runs, [at] * len(runs), ".", color="grey", markersize=5)
+        ax.errorbar(row["survival_steps"], at, xerr=row["survival_std"], fmt="o", color=colour, capsize=3)
     ax.axvline(choice["do_nothing"]["survival_steps"], color="black", linestyle="--", label="do-nothing")
-    ax.set_yticks(y, [r["label"] for r in rows])
-    ax.set_xlabel("mean survival on training episodes (grid steps; std over runs)")
-    ax.set_title(f"{choice['grid']}: acting options, chosen in green", fontsize=10)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.set_yticks(y, [r["label"] for r in rows], fontsize=8)
+    ax.set_xlabel("mean survival on the training episodes (grid steps; bars: std over runs, dots: runs)")
+    on = f"on {choice['episodes']} training episodes{episodes_note(choice)}"
+    ax.set_title(f"{choice['grid']}: acting options, chosen in green\n{on}", fontsize=9)
+    ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
