@@ -215,6 +215,10 @@ def test_compare_holds_out_each_methods_runs_acting_as_their_training_episodes_c
             spec.model_copy(update={"choose": {**spec.choose, "gate": ["bogus"]}}), tmp_path / "bad"
         )
     assert not (tmp_path / "bad").exists()  # refused before any folder or run
+    # the screen reaches each method's choice, checked as magrid choose checks it
+    with pytest.raises(MagridInputError, match=r"--choose \(sac\).*screen 1: doing nothing screens at least"):
+        run_experiment(spec.model_copy(update={"choose_screen": 1}), tmp_path / "bad")
+    assert not (tmp_path / "bad").exists()
 
     folder = run_experiment(spec, tmp_path / "chosen")
     import json
