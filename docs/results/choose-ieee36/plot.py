@@ -4,6 +4,9 @@ on each.  Run from the repository root after run.sh and held-all.sh:
 
     python docs/results/choose-ieee36/plot.py experiments/choose-ieee36 \
         docs/results/choose-ieee36/held-out.png
+    # screen.sh's choice beside the same held-out runs (CHOICE=screened bash held-all.sh):
+    python docs/results/choose-ieee36/plot.py experiments/choose-ieee36 \
+        docs/results/choose-ieee36/held-out-screened.png screened
 """
 
 from __future__ import annotations
@@ -29,8 +32,8 @@ def short(label: str) -> str:
     return f"{rho}\n{words.get('gate', 'reward')}\nmargin {words.get('gate_margin', '0')}"
 
 
-def main(folder: Path, out: Path) -> None:
-    choice = yaml.safe_load((folder / "choice" / "choice.yaml").read_text())
+def main(folder: Path, out: Path, choice_name: str = "choice") -> None:
+    choice = yaml.safe_load((folder / choice_name / "choice.yaml").read_text())
     rows = choice["candidates"]
     held = []
     for i in range(len(rows)):
@@ -45,7 +48,12 @@ def main(folder: Path, out: Path) -> None:
             train,
             [r["survival_per_run"] for r in rows],
             choice["do_nothing"]["survival_steps"],
-            "45 augmented training episodes (where it chose)",
+            (
+                "the 45 of 360 augmented training episodes where doing nothing survives least"
+                if choice.get("screen")
+                else "45 augmented training episodes"
+            )
+            + " (where it chose)",
         ),
         (test, held, references["do-nothing"]["mean"]["survival_steps"], "9 held-out episodes (ablation)"),
     ):
@@ -57,7 +65,8 @@ def main(folder: Path, out: Path) -> None:
         ax.axhline(nothing, color="grey", linestyle="--", label=f"do-nothing {nothing:.1f}")
         if ax is test:
             ax.axhline(841.3, color="tab:red", linestyle=":", label="issue #12's bar 841.3")
-        ax.set_ylim(min(min(min(v) for v in values), nothing) - 15, 870)
+        top = min(870, max(max(v) for v in values) + 20)  # room above the runs, never past 864
+        ax.set_ylim(min(min(min(v) for v in values), nothing) - 15, top)
         ax.set_xticks(x, labels, fontsize=7)
         ax.set_title(title, fontsize=10)
         ax.set_ylabel("mean survival (steps of 864), per run as dots")
@@ -68,4 +77,4 @@ def main(folder: Path, out: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), Path(sys.argv[2]))
+    main(Path(sys.argv[1]), Path(sys.argv[2]), *sys.argv[3:4])
