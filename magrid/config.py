@@ -385,6 +385,11 @@ class EvalConfig(PolicyOptions):
             )
         return self
 
+    @field_validator("episode_indices")
+    @classmethod
+    def _in_plan_order(cls, value: list[int] | None) -> list[int] | None:
+        return None if value is None else sorted(value)  # played, recorded and compared in plan order
+
     @model_validator(mode="after")
     def _indices_of_training_episodes(self) -> EvalConfig:
         if self.episode_indices is None:

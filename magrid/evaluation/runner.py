@@ -345,7 +345,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     env = runner.env if runner else make_env(grid, backend=config.backend)
     plan = episode_plan(grid, env, config.episodes, config.seed, config.split)
     if config.episode_indices is not None:  # the hardest of the plan (magrid choose --screen)
-        plan = [plan[i] for i in sorted(config.episode_indices)]
+        plan = [plan[i] for i in config.episode_indices]
     jobs: list[Job] = [
         (agent, spec, seed, config.max_steps, config.save_episodes) for agent in agents for spec, seed in plan
     ]
@@ -401,7 +401,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     if checkpoints:  # sha256 (16 hex digits) of the checkpoint file each trained run played
         summary["checkpoints"] = checkpoints
     if config.episode_indices is not None:  # which of the plan's episodes were played
-        summary["episode_indices"] = sorted(config.episode_indices)
+        summary["episode_indices"] = config.episode_indices
     if config.acting is not None:  # the options as a choice on training episodes made them
         summary["acting_choice"] = config.acting
     record = dataset_record(grid)

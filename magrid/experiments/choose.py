@@ -143,8 +143,7 @@ def _finished(config: EvalConfig) -> dict[str, Any] | None:
         and summary.get("policy") == policy_options(config).model_dump()
         and summary.get("augment") == augment
         and summary.get("checkpoints", {}) == trained_checkpoints(config)
-        and summary.get("episode_indices")
-        == (None if config.episode_indices is None else sorted(config.episode_indices))
+        and summary.get("episode_indices") == config.episode_indices
         and all(len(block["episodes"]) == config.played_episodes() for block in summary["results"].values())
     )
     return summary if same else None

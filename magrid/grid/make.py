@@ -128,9 +128,9 @@ def do_nothing_observations(env: Any, spec: EpisodeSpec, seed: int) -> Iterator[
 def hardest_first(passes: Mapping[int, tuple[float, int]], n: int) -> list[int]:
     """The ``n`` episodes of ``passes`` (episode -> how much of it doing nothing survives, in steps or
     as a share where lengths differ, and its danger steps) where doing nothing survives least, then is
-    most often in danger, then the earliest.  Episodes that
-    doing nothing plays safely tell two policies or settings apart by nothing; these are where a
-    decision matters (the training runs' validation windows, ``magrid choose --screen``)."""
+    most often in danger, then the earliest.  Episodes that doing nothing plays safely tell two
+    policies or settings apart by nothing; these are where a decision matters (the training runs'
+    validation windows, ``magrid choose --screen``)."""
     return sorted(passes, key=lambda i: (passes[i][0], -passes[i][1], i))[:n]
 
 
