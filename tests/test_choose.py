@@ -10,7 +10,16 @@ import yaml
 from magrid.cli.app import main
 from magrid.config import ChoiceSpec, EvalConfig, train_config
 from magrid.errors import MagridInputError
-from magrid.experiments.choose import _figures, candidates, choose, load_choice, pick, screen_passes
+from magrid.experiments.choose import (
+    RULES,
+    _figures,
+    candidates,
+    choose,
+    lead,
+    load_choice,
+    pick,
+    screen_passes,
+)
 from magrid.grid.make import hardest_first
 from magrid.runs.trainer import Trainer
 from tests.test_train import tiny
@@ -34,6 +43,34 @@ def test_the_rules_rank_survival_or_harm_first_then_safety_cost_and_ties_keep_th
     # no-harm: b ends one episode sooner than doing nothing, so c (as long, never sooner) goes first
     assert pick(rows, "no-harm") == 3
     assert pick([row("long", 30.0, 0.1, 2), row("short", 11.0, 0.9, 0)], "no-harm") == 1
+
+
+def test_the_lead_names_the_runner_up_and_what_moving_off_the_base_setting_rests_on():
+    # ieee36-neurips's screened choice (docs/results/choose-neurips/): every setting survived 4.64
+    # steps, the actors' gate won on a few thousandths of SafetyCost and its twin tied it
+    rows = [
+        row("as trained", 4.64, 90.040),
+        row("actors", 4.64, 90.019),
+        row("actors margin 1", 4.64, 90.019),
+    ]
+    choice = {"candidates": rows, "chosen_label": rows[pick(rows)]["label"], "rule": "survival"}
+    assert choice["chosen_label"] == "actors"
+    assert lead(choice) == (
+        "The chosen setting leads the next by the rule (actors margin 1) by nothing: the same figures, and "
+        "the earlier setting stands.  It leads the base setting (as trained) by 0.021 of SafetyCost at the "
+        "same survival."
+    )
+    # where the runner-up is the base setting, one sentence says it
+    two = {"candidates": rows[:2], "chosen_label": "actors", "rule": "survival"}
+    assert lead(two) == (
+        "The chosen setting leads the next by the rule (as trained) by 0.021 of SafetyCost at the same "
+        "survival."
+    )
+    # no-harm: the margin over the base is in run-episodes shorter than doing nothing's
+    harm = [row("as trained", 20.0, 1.0, 3), row("a", 18.0, 1.0, 1), row("b", 19.0, 1.0, 2)]
+    assert lead({"candidates": harm, "chosen_label": "a", "rule": RULES["no-harm"]}).endswith(
+        "It leads the base setting (as trained) by 2 fewer run-episodes shorter than doing nothing's."
+    )
 
 
 def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_are_one_line():

@@ -366,7 +366,9 @@ def choice_table(choice: dict[str, Any]) -> str:
 
 def lead(choice: dict[str, Any]) -> str:
     """By how much the chosen setting leads the one the rule ranks next, in the figure that decided:
-    a lead of a few hundredths of a step is a near tie, which a reader should see as one."""
+    a lead of a few hundredths of a step is a near tie, which a reader should see as one.  Where it
+    is not the base setting, also by how much it leads that one: what moving off how the runs were
+    trained rests on (a thousandth of SafetyCost over four-step episodes is not evidence)."""
     rows = choice["candidates"]
     if len(rows) < 2:
         return "One setting: nothing to choose between."
@@ -374,16 +376,24 @@ def lead(choice: dict[str, Any]) -> str:
     chosen = next(r for r in rows if r["label"] == choice["chosen_label"])
     others = [r for r in rows if r is not chosen]
     runner_up = others[pick(others, rule)]
+    by = _margin(chosen, runner_up, rule)
+    text = f"The chosen setting leads the next by the rule ({runner_up['label']}) by {by}."
+    base = rows[0]
+    if chosen is not base and runner_up is not base:
+        text += f"  It leads the base setting ({base['label']}) by {_margin(chosen, base, rule)}."
+    return text
+
+
+def _margin(chosen: dict[str, Any], other: dict[str, Any], rule: str) -> str:
+    """How ``chosen`` beats ``other`` in the first figure of ``rule`` where they differ."""
     shorter = "run_episodes_shorter_than_do_nothing"
-    if rule == "no-harm" and chosen[shorter] != runner_up[shorter]:
-        by = f"{runner_up[shorter] - chosen[shorter]} fewer run-episodes shorter than doing nothing's"
-    elif round(chosen["survival_steps"], 9) != round(runner_up["survival_steps"], 9):
-        by = f"{chosen['survival_steps'] - runner_up['survival_steps']:.2f} steps of mean survival"
-    elif round(chosen["safety_cost"], 9) != round(runner_up["safety_cost"], 9):
-        by = f"{runner_up['safety_cost'] - chosen['safety_cost']:.3f} of SafetyCost at the same survival"
-    else:
-        by = "nothing: the same figures, and the earlier setting stands"
-    return f"The chosen setting leads the next by the rule ({runner_up['label']}) by {by}."
+    if rule == "no-harm" and chosen[shorter] != other[shorter]:
+        return f"{other[shorter] - chosen[shorter]} fewer run-episodes shorter than doing nothing's"
+    if round(chosen["survival_steps"], 9) != round(other["survival_steps"], 9):
+        return f"{chosen['survival_steps'] - other['survival_steps']:.2f} steps of mean survival"
+    if round(chosen["safety_cost"], 9) != round(other["safety_cost"], 9):
+        return f"{other['safety_cost'] - chosen['safety_cost']:.3f} of SafetyCost at the same survival"
+    return "nothing: the same figures, and the earlier setting stands"
 
 
 def episodes_note(choice: dict[str, Any]) -> str:
