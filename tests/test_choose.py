@@ -289,3 +289,14 @@ def test_choose_with_a_screen_plays_the_episodes_where_doing_nothing_survives_le
         EvalConfig(grid="ieee14", agents=["do-nothing"], episodes=3, episode_indices=[0])
     with pytest.raises(ValueError, match=r"distinct indices in 0\.\.2"):
         EvalConfig(grid="ieee14", agents=["do-nothing"], episodes=3, split="train", episode_indices=[3])
+
+
+def test_evaluate_counts_the_episodes_episode_indices_plays(tmp_path, capsys):
+    # the plan's episodes 1 and 3 of 4, as a screened choice plays them: the log counts 2, not 4
+    argv = ["evaluate", "--env", "ieee14", "--agent", "do-nothing", "--episodes", "4", "--max-steps", "5"]
+    argv += ["--set", "split=train", "--set", "episode_indices=[3,1]", "--out", str(tmp_path / "eval")]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "evaluating 2 episodes" in err and "episode 2/2:" in err and "/4:" not in err
+    summary = json.loads((tmp_path / "eval" / "results.json").read_text())
+    assert summary["episode_indices"] == [1, 3] and len(summary["results"]["do-nothing"]["episodes"]) == 2

@@ -161,7 +161,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             "--set acting: not settable; --acting DIR names a magrid choose folder and plays its choice"
         )
     console = Console(stderr=True)
-    total = len(agents) * args.episodes
+    total = len(agents) * config.played_episodes()  # episode_indices may pick a few of --episodes
 
     def line(result: Any) -> str:
         m = result.metrics

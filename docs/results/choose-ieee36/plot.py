@@ -7,12 +7,16 @@ on each.  Run from the repository root after run.sh and held-all.sh:
     # screen.sh's choice beside the same held-out runs (CHOICE=screened bash held-all.sh):
     python docs/results/choose-ieee36/plot.py experiments/choose-ieee36 \
         docs/results/choose-ieee36/held-out-screened.png screened
+    # another grid's folder (../choose-neurips/: held-all.sh there, references from its compare):
+    python docs/results/choose-ieee36/plot.py experiments/choose-neurips \
+        docs/results/choose-neurips/held-out-screened.png screened --grid ieee36-neurips \
+        --method ours+teacher --bar 571.9 --references experiments/choose-neurips/ours/eval
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -32,14 +36,32 @@ def short(label: str) -> str:
     return f"{rho}\n{words.get('gate', 'reward')}\nmargin {words.get('gate_margin', '0')}"
 
 
-def main(folder: Path, out: Path, choice_name: str = "choice") -> None:
+def held_references(folder: Path) -> dict[str, float]:
+    """Doing nothing's held-out survival: one ``results.json`` of references, or a compare's ``eval/``."""
+    files = [folder / "results.json"] if (folder / "results.json").exists() else folder.glob("*/results.json")
+    survival = {}
+    for path in files:
+        for name, block in json.loads(path.read_text())["results"].items():
+            survival[name] = block["mean"]["survival_steps"]
+    return survival
+
+
+def main(
+    folder: Path,
+    out: Path,
+    choice_name: str = "choice",
+    grid: str = "ieee36",
+    method: str = "safety-sac+teacher (D0+D1)",
+    bar: float = 841.3,
+    references: Path | None = None,
+) -> None:
     choice = yaml.safe_load((folder / choice_name / "choice.yaml").read_text())
     rows = choice["candidates"]
     held = []
     for i in range(len(rows)):
         results = json.loads((folder / "held-all" / str(i) / "results.json").read_text())["results"]
         held.append([block["mean"]["survival_steps"] for block in results.values()])
-    references = json.loads((folder / "held-references" / "results.json").read_text())["results"]
+    nothing_held = held_references(references or folder / "held-references")["do-nothing"]
     labels = [short(r["label"]) for r in rows]
     x = np.arange(len(rows))
     fig, (train, test) = plt.subplots(1, 2, figsize=(13, 4.8), sharey=False)
@@ -49,13 +71,14 @@ def main(folder: Path, out: Path, choice_name: str = "choice") -> None:
             [r["survival_per_run"] for r in rows],
             choice["do_nothing"]["survival_steps"],
             (
-                "the 45 of 360 augmented training episodes where doing nothing survives least"
+                f"the {choice['episodes']} of {choice['screen']} augmented training episodes"
+                " where doing nothing survives least"
                 if choice.get("screen")
-                else "45 augmented training episodes"
+                else f"{choice['episodes']} augmented training episodes"
             )
             + " (where it chose)",
         ),
-        (test, held, references["do-nothing"]["mean"]["survival_steps"], "9 held-out episodes (ablation)"),
+        (test, held, nothing_held, "9 held-out episodes (ablation)"),
     ):
         means = [np.mean(v) for v in values]
         colours = ["tab:orange" if r["label"] == choice["chosen_label"] else "tab:blue" for r in rows]
@@ -64,17 +87,27 @@ def main(folder: Path, out: Path, choice_name: str = "choice") -> None:
             ax.plot([i] * len(v), v, "k.", markersize=4)
         ax.axhline(nothing, color="grey", linestyle="--", label=f"do-nothing {nothing:.1f}")
         if ax is test:
-            ax.axhline(841.3, color="tab:red", linestyle=":", label="issue #12's bar 841.3")
-        top = min(870, max(max(v) for v in values) + 20)  # room above the runs, never past 864
-        ax.set_ylim(min(min(min(v) for v in values), nothing) - 15, top)
+            ax.axhline(bar, color="tab:red", linestyle=":", label=f"issue #12's bar {bar}")
+        highest = max(max(max(v) for v in values), bar if ax is test else 0)
+        top = min(870, highest + 20)  # room above the runs (and the bar), never past 864
+        ax.set_ylim(max(0, min(min(min(v) for v in values), nothing) - 15), top)
         ax.set_xticks(x, labels, fontsize=7)
         ax.set_title(title, fontsize=10)
         ax.set_ylabel("mean survival (steps of 864), per run as dots")
         ax.legend(fontsize=8, loc="lower left")
-    fig.suptitle("ieee36, safety-sac+teacher (D0+D1), pure policy: every candidate (chosen in orange)")
+    fig.suptitle(f"{grid}, {method}, pure policy: every candidate (chosen in orange)")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), Path(sys.argv[2]), *sys.argv[3:4])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folder", type=Path)
+    parser.add_argument("out", type=Path)
+    parser.add_argument("choice_name", nargs="?", default="choice")
+    parser.add_argument("--grid", default="ieee36")
+    parser.add_argument("--method", default="safety-sac+teacher (D0+D1)")
+    parser.add_argument("--bar", type=float, default=841.3)
+    parser.add_argument("--references", type=Path, help="held-out references (FOLDER/held-references)")
+    args = parser.parse_args()
+    main(args.folder, args.out, args.choice_name, args.grid, args.method, args.bar, args.references)
