@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from magrid.experiments.choose import _figures, pick
+
 
 def by_seed(path: Path, agent: str) -> dict[int, dict]:
     return {e["seed"]: e for e in json.loads(path.read_text())["results"][agent]["episodes"]}
@@ -59,6 +61,35 @@ def main(folder: Path, n: int = 45) -> None:
             f"{np.median([first_rho[s] for s in seeds]):.3f} |"
         )
     print(f"in both sets: {len(kept & set(by_gain))} of {n}")
+    indices = sorted(s - base for s in by_gain)
+    (folder / "gain-indices.txt").write_text(",".join(map(str, indices)) + "\n")  # for gain-choice.sh
+    rank_candidates(folder, indices, {s - base: e for s, e in nothing.items()})
+
+
+def rank_candidates(folder: Path, indices: list[int], nothing: dict[int, dict]) -> None:
+    """Where gain-choice.sh has played candidates on the gain-kept episodes (all, or those it was
+    given): the choice ``magrid choose`` would make among them (its own figures and rule)."""
+    rows = yaml.safe_load((folder / "screened" / "choice.yaml").read_text())["candidates"]
+    played = [(row, folder / "gain-candidates" / str(i) / "results.json") for i, row in enumerate(rows)]
+    reference = {"episodes": [nothing[i] for i in indices]}
+    ranked = []
+    for row, path in played:
+        if path.exists():
+            ranked.append({"label": row["label"], **_figures(json.loads(path.read_text()), reference)})
+    if not ranked:
+        return
+    mean_nothing = np.mean([e["survival_steps"] for e in reference["episodes"]])
+    print(f"{len(ranked)} of the {len(rows)} candidates played; doing nothing {mean_nothing:.1f}")
+    chosen = pick(ranked)
+    print("| setting | survival (per run) | SafetyCost | shorter / longer than doing nothing |")
+    print("|---|---|---|---|")
+    for i, row in enumerate(ranked):
+        label = f"**{row['label']} (chosen)**" if i == chosen else row["label"]
+        runs = ", ".join(f"{v:.1f}" for v in row["survival_per_run"])
+        print(
+            f"| {label} | {row['survival_steps']:.1f} ({runs}) | {row['safety_cost']:.3f} | "
+            f"{row['run_episodes_shorter_than_do_nothing']} / {row['run_episodes_longer_than_do_nothing']} |"
+        )
 
 
 if __name__ == "__main__":
