@@ -368,7 +368,7 @@ def lead(choice: dict[str, Any]) -> str:
     """By how much the chosen setting leads the one the rule ranks next, in the figure that decided:
     a lead of a few hundredths of a step is a near tie, which a reader should see as one.  Where it
     is not the base setting, also by how much it leads that one: what moving off how the runs were
-    trained rests on (a thousandth of SafetyCost over four-step episodes is not evidence)."""
+    trained rests on (two hundredths of SafetyCost over four-step episodes are not evidence)."""
     rows = choice["candidates"]
     if len(rows) < 2:
         return "One setting: nothing to choose between."
