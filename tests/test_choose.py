@@ -47,7 +47,7 @@ def test_the_rules_rank_survival_or_harm_first_then_safety_cost_and_ties_keep_th
 
 def test_the_lead_names_the_runner_up_and_what_moving_off_the_base_setting_rests_on():
     # ieee36-neurips's screened choice (docs/results/choose-neurips/): every setting survived 4.64
-    # steps, the actors' gate won on a few thousandths of SafetyCost and its twin tied it
+    # steps, the actors' gate won on 0.021 of SafetyCost and its twin tied it
     rows = [
         row("as trained", 4.64, 90.040),
         row("actors", 4.64, 90.019),
