@@ -3,18 +3,15 @@
 # (the 9 evaluation episodes, the 3 runs), so what the choice on training episodes left on the table
 # shows.  Not the claim: the claim is the chosen one (run.sh's held-chosen).  Run after run.sh.
 # CHOICE=screened reads the candidates from screen.sh's folder (the same 8 in the same order);
-# WORKERS sets the processes (2).
+# WORKERS sets the processes (2); C, GRID and RUNS (a folder of seed-* runs) another grid's choice
+# (../choose-neurips/held-all.sh).
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
-C=experiments/choose-ieee36
-runs=$(ls -d experiments/dagger-ieee36/aggregated/runs/safety-sac+teacher/seed-* | paste -sd,)
-.venv/bin/python - "$C/${CHOICE:-choice}/choice.yaml" > /tmp/choose36-candidates.txt <<'PY'
-import sys, yaml
-for i, row in enumerate(yaml.safe_load(open(sys.argv[1]))["candidates"]):
-    flags = " ".join(f"--set {k}={'null' if v is None else str(v).lower()}" for k, v in row["options"].items())
-    print(f"{i}\t{flags}")
-PY
+C="${C:-experiments/choose-ieee36}"
+runs=$(ls -d "${RUNS:-experiments/dagger-ieee36/aggregated/runs/safety-sac+teacher}"/seed-* | paste -sd,)
+.venv/bin/python docs/results/choose-ieee36/candidate_flags.py "$C/${CHOICE:-choice}/choice.yaml" \
+  > /tmp/held-all-candidates.txt
 while IFS=$'\t' read -r i flags; do
-  [ -f $C/held-all/$i/results.json ] || $M evaluate --env ieee36 --agent "$runs" --episodes 9 --workers "${WORKERS:-2}" \
-    $flags --out $C/held-all/$i > /dev/null
-done < /tmp/choose36-candidates.txt
+  [ -f $C/held-all/$i/results.json ] || $M evaluate --env "${GRID:-ieee36}" --agent "$runs" --episodes 9 \
+    --workers "${WORKERS:-2}" $flags --out $C/held-all/$i > /dev/null
+done < /tmp/held-all-candidates.txt

@@ -9,12 +9,8 @@ M="${MAGRID:-.venv/bin/magrid}"
 C=experiments/choose-neurips
 runs=$(ls -d $C/ours/runs/ours+teacher/seed-* | paste -sd,)
 AUG="--set augment.enabled=true --set augment.scale_jitter=0.1 --set augment.noise=0.02 --set augment.offset_jitter=72"
-.venv/bin/python - "$C/screened/choice.yaml" > /tmp/choose-neurips-candidates.txt <<'PY'
-import sys, yaml
-for i, row in enumerate(yaml.safe_load(open(sys.argv[1]))["candidates"]):
-    flags = " ".join(f"--set {k}={'null' if v is None else str(v).lower()}" for k, v in row["options"].items())
-    print(f"{i}\t{flags}")
-PY
+.venv/bin/python docs/results/choose-ieee36/candidate_flags.py "$C/screened/choice.yaml" \
+  > /tmp/choose-neurips-candidates.txt
 indices="[$(cat $C/gain-indices.txt)]"
 while IFS=$'\t' read -r i flags; do
   [[ " ${CANDIDATES:-$i} " == *" $i "* ]] || continue
