@@ -3,7 +3,7 @@
 # episodes where the greedy expert outlives doing nothing by the most (gain-indices.txt, written by
 # gain.py), each a plain evaluation as `magrid choose` plays it; gain.py then ranks them by choose's
 # rule.  Devised after held-all.sh's held-out numbers: an analysis, not a choice.  Run after gain.py.
-# CANDIDATES (say "0 2") plays only those of the 8 (each takes about 9 min here).
+# CANDIDATES (say "0 2") plays only those of the 8 (each took 4 min 30 s here beside a CI run).
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
 C=experiments/choose-neurips
