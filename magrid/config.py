@@ -206,6 +206,8 @@ Backend = Literal["lightsim2grid", "pandapower"]
 ShieldChoice = Literal["loading", "safety"]
 # which safety cost a shielded candidate must not raise over keep's (magrid/marl/shield.py)
 ShieldCost = Literal["paper", "metric", "paper-then-metric"]
+# how magrid choose ranks its candidates (magrid/experiments/choose.py, RULES)
+ChoiceRule = Literal["survival", "no-harm", "confident"]
 
 
 class ActingOptions(_Strict):
@@ -442,10 +444,12 @@ class ChoiceSpec(PolicyOptions):
         "only the `episodes` on which it survives least (then is most often in danger): a selection set "
         "where decisions matter (None: the first `episodes`)",
     )
-    rule: Literal["survival", "no-harm"] = Field(
+    rule: ChoiceRule = Field(
         "survival",
         description="how the candidates rank: survival (the longest mean survival, then the lowest "
-        "SafetyCost) or no-harm (first the fewest episodes ending sooner than doing nothing's)",
+        "SafetyCost), no-harm (first the fewest episodes ending sooner than doing nothing's) or confident "
+        "(survival, among the base setting and the candidates that lead it beyond noise on the same "
+        "run-episodes)",
     )
 
     @field_validator("agents")

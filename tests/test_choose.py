@@ -2,6 +2,7 @@
 ``magrid evaluate --acting`` playing the choice.  Real runs and episodes on the shipped 14-bus data."""
 
 import json
+import shutil
 
 import pytest
 import torch
@@ -15,10 +16,12 @@ from magrid.experiments.choose import (
     _figures,
     candidates,
     choose,
+    confident_z,
     lead,
     load_choice,
     pick,
     screen_passes,
+    versus_base,
 )
 from magrid.grid.make import hardest_first
 from magrid.runs.trainer import Trainer
@@ -27,12 +30,23 @@ from tests.test_train import tiny
 EVAL14 = ["evaluate", "--env", "ieee14", "--episodes", "1", "--max-steps", "10", "--agent"]
 
 
-def row(label, survival, cost, shorter=0):
+def row(label, survival, cost, shorter=0, versus=None):
     return {
         "label": label,
         "survival_steps": survival,
         "safety_cost": cost,
         "run_episodes_shorter_than_do_nothing": shorter,
+        "versus_base": versus or paired(0.0, 0.0, 0.0, 0.0, 0),
+    }
+
+
+def paired(survival, survival_se, cost, cost_se, differing):
+    return {
+        "survival_lead": survival,
+        "survival_se": survival_se,
+        "safety_cost_lead": cost,
+        "safety_cost_se": cost_se,
+        "run_episodes_differing": differing,
     }
 
 
@@ -43,6 +57,58 @@ def test_the_rules_rank_survival_or_harm_first_then_safety_cost_and_ties_keep_th
     # no-harm: b ends one episode sooner than doing nothing, so c (as long, never sooner) goes first
     assert pick(rows, "no-harm") == 3
     assert pick([row("long", 30.0, 0.1, 2), row("short", 11.0, 0.9, 0)], "no-harm") == 1
+
+
+def test_the_confident_rule_keeps_the_base_setting_unless_a_lead_is_beyond_noise():
+    # ieee36-neurips's screened choice (docs/results/choose-neurips/): every setting survived alike on
+    # all 135 run-episodes; one of them cost 2.857 less with the actors' gate (0.021 ± 0.021 in the mean)
+    z = confident_z(8)
+    assert z == pytest.approx(2.45, abs=0.01)  # one-sided 5 % shared by the 7 settings besides the base
+    neurips = [row("as trained", 4.64, 90.040)] + [
+        row(f"actors {i}", 4.64, 90.019, versus=paired(0.0, 0.0, 0.021, 0.021, 1)) for i in range(7)
+    ]
+    assert pick(neurips) == 1 and pick(neurips, "confident") == 0
+    choice = {"candidates": neurips, "chosen_label": "as trained", "rule": RULES["confident"]}
+    assert lead(choice) == (
+        "No candidate leads the base setting (as trained) beyond noise (z = 2.45): the best of the others by "
+        "mean, actors 0, leads by 0.00 ± 0.00 steps of survival and 0.021 ± 0.021 of SafetyCost (mean ± "
+        "standard error of the paired differences; 1 run-episode differs)."
+    )
+    # a clear survival lead moves off the base; a larger mean that is noise does not win over it
+    rows = [
+        row("as trained", 100.0, 1.0),
+        row("noisy", 140.0, 1.0, versus=paired(40.0, 25.0, 0.0, 0.0, 9)),  # 1.6 SE: under z = 1.96
+        row("clear", 120.0, 1.0, versus=paired(20.0, 5.0, 0.0, 0.0, 30)),
+    ]
+    assert pick(rows) == 1 and pick(rows, "confident") == 2
+    assert lead({"candidates": rows, "chosen_label": "clear", "rule": RULES["confident"]}).startswith(
+        "The chosen setting leads by 20.00 ± 5.00 steps of survival"
+    )
+    # at the same survival a SafetyCost lead beyond noise counts; with shorter survival it does not
+    safer = [row("as trained", 50.0, 2.0), row("safer", 50.0, 1.0, versus=paired(0.0, 0.0, 1.0, 0.1, 20))]
+    assert pick(safer, "confident") == 1
+    safer[1]["versus_base"]["survival_lead"] = -0.5
+    assert pick(safer, "confident") == 0
+
+
+def test_the_paired_lead_matches_run_episodes_by_run_time_series_and_seed():
+    def block(*episodes):
+        return {
+            "episodes": [
+                {"scenario": s, "seed": d, "survival_steps": n, "safety_cost": c} for s, d, n, c in episodes
+            ]
+        }
+
+    base = {"results": {"a": block(("x", 0, 10, 1.0), ("y", 1, 20, 2.0)), "b": block(("x", 0, 30, 0.5))}}
+    # the candidate's episodes in another order: pairs are found by (scenario, seed) within each run
+    other = {"results": {"a": block(("y", 1, 26, 1.0), ("x", 0, 10, 1.0)), "b": block(("x", 0, 33, 0.5))}}
+    versus = versus_base(other, base)
+    assert versus["survival_lead"] == pytest.approx(3.0) and versus["run_episodes_differing"] == 2
+    assert versus["survival_se"] == pytest.approx(float(torch.tensor([6.0, 0.0, 3.0]).std()) / 3**0.5)
+    assert versus["safety_cost_lead"] == pytest.approx(1 / 3)
+    assert versus_base(base, base)["survival_se"] == 0.0  # the base against itself: no lead, no noise
+    one = {"results": {"a": block(("x", 0, 10, 1.0))}}
+    assert versus_base(one, one)["survival_se"] == float("inf")  # one run-episode: no noise estimate
 
 
 def test_the_lead_names_the_runner_up_and_what_moving_off_the_base_setting_rests_on():
@@ -281,6 +347,19 @@ def test_choose_with_a_screen_plays_the_episodes_where_doing_nothing_survives_le
     spec = ChoiceSpec(**yaml.safe_load((folder / "choose.yaml").read_text()))
     again = []
     assert choose(spec, folder, on_episode=again.append) == choice and again == []  # resumes, plays none
+    # another rule on a copy of the same evaluations plays nothing either and pairs every candidate with
+    # the base setting on the same run-episodes
+    shutil.copytree(folder, tmp_path / "confident")
+    (tmp_path / "confident" / "choose.yaml").unlink()
+    confident = choose(spec.model_copy(update={"rule": "confident"}), tmp_path / "confident", again.append)
+    assert again == [] and confident["rule"] == RULES["confident"]
+    base = json.loads(next((folder / "candidates").glob("0-*")).joinpath("results.json").read_text())
+    for index, candidate in enumerate(confident["candidates"]):
+        (evaluation,) = (folder / "candidates").glob(f"{index}-*")
+        summary = json.loads((evaluation / "results.json").read_text())
+        assert candidate["versus_base"] == versus_base(summary, base)
+    assert confident["candidates"][0]["versus_base"]["run_episodes_differing"] == 0
+    assert "beyond noise (z = " in (tmp_path / "confident" / "choice.md").read_text()
     # a screen smaller than the episodes it keeps, or a subset of held-out episodes, is refused
     code = main([*args, "--episodes", "2", "--screen", "1", "--out", str(tmp_path / "small")])
     err = capsys.readouterr().err.strip()

@@ -12,6 +12,11 @@ the same episodes, and the rule picks:
     the longest mean survival over the runs, then the lowest mean SafetyCost; on a tie (the same two
     figures) the earlier candidate, so the base setting stands unless another does better.
 
+``--rule confident`` asks more of a candidate before it displaces the base setting: a lead beyond the
+noise of the selection set, measured on the same run-episodes (:func:`versus_base`, :func:`pick`).
+A choice that turned on one run-episode of 135 (ieee36-neurips, ``docs/results/choose-neurips/``)
+then stays with how the runs were trained.
+
 Its folder resumes (a candidate whose evaluation finished is not played again)::
 
     choose.yaml               the spec (:class:`~magrid.config.ChoiceSpec`): the same command resumes
@@ -19,7 +24,8 @@ Its folder resumes (a candidate whose evaluation finished is not played again)::
                               candidates play the --episodes N where it survives least
     do-nothing/               the reference on the same episodes (``magrid evaluate``'s files)
     candidates/<i>-<label>/   one evaluation per candidate, every run an agent
-    choice.yaml               the chosen options and every candidate's figures (``magrid evaluate --acting``)
+    choice.yaml               the chosen options and every candidate's figures, with its paired lead
+                              over the base setting (``versus_base``; ``magrid evaluate --acting``)
     choice.md, choice.png     the same as a table and as bars, do-nothing's survival the line
 
 ``magrid evaluate --acting DIR`` then plays the held-out episodes with the chosen options.
@@ -32,6 +38,7 @@ import json
 import os
 from collections.abc import Callable
 from pathlib import Path
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -67,7 +74,13 @@ RULES = {
     "earlier candidate (the base setting first)",
     "no-harm": "the fewest run-episodes ending sooner than doing nothing's, then the longest mean survival, "
     "then the lowest mean SafetyCost; on a tie the earlier candidate (the base setting first)",
+    "confident": "the base setting, unless a candidate leads it beyond noise on the same run-episodes "
+    "(a mean survival lead over z standard errors of the paired differences, or no shorter mean survival "
+    "and a SafetyCost lead over z of its standard errors; z one-sided at 5 % shared by the candidates, "
+    "Bonferroni); of those, the longest mean survival, then the lowest mean SafetyCost, then the earlier "
+    "candidate",
 }
+CONFIDENCE = 0.05  # the confident rule's one-sided error rate, shared by the candidates against the base
 REFERENCE = "do-nothing"
 
 
@@ -217,20 +230,69 @@ def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, An
     }
 
 
+def versus_base(summary: dict[str, Any], base: dict[str, Any]) -> dict[str, Any]:
+    """A candidate's paired lead over the base setting: on every run-episode both played (the same run,
+    time series and seed) the candidate's survival minus the base's and the base's SafetyCost minus the
+    candidate's, as means with the standard error of each mean (inf with fewer than two: no noise
+    estimate), and how many run-episodes differ at all."""
+    survival, cost = [], []
+    for agent, block in summary["results"].items():
+        theirs = {(e["scenario"], e["seed"]): e for e in base["results"][agent]["episodes"]}
+        for e in block["episodes"]:
+            other = theirs[(e["scenario"], e["seed"])]
+            survival.append(float(e["survival_steps"] - other["survival_steps"]))
+            cost.append(float(other["safety_cost"] - e["safety_cost"]))
+
+    def standard_error(values: list[float]) -> float:
+        return float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else float("inf")
+
+    return {
+        "run_episodes_differing": sum(s != 0 or c != 0 for s, c in zip(survival, cost, strict=True)),
+        "survival_lead": float(np.mean(survival)),
+        "survival_se": standard_error(survival),
+        "safety_cost_lead": float(np.mean(cost)),
+        "safety_cost_se": standard_error(cost),
+    }
+
+
+def confident_z(candidates: int) -> float:
+    """The confident rule's z: one-sided :data:`CONFIDENCE`, shared by the ``candidates - 1`` settings
+    that could displace the base (Bonferroni), so trying more settings does not make a lucky one likelier
+    to win."""
+    return NormalDist().inv_cdf(1 - CONFIDENCE / max(1, candidates - 1))
+
+
+def beyond_noise(versus: dict[str, Any], z: float) -> bool:
+    """Whether a paired lead (:func:`versus_base`) over the base setting is more than noise: survival
+    over ``z`` standard errors, or survival no shorter and SafetyCost over ``z`` of its own."""
+    if versus["survival_lead"] > z * versus["survival_se"]:
+        return True
+    return versus["survival_lead"] > -1e-9 and versus["safety_cost_lead"] > z * versus["safety_cost_se"]
+
+
 def pick(rows: list[dict[str, Any]], rule: str = "survival") -> int:
     """The index of the chosen row by ``rule`` (:data:`RULES`); earlier rows win ties.
 
     ``survival`` is the paper's measure first; ``no-harm`` is an operator's: a setting that sometimes
     loses an episode doing nothing survives ranks below one that never does, whatever its mean.
+    ``confident`` ranks as ``survival`` among the base setting (row 0) and the rows whose
+    ``versus_base`` lead is :func:`beyond_noise`: on a selection set of a few hundred run-episodes a
+    difference from one of them decides ``survival`` and carries nothing held out.
     """
 
     def key(row: dict[str, Any]) -> tuple[float, ...]:  # larger is better, rounded so equal figures tie
         figures = (round(row["survival_steps"], 9), -round(row["safety_cost"], 9))
         return (-row["run_episodes_shorter_than_do_nothing"], *figures) if rule == "no-harm" else figures
 
-    best = 0
-    for i, row in enumerate(rows):
-        if key(row) > key(rows[best]):
+    z = confident_z(len(rows))
+    allowed = [
+        i
+        for i, row in enumerate(rows)
+        if rule != "confident" or i == 0 or beyond_noise(row["versus_base"], z)
+    ]
+    best = allowed[0]
+    for i in allowed:
+        if key(rows[i]) > key(rows[best]):
             best = i
     return best
 
@@ -295,10 +357,13 @@ def choose(
         indices = sorted(hardest_first(screen_passes(screened["episodes"]), spec.episodes))
     reference = played([REFERENCE], nothing_options, folder / REFERENCE, indices)
     nothing = reference["results"][REFERENCE]
-    rows = []
+    rows, base = [], None
     for index, (label, options) in enumerate(plan):
         summary = played(spec.agents, options, folder / "candidates" / _folder_name(index, label), indices)
+        if base is None:  # the base setting: every candidate's paired lead is over it
+            base = summary
         row = {"label": label, "options": changed_options(options), **_figures(summary, nothing)}
+        row["versus_base"] = versus_base(summary, base)
         rows.append(row)
         if on_candidate is not None:
             on_candidate(label, row)
@@ -372,8 +437,10 @@ def lead(choice: dict[str, Any]) -> str:
     rows = choice["candidates"]
     if len(rows) < 2:
         return "One setting: nothing to choose between."
-    rule = "no-harm" if choice["rule"] == RULES["no-harm"] else "survival"
+    rule = next((name for name, text in RULES.items() if text == choice["rule"]), choice["rule"])
     chosen = next(r for r in rows if r["label"] == choice["chosen_label"])
+    if rule == "confident":
+        return _confident_lead(rows, chosen)
     others = [r for r in rows if r is not chosen]
     runner_up = others[pick(others, rule)]
     by = _margin(chosen, runner_up, rule)
@@ -382,6 +449,33 @@ def lead(choice: dict[str, Any]) -> str:
     if chosen is not base and runner_up is not base:
         text += f"  It leads the base setting ({base['label']}) by {_margin(chosen, base, rule)}."
     return text
+
+
+def _confident_lead(rows: list[dict[str, Any]], chosen: dict[str, Any]) -> str:
+    """The confident rule's lead line: the paired lead over the base setting, in standard errors."""
+    z = confident_z(len(rows))
+    base = rows[0]
+    if chosen is base:
+        closest = rows[1:][pick(rows[1:], "survival")]
+        return (
+            f"No candidate leads the base setting ({base['label']}) beyond noise (z = {z:.2f}): the best of "
+            f"the others by mean, {closest['label']}, {_paired(closest['versus_base'])}."
+        )
+    return (
+        f"The chosen setting {_paired(chosen['versus_base'])} over the base setting ({base['label']}), "
+        f"beyond noise (z = {z:.2f})."
+    )
+
+
+def _paired(versus: dict[str, Any]) -> str:
+    """A paired lead as a reader weighs it: the mean, its standard error, how many run-episodes differ."""
+    differing = versus["run_episodes_differing"]
+    differ = "run-episode differs" if differing == 1 else "run-episodes differ"
+    return (
+        f"leads by {versus['survival_lead']:.2f} ± {versus['survival_se']:.2f} steps of survival and "
+        f"{versus['safety_cost_lead']:.3f} ± {versus['safety_cost_se']:.3f} of SafetyCost (mean ± standard "
+        f"error of the paired differences; {differing} {differ})"
+    )
 
 
 def _margin(chosen: dict[str, Any], other: dict[str, Any], rule: str) -> str:

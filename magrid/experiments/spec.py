@@ -32,6 +32,7 @@ from magrid.config import (
     METHODS,
     ActingOptions,
     AugmentConfig,
+    ChoiceRule,
     ChoiceSpec,
     load_yaml,
     validated,
@@ -87,7 +88,7 @@ class ExperimentSpec(ActingOptions):
         description="doing nothing screens this many training episodes; the choice plays the "
         "choose_episodes where it survives least (magrid choose --screen)",
     )
-    choose_rule: Literal["survival", "no-harm"] = Field(
+    choose_rule: ChoiceRule = Field(
         ChoiceSpec.model_fields["rule"].default, description="how the choice ranks its candidates"
     )
     choose_augment: AugmentConfig | None = Field(
