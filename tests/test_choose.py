@@ -84,6 +84,9 @@ def test_the_confident_rule_keeps_the_base_setting_unless_a_lead_is_beyond_noise
     assert lead({"candidates": rows, "chosen_label": "clear", "rule": RULES["confident"]}).startswith(
         "The chosen setting leads by 20.00 ± 5.00 steps of survival"
     )
+    # choice.yaml names its rule (older files only by its text, which the line above reads); the name wins
+    named = {"candidates": rows, "chosen_label": "clear", "rule": "reworded", "rule_name": "confident"}
+    assert lead(named).startswith("The chosen setting leads by 20.00 ± 5.00 steps of survival")
     # at the same survival a SafetyCost lead beyond noise counts; with shorter survival it does not
     safer = [row("as trained", 50.0, 2.0), row("safer", 50.0, 1.0, versus=paired(0.0, 0.0, 1.0, 0.1, 20))]
     assert pick(safer, "confident") == 1
@@ -177,9 +180,14 @@ def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_p
     tried = ["--try", "act_rho=0.5,1.9", "--episodes", "2", "--max-steps", "30"]
     perturbed = ["--set", "augment.enabled=true", "--set", "augment.noise=0.02"]
     code = main(["choose", "--env", "ieee14", "--agent", str(run), *tried, *perturbed, "--out", str(folder)])
-    assert code == 0 and "chosen: " in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert code == 0 and "chosen: " in printed.out
     choice = load_choice(folder)
     assert [r["label"] for r in choice["candidates"]] == ["as trained", "act_rho=0.5", "act_rho=1.9"]
+    assert choice["rule_name"] == "survival"  # the rule by name, beside its text
+    # each candidate's progress line gives its paired lead over the base setting, the base's none
+    progress = [line for line in printed.err.splitlines() if ": survival " in line]
+    assert [("paired lead over the base" in line) for line in progress] == [False, True, True]
     # every figure comes from an evaluation on the training split, the rule picks among them
     for index, candidate in enumerate(choice["candidates"]):
         (evaluation,) = (folder / "candidates").glob(f"{index}-*")

@@ -24,8 +24,9 @@ Its folder resumes (a candidate whose evaluation finished is not played again)::
                               candidates play the --episodes N where it survives least
     do-nothing/               the reference on the same episodes (``magrid evaluate``'s files)
     candidates/<i>-<label>/   one evaluation per candidate, every run an agent
-    choice.yaml               the chosen options and every candidate's figures, with its paired lead
-                              over the base setting (``versus_base``; ``magrid evaluate --acting``)
+    choice.yaml               the rule (``rule_name``, and its text), the chosen options and every
+                              candidate's figures, with its paired lead over the base setting
+                              (``versus_base``; ``magrid evaluate --acting``)
     choice.md, choice.png     the same as a table and as bars, do-nothing's survival the line
 
 ``magrid evaluate --acting DIR`` then plays the held-out episodes with the chosen options.
@@ -284,12 +285,10 @@ def pick(rows: list[dict[str, Any]], rule: str = "survival") -> int:
         figures = (round(row["survival_steps"], 9), -round(row["safety_cost"], 9))
         return (-row["run_episodes_shorter_than_do_nothing"], *figures) if rule == "no-harm" else figures
 
-    z = confident_z(len(rows))
-    allowed = [
-        i
-        for i, row in enumerate(rows)
-        if rule != "confident" or i == 0 or beyond_noise(row["versus_base"], z)
-    ]
+    allowed = list(range(len(rows)))
+    if rule == "confident":
+        z = confident_z(len(rows))
+        allowed = [i for i in allowed if i == 0 or beyond_noise(rows[i]["versus_base"], z)]
     best = allowed[0]
     for i in allowed:
         if key(rows[i]) > key(rows[best]):
@@ -381,6 +380,7 @@ def choose(
         "backend": spec.backend,
         "split_file": spec.split,
         "rule": RULES[spec.rule],
+        "rule_name": spec.rule,
         "chosen": rows[chosen]["options"],
         "chosen_label": rows[chosen]["label"],
         "outlives_do_nothing": rows[chosen]["survival_steps"] > nothing["mean"]["survival_steps"] + 1e-9,
@@ -437,7 +437,9 @@ def lead(choice: dict[str, Any]) -> str:
     rows = choice["candidates"]
     if len(rows) < 2:
         return "One setting: nothing to choose between."
-    rule = next((name for name, text in RULES.items() if text == choice["rule"]), choice["rule"])
+    rule = choice.get("rule_name") or next(  # files written before rule_name: by the rule's text
+        (name for name, text in RULES.items() if text == choice["rule"]), choice["rule"]
+    )
     chosen = next(r for r in rows if r["label"] == choice["chosen_label"])
     if rule == "confident":
         return _confident_lead(rows, chosen)
