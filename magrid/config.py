@@ -208,6 +208,8 @@ ShieldChoice = Literal["loading", "safety"]
 ShieldCost = Literal["paper", "metric", "paper-then-metric"]
 # how magrid choose ranks its candidates (magrid/experiments/choose.py, RULES)
 ChoiceRule = Literal["survival", "no-harm", "confident"]
+# what picks a trained run's proposal and must prefer it to keep (magrid/runs/policy.py, gate_values)
+Gate = Literal["reward", "lagrangian", "actor"]
 
 
 class ActingOptions(_Strict):
@@ -234,11 +236,12 @@ class ActingOptions(_Strict):
         "this, keep elsewhere (runs trained with sac.forecast, the +forecast variant; the others act as "
         "they are)",
     )
-    gate: Literal["reward", "lagrangian", "actor"] = Field(
-        "reward",
+    gate: Gate | None = Field(
+        None,
         description="trained runs: what picks a proposal and must prefer it to keep: the reward critic (the "
-        "paper's, as in training), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities "
-        "(the shield ranks its candidates by the same; default reward)",
+        "paper's), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities (the shield ranks "
+        "its candidates by the same; default: the gate the run trained with, its eval.gate, which magrid "
+        "compare --gate sets; the reward critic where nothing set it)",
     )
     gate_margin: float = Field(
         0.0,
@@ -320,7 +323,7 @@ class PolicyOptions(ActingOptions):
             "checkpoint": self.checkpoint,
             "act_rho": self.act_rho or config.danger_rho or grid_danger_rho,
             "act_forecast": self.act_forecast,
-            "gate": self.gate,
+            "gate": self.gate or config.eval.gate,
             "gate_margin": self.gate_margin,
             "safe_reconnect": (
                 config.trained_reconnecting() if self.safe_reconnect is None else self.safe_reconnect
@@ -850,10 +853,10 @@ class TrainingEvalConfig(_Strict):
         description="the policy acts only where its loading forecast of keep reaches this (as magrid "
         "evaluate's act_forecast; runs with sac.forecast)",
     )
-    gate: Literal["reward", "lagrangian", "actor"] = Field(
+    gate: Gate = Field(
         "reward",
         description="what picks among the proposals, as magrid evaluate's gate (best.pt is chosen for it; "
-        "magrid compare --gate sets it)",
+        "magrid compare --gate sets it; the gate magrid evaluate plays the run with unless told another)",
     )
 
     @model_validator(mode="after")

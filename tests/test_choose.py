@@ -9,7 +9,7 @@ import torch
 import yaml
 
 from magrid.cli.app import main
-from magrid.config import ChoiceSpec, EvalConfig, train_config
+from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, train_config
 from magrid.errors import MagridInputError
 from magrid.experiments.choose import (
     RULES,
@@ -155,13 +155,18 @@ def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_
         "act_rho=1.2 gate=actor",
     ]
     assert all(options["shield"] == 0 for _, options in candidates(spec))  # the base reaches every one
-    # a combination that acts as an earlier one is not played twice (reward is the default gate)
-    assert [label for label, _ in candidates(spec.model_copy(update={"tries": {"gate": ["reward"]}}))] == [
+    # a combination that acts as an earlier one is not played twice
+    assert [label for label, _ in candidates(spec.model_copy(update={"tries": {"act_rho": [None]}}))] == [
         "as set: shield=0"
     ]
     # given the runs, a combination each run acts on as on an earlier one is not played either: act_rho
-    # at the runs' danger threshold (0.9 here) is how they act already, a shield setting without a shield
+    # at the runs' danger threshold (0.9 here) is how they act already, a shield setting without a shield,
+    # the gate the runs trained with (their eval.gate, the base's: the reward critic unless set)
     runs = [(train_config(grid="ieee14", method="sac", danger_rho=0.9), 0.95)] * 2
+    both_gates = spec.model_copy(update={"tries": {"gate": ["reward", "actor"]}})
+    assert [label for label, _ in candidates(both_gates, runs)] == ["as set: shield=0", "gate=actor"]
+    actor_runs = [(train_config(grid="ieee14", method="sac", eval={"gate": "actor"}), 0.95)]
+    assert [label for label, _ in candidates(both_gates, actor_runs)] == ["as set: shield=0", "gate=reward"]
     tries = {"act_rho": [0.9, 1.2], "shield_screen": [2, 4]}
     labels = [label for label, _ in candidates(spec.model_copy(update={"tries": tries}), runs)]
     assert labels == ["as set: shield=0", "act_rho=1.2 shield_screen=2"]
@@ -171,6 +176,16 @@ def test_candidates_are_the_base_then_every_distinct_combination_and_bad_values_
         candidates(spec.model_copy(update={"tries": {"gate": ["bogus"]}}))
     with pytest.raises(ValueError, match="not an acting option"):
         ChoiceSpec(grid="ieee14", agents=["run"], tries={"nonsense": [1]})
+
+
+def test_a_trained_run_acts_with_the_gate_it_trained_with_unless_told_another():
+    # the gate magrid compare --gate gave a run (its eval.gate: best.pt's choice and the compare's rows)
+    # is how magrid evaluate and a choice's base play it; an explicit gate still wins
+    for trained in ("reward", "lagrangian", "actor"):
+        config = train_config(grid="ieee14", method="safety-sac", eval={"gate": trained})
+        assert PolicyOptions().as_acted(config, 0.95)["gate"] == trained
+        assert PolicyOptions(gate="reward").as_acted(config, 0.95)["gate"] == "reward"
+    assert train_config(grid="ieee14", method="sac").eval.gate == "reward"  # where nothing set it
 
 
 def test_choose_plays_training_episodes_writes_the_choice_resumes_and_evaluate_plays_it(tmp_path, capsys):

@@ -698,13 +698,12 @@ def test_evaluation_during_training_decides_as_magrid_evaluate_with_the_same_gat
         trainer = Trainer(tiny(steps=60, eval=evaluation), tmp_path / gate)
         trainer.run()
         trainer.close()
-        agent = evaluate(
-            EvalConfig(
-                agents=[str(tmp_path / gate)], grid="ieee14", episodes=2, seed=0, max_steps=30, gate=gate
-            )
-        )
         survival[gate] = trainer.evaluations[-1]["survival"]
-        assert survival[gate] == np.mean([e["survival_steps"] for e in agent["episodes"]])
+        # magrid evaluate plays the run with the gate it trained with, unless told one (then that one)
+        for told in (None, gate):
+            played = {"grid": "ieee14", "episodes": 2, "seed": 0, "max_steps": 30, "gate": told}
+            agent = evaluate(EvalConfig(agents=[str(tmp_path / gate)], **played))
+            assert survival[gate] == np.mean([e["survival_steps"] for e in agent["episodes"]])
     assert survival["reward"] != survival["actor"]  # the gate decided (this seed: 4 steps against 1)
 
 

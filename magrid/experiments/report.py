@@ -77,7 +77,7 @@ def _runs(spec: Any) -> str:
     acting = f", acting from max rho {spec.act_rho}" if spec.act_rho is not None else ""
     if spec.act_forecast is not None:
         acting += f", runs with a forecast acting where keep's forecast max rho reaches {spec.act_forecast}"
-    acting += f", proposals picked by the {spec.gate} gate" if spec.gate != "reward" else ""
+    acting += f", proposals picked by the {spec.gate} gate" if spec.gate not in (None, "reward") else ""
     if spec.safe_reconnect is not None:  # None: each run as it trained (its safe_reconnect)
         acting += (
             ", reconnecting lines out of danger" if spec.safe_reconnect else ", no reconnection out of danger"

@@ -108,7 +108,8 @@ def plan(spec: ExperimentSpec, folder: Path) -> tuple[list[TrainJob], list[EvalJ
                 grid=spec.grid, method=method, steps=spec.steps, seed=seed, preset=spec.preset,
                 danger_rho=spec.danger_rho, threads=threads,
             ).model_dump(mode="json")  # fmt: skip
-            base["eval"]["gate"] = spec.gate  # best.pt: chosen by the gate the runs are evaluated with
+            if spec.gate is not None:  # the runs' own gate: best.pt's choice, and how they are evaluated
+                base["eval"]["gate"] = spec.gate
             config = apply_overrides(base, variant, PARAM_ALIASES)
             config = apply_overrides(config, spec.overrides, PARAM_ALIASES)
             config = apply_overrides(config, ablated, PARAM_ALIASES)
