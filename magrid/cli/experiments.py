@@ -275,16 +275,6 @@ def add_choose(sub: Any) -> None:
     ch.add_argument("--out", required=True, help="folder for the choice (resumes with the same command)")
 
 
-def _lead_text(versus: dict[str, Any]) -> str:
-    """A candidate's paired lead over the base setting, as the progress line gives it (choice.md has it
-    in full): the mean differences and their standard errors, so a lead within noise reads as one."""
-    return (
-        f"paired lead over the base {versus['survival_lead']:+.2f} ± {versus['survival_se']:.2f} steps, "
-        f"{versus['safety_cost_lead']:+.3f} ± {versus['safety_cost_se']:.3f} SafetyCost "
-        f"({versus['run_episodes_differing']} run-episodes differ)"
-    )
-
-
 def tried_values(items: list[str], flag: str = "--try") -> dict[str, list[Any]]:
     """``--try OPTION=V1,V2`` -> option -> values, each value read as YAML (null, true, 0.95, actor)."""
     import yaml
@@ -322,7 +312,7 @@ def yaml_mapping(flag: str, text: str) -> dict[str, Any]:
 
 def cmd_choose(args: argparse.Namespace) -> int:
     from magrid.config import ChoiceSpec, apply_overrides, validated
-    from magrid.experiments.choose import check_choice, choose, option_text
+    from magrid.experiments.choose import check_choice, choose, option_text, paired_lead
 
     resolve_env(args.env, args.split)
     given = {
@@ -356,7 +346,11 @@ def cmd_choose(args: argparse.Namespace) -> int:
             f"{row['safety_cost']:.3f}; of {row['run_episodes']} run-episodes "
             f"{row['run_episodes_shorter_than_do_nothing']} shorter and "
             f"{row['run_episodes_longer_than_do_nothing']} longer than doing nothing"
-            + ("" if row["label"] == plan[0][0] else "; " + _lead_text(row["versus_base"]))
+            + (
+                ""
+                if row["label"] == plan[0][0]
+                else "; paired lead over the base: " + paired_lead(row["versus_base"])
+            )
         )
 
     plan = check_choice(spec, Path(args.out))  # one line on bad input, before anything is played

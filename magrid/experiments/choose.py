@@ -461,16 +461,17 @@ def _confident_lead(rows: list[dict[str, Any]], chosen: dict[str, Any]) -> str:
         closest = rows[1:][pick(rows[1:], "survival")]
         return (
             f"No candidate leads the base setting ({base['label']}) beyond noise (z = {z:.2f}): the best of "
-            f"the others by mean, {closest['label']}, {_paired(closest['versus_base'])}."
+            f"the others by mean, {closest['label']}, {paired_lead(closest['versus_base'])}."
         )
     return (
-        f"The chosen setting {_paired(chosen['versus_base'])} over the base setting ({base['label']}), "
+        f"The chosen setting {paired_lead(chosen['versus_base'])} over the base setting ({base['label']}), "
         f"beyond noise (z = {z:.2f})."
     )
 
 
-def _paired(versus: dict[str, Any]) -> str:
-    """A paired lead as a reader weighs it: the mean, its standard error, how many run-episodes differ."""
+def paired_lead(versus: dict[str, Any]) -> str:
+    """A paired lead as a reader weighs it: the mean, its standard error, how many run-episodes differ
+    (``choice.md``'s lead line and ``magrid choose``'s progress line)."""
     differing = versus["run_episodes_differing"]
     differ = "run-episode differs" if differing == 1 else "run-episodes differ"
     return (
