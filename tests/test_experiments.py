@@ -75,13 +75,44 @@ def test_the_seeds_a_resumed_experiment_adds_train_with_its_runs_safe_mode(tmp_p
     assert [job.config["safe_reconnect"] for job in plan(given, tmp_path)[0]] == [False, False]  # --set wins
 
 
-def test_the_captions_say_a_compares_reconnection_option_only_where_set():
+def test_the_captions_say_a_compares_reconnection_option_only_where_set(tmp_path):
     from magrid.experiments.report import _runs
 
-    captions = {v: _runs(ExperimentSpec(**{**TINY, "safe_reconnect": v})) for v in (None, True, False)}
+    captions = {
+        v: _runs(ExperimentSpec(**{**TINY, "safe_reconnect": v}), tmp_path) for v in (None, True, False)
+    }
     assert "reconnect" not in captions[None]
     assert ", reconnecting lines out of danger" in captions[True]
     assert ", no reconnection out of danger" in captions[False]
+
+
+def test_the_caption_names_the_gate_the_runs_acted_with(tmp_path):
+    """Without --gate a compare's runs act with their own (eval.gate, which --set may give): the
+    caption reads it from their config.yaml, and names a mixture as one."""
+    import yaml
+
+    from magrid.config import train_config
+    from magrid.experiments.report import _runs
+
+    def write_run(label: str, gate: str | None) -> None:
+        config = train_config(grid="ieee14", method=label, seed=0).model_dump(mode="json")
+        if gate is None:  # a run from before eval.gate: the reward critic
+            config["eval"].pop("gate")
+        else:
+            config["eval"]["gate"] = gate
+        run = tmp_path / "runs" / label / "seed-0"
+        run.mkdir(parents=True)
+        (run / "config.yaml").write_text(yaml.safe_dump(config))
+
+    spec = ExperimentSpec(**TINY)
+    assert "gate" not in _runs(spec, tmp_path)  # no runs yet
+    write_run("sac", "actor")
+    assert ", proposals picked by the actor gate" in _runs(spec, tmp_path)
+    write_run("pgrl", None)
+    assert ", proposals picked by each run's own gate (actor, reward)" in _runs(spec, tmp_path)
+    lagrangian = ExperimentSpec(**{**TINY, "gate": "lagrangian"})  # --gate: every run trained and acts so
+    assert ", proposals picked by the lagrangian gate" in _runs(lagrangian, tmp_path)
+    assert "gate" not in _runs(ExperimentSpec(**{**TINY, "gate": "reward"}), tmp_path)
 
 
 def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):

@@ -119,6 +119,9 @@ def test_trained_run_is_an_agent_for_runner_and_evaluate(tmp_path):
     # an evaluation on the training windows says so (a setting chosen there is not a final number)
     on_train = evaluate(EvalConfig(grid="ieee14", agents=[str(run)], episodes=2, max_steps=5, split="train"))
     assert on_train["split"] == "train" and on_train["policy"]["act_rho"] is None
+    # and how the run acted where the options left it its own: its danger threshold, gate and no shield
+    acted = on_train["acted"][str(run)]
+    assert (acted["act_rho"], acted["gate"], acted["shield"]) == (0.01, "reward", 0)
     assert [e["scenario"] for e in on_train["episodes"]] == ["0000@0", "0001@0"]
     config = EvalConfig(grid="ieee14", agents=[str(run)], episodes=1, seed=0, max_steps=15)
     first, again = evaluate(config), evaluate(config)

@@ -7,8 +7,9 @@ episode is reset with its own seed.  Outputs, written atomically into ``--out``:
 * ``metrics.md``: a markdown table per agent, per episode and on average;
 * ``results.json``: ``{"grid", "results": {agent: {"episodes": [...], "mean": {...}}}}``, plus
   top-level ``episodes`` and ``mean`` when one agent was evaluated, the ``split`` played and the
-  trained runs' acting ``policy`` (:class:`~magrid.config.PolicyOptions`) and the ``checkpoints``
-  they played (each file's sha256, 16 hex digits);
+  trained runs' acting ``policy`` as given (:class:`~magrid.config.PolicyOptions`; None: the run's own),
+  how each run ``acted`` with it (every option resolved against the run's config) and the
+  ``checkpoints`` they played (each file's sha256, 16 hex digits);
 * ``steps.csv``: one row per step (agent, episode, step, reward, max rho, C_v, C_l, C, action).
 """
 
@@ -319,6 +320,20 @@ def trained_checkpoints(config: EvalConfig) -> dict[str, str]:
     return {a: RunDir(a).checkpoint_digest(which) for a in config.agents if a not in REFERENCE_AGENTS}
 
 
+def acted_options(config: EvalConfig) -> dict[str, dict[str, Any]]:
+    """How each trained run of ``config`` acts: the evaluation's options with every unset one resolved
+    to the run's own (:meth:`~magrid.config.PolicyOptions.as_acted`), so that ``results.json`` says
+    which gate, threshold and shield each run played where ``policy`` says "the run's own" (None)."""
+    options = policy_options(config)
+    acted = {}
+    for agent in config.agents:
+        if agent in REFERENCE_AGENTS:
+            continue
+        run = RunDir(agent).config()
+        acted[agent] = options.as_acted(run, resolve_grid(run.grid).danger_rho)
+    return acted
+
+
 def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | None = None) -> dict[str, Any]:
     """Run ``config``'s evaluation and return the results (see the module docstring).
 
@@ -331,6 +346,7 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
         if folder is not None:
             check_output_dir(folder, flag)  # before any episode runs: a bad folder loses no work
     checkpoints = trained_checkpoints(config)  # read before any episode runs
+    acted = acted_options(config)
     runner = (
         EpisodeRunner(
             grid,
@@ -398,6 +414,8 @@ def evaluate(config: EvalConfig, on_episode: Callable[[EpisodeResult], None] | N
     if config.augment is not None and config.augment.enabled:  # perturbed training episodes
         summary["augment"] = config.augment.model_dump()
     summary["policy"] = policy_options(config).model_dump()
+    if acted:  # each trained run's options as it resolved them (its own where policy says None)
+        summary["acted"] = acted
     if checkpoints:  # sha256 (16 hex digits) of the checkpoint file each trained run played
         summary["checkpoints"] = checkpoints
     if config.episode_indices is not None:  # which of the plan's episodes were played

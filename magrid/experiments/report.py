@@ -67,7 +67,17 @@ def _order(spec: Any, res: dict[str, Any]) -> list[str]:
     return [label for label in _labels(spec) if label in res]
 
 
-def _runs(spec: Any) -> str:
+def _gates(spec: Any, folder: Path) -> list[str]:
+    """The gates the trained rows acted with: ``--gate``'s, else each run's own (its ``eval.gate``,
+    which a variant or ``--set eval.gate=...`` may have set; reward where the run records none)."""
+    if spec.gate is not None:
+        return [spec.gate]
+    labels = spec.methods if spec.kind == "compare" else _labels(spec)
+    configs = [RunDir(run).raw_config() for label in labels for run in run_folders(folder, label)]
+    return sorted({(c.get("eval") or {}).get("gate") or "reward" for c in configs})
+
+
+def _runs(spec: Any, folder: Path) -> str:
     """'3 seeds x 10000 grid steps (mean ± std over seeds)': with one seed the spread is over episodes."""
     seeds = f"{spec.seeds} seed{'s' if spec.seeds > 1 else ''}"
     over = "seeds" if spec.seeds > 1 else "episodes"
@@ -77,7 +87,11 @@ def _runs(spec: Any) -> str:
     acting = f", acting from max rho {spec.act_rho}" if spec.act_rho is not None else ""
     if spec.act_forecast is not None:
         acting += f", runs with a forecast acting where keep's forecast max rho reaches {spec.act_forecast}"
-    acting += f", proposals picked by the {spec.gate} gate" if spec.gate not in (None, "reward") else ""
+    gates = _gates(spec, folder)
+    if len(gates) > 1:
+        acting += f", proposals picked by each run's own gate ({', '.join(gates)})"
+    elif gates and gates[0] != "reward":
+        acting += f", proposals picked by the {gates[0]} gate"
     if spec.safe_reconnect is not None:  # None: each run as it trained (its safe_reconnect)
         acting += (
             ", reconnecting lines out of danger" if spec.safe_reconnect else ", no reconnection out of danger"
@@ -92,7 +106,7 @@ def tables_markdown(folder: Path) -> str:
     length = next(iter(res.values()))["mean"]["episode_length"] if res else 0
     head = (
         f"{spec.grid}: {spec.episodes} held-out episodes of {length:.0f} steps per run; trained methods "
-        f"{_runs(spec)}, references mean ± std over episodes."
+        f"{_runs(spec, folder)}, references mean ± std over episodes."
     )
     t1 = [f"| method | survival (steps of {length:.0f}) | reward |", "|---|---|---|"]
     t2 = ["| method | overload rate % | voltage violation rate % | SafetyCost |", "|---|---|---|---|"]
@@ -265,7 +279,7 @@ def write_ablation(folder: str | Path) -> Path:
     rows = [(v, e) for v, e in rows if e]
     lines = [
         f"Ablation of {spec.param} for {method} on {spec.grid}: "
-        f"{_runs(spec)}, {spec.episodes} held-out episodes",
+        f"{_runs(spec, folder)}, {spec.episodes} held-out episodes",
         "",
         f"| {spec.param} | survival | reward | overload % | voltage % | SafetyCost |",
         "|---|---|---|---|---|---|",
