@@ -4,6 +4,7 @@
 import json
 import shutil
 
+import numpy as np
 import pytest
 import torch
 import yaml
@@ -11,9 +12,10 @@ import yaml
 from magrid.cli.app import main
 from magrid.config import ChoiceSpec, EvalConfig, PolicyOptions, train_config
 from magrid.errors import MagridInputError
+from magrid.evaluation.runner import evaluate
 from magrid.experiments.choose import (
     RULES,
-    _figures,
+    candidate_figures,
     candidates,
     choose,
     confident_z,
@@ -287,7 +289,7 @@ def test_a_candidates_figures_are_means_over_runs_and_counts_over_their_episodes
 
     nothing = {"episodes": episodes(10, 30)}  # doing nothing loses the first episode at step 10
     summary = {"results": {"run-a": block(20, 30, cost=1.0), "run-b": block(5, 40, cost=3.0)}}
-    figures = _figures(summary, nothing)
+    figures = candidate_figures(summary, nothing)
     assert (figures["survival_steps"], figures["survival_std"]) == (23.75, 1.25)  # 25 and 22.5
     assert figures["survival_per_run"] == [25.0, 22.5] and figures["safety_cost"] == 2.0
     # run-a outlives doing nothing on episode 0; run-b ends sooner there and lasts longer on episode 1
@@ -357,17 +359,29 @@ def test_choose_with_a_screen_plays_the_episodes_where_doing_nothing_survives_le
     choice = load_choice(folder)
     assert (choice["screen"], choice["episodes"]) == (6, 2)
     assert choice["episode_indices"] == [s - 100000 for s in hardest]  # plan index i plays seed S + i
-    nothing = json.loads((folder / "do-nothing" / "results.json").read_text())
-    assert sorted(e["seed"] for e in nothing["episodes"]) == hardest
+    # doing nothing is not played again on the kept episodes: the screen's results are the reference,
+    # as a replay of those episodes (perturbed alike, each with its own seed) gives them step for step
+    assert not (folder / "do-nothing").exists()
     by_seed = {e["seed"]: e for e in screened}
-    for e in nothing["episodes"]:  # the same episodes, perturbed alike: doing nothing plays them alike
-        assert e["survival_steps"] == by_seed[e["seed"]]["survival_steps"]
+    assert choice["do_nothing"]["survival_steps"] == pytest.approx(
+        np.mean([by_seed[s]["survival_steps"] for s in hardest])
+    )
+    spec = ChoiceSpec(**yaml.safe_load((folder / "choose.yaml").read_text()))
+    replay = evaluate(
+        EvalConfig(
+            grid="ieee14", agents=["do-nothing"], episodes=6, seed=spec.seed, split="train", max_steps=60,
+            episode_indices=choice["episode_indices"], augment=spec.augment.model_dump(),
+        )
+    )  # fmt: skip
+    assert sorted(e["seed"] for e in replay["episodes"]) == hardest
+    for e in replay["episodes"]:
+        mine = by_seed[e["seed"]]
+        assert (e["survival_steps"], e["safety_cost"]) == (mine["survival_steps"], mine["safety_cost"])
     for evaluation in (folder / "candidates").iterdir():
         summary = json.loads((evaluation / "results.json").read_text())
         assert summary["episode_indices"] == choice["episode_indices"]
         assert sorted(e["seed"] for e in summary["episodes"]) == hardest
     assert "the 2 of 6 where doing nothing survives least" in (folder / "choice.md").read_text()
-    spec = ChoiceSpec(**yaml.safe_load((folder / "choose.yaml").read_text()))
     again = []
     assert choose(spec, folder, on_episode=again.append) == choice and again == []  # resumes, plays none
     # another rule on a copy of the same evaluations plays nothing either and pairs every candidate with

@@ -21,8 +21,10 @@ Its folder resumes (a candidate whose evaluation finished is not played again)::
 
     choose.yaml               the spec (:class:`~magrid.config.ChoiceSpec`): the same command resumes
     screen/                   with --screen M: doing nothing on M training episodes, of which the
-                              candidates play the --episodes N where it survives least
-    do-nothing/               the reference on the same episodes (``magrid evaluate``'s files)
+                              candidates play the --episodes N where it survives least (the
+                              reference: its results on those N)
+    do-nothing/               without --screen, the reference on the same episodes (``magrid
+                              evaluate``'s files)
     candidates/<i>-<label>/   one evaluation per candidate, every run an agent
     choice.yaml               the rule (``rule_name``, and its text), the chosen options and every
                               candidate's figures, with its paired lead over the base setting
@@ -58,7 +60,9 @@ from magrid.errors import MagridInputError
 from magrid.evaluation.runner import (
     EpisodeResult,
     evaluate,
+    mean_metrics,
     policy_options,
+    std_metrics,
     trained_checkpoints,
     validate_agents,
 )
@@ -202,7 +206,16 @@ def screen_passes(episodes: list[dict[str, Any]]) -> dict[int, tuple[float, int]
     }
 
 
-def _figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, Any]:
+def screened_reference(episodes: list[dict[str, Any]], indices: list[int]) -> dict[str, Any]:
+    """Doing nothing on the kept ``indices`` of a screen, read off the screen's episodes (plan index
+    ``i`` is the ``i``-th seed, :func:`screen_passes`): each episode is reset with its own seed, so
+    playing them again would give these results step for step."""
+    ordered = sorted(episodes, key=lambda e: e["seed"])
+    kept = [ordered[i] for i in indices]
+    return {"episodes": kept, "mean": mean_metrics(kept), "std": std_metrics(kept)}
+
+
+def candidate_figures(summary: dict[str, Any], reference: dict[str, Any]) -> dict[str, Any]:
     """A candidate's figures: means over its runs (each run's mean over its episodes), and over every
     run's episodes how many end sooner or later than doing nothing's on the same (time series, seed)."""
     nothing = {(e["scenario"], e["seed"]): e["survival_steps"] for e in reference["episodes"]}
@@ -354,14 +367,15 @@ def choose(
     if spec.screen is not None:  # doing nothing on every screened episode; the hardest are kept
         screened = played([REFERENCE], nothing_options, folder / SCREEN)["results"][REFERENCE]
         indices = sorted(hardest_first(screen_passes(screened["episodes"]), spec.episodes))
-    reference = played([REFERENCE], nothing_options, folder / REFERENCE, indices)
-    nothing = reference["results"][REFERENCE]
+        nothing = screened_reference(screened["episodes"], indices)  # already played: not again
+    else:
+        nothing = played([REFERENCE], nothing_options, folder / REFERENCE)["results"][REFERENCE]
     rows, base = [], None
     for index, (label, options) in enumerate(plan):
         summary = played(spec.agents, options, folder / "candidates" / _folder_name(index, label), indices)
         if base is None:  # the base setting: every candidate's paired lead is over it
             base = summary
-        row = {"label": label, "options": changed_options(options), **_figures(summary, nothing)}
+        row = {"label": label, "options": changed_options(options), **candidate_figures(summary, nothing)}
         row["versus_base"] = versus_base(summary, base)
         rows.append(row)
         if on_candidate is not None:

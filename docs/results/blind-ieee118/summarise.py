@@ -11,7 +11,7 @@ from pathlib import Path
 
 import yaml
 
-from magrid.experiments.choose import _figures
+from magrid.experiments.choose import candidate_figures
 
 if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else "experiments/blind-ieee118")
@@ -24,7 +24,7 @@ if __name__ == "__main__":
     print("|---|---|---|---|---|")
     for index, row in enumerate(choice["candidates"]):
         held = json.loads((folder / "held-all" / str(index) / "results.json").read_text())
-        f = _figures(held, references["do-nothing"])  # as magrid choose counts them, held out
+        f = candidate_figures(held, references["do-nothing"])  # as magrid choose counts them, held out
         per_seed = ", ".join(f"{v:.1f}" for v in f["survival_per_run"])
         print(
             f"| {row['label']} | {row['survival_steps']:.2f} | {f['survival_steps']:.1f} ± "

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from magrid.experiments.choose import _figures, pick
+from magrid.experiments.choose import candidate_figures, pick
 
 
 def by_seed(path: Path, agent: str) -> dict[int, dict]:
@@ -75,7 +75,8 @@ def rank_candidates(folder: Path, indices: list[int], nothing: dict[int, dict]) 
     ranked = []
     for row, path in played:
         if path.exists():
-            ranked.append({"label": row["label"], **_figures(json.loads(path.read_text()), reference)})
+            figures = candidate_figures(json.loads(path.read_text()), reference)
+            ranked.append({"label": row["label"], **figures})
     if not ranked:
         return
     mean_nothing = np.mean([e["survival_steps"] for e in reference["episodes"]])
