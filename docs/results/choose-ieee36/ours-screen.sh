@@ -15,8 +15,8 @@ common="--env ieee36 --seeds 3 --steps 10000 --danger-rho 0.85 --checkpoint last
 time $M compare $common --out $C/ours   # trains; the pure policy held out as the runs act by default
 runs=$(ls -d $C/ours/runs/ours+teacher/seed-* | paste -sd,)
 mkdir -p $C/ours-screened
-for reference in screen do-nothing; do
-  [ -d $C/ours-screened/$reference ] || cp -r $C/screened/$reference $C/ours-screened/
+for reference in screen do-nothing; do  # do-nothing/: only in choices made before efd8f6f (the screen is it)
+  [ -d $C/ours-screened/$reference ] || [ ! -d $C/screened/$reference ] || cp -r $C/screened/$reference $C/ours-screened/
 done
 AUG="--set augment.enabled=true --set augment.scale_jitter=0.1 --set augment.noise=0.02 --set augment.offset_jitter=72"
 time $M choose --env ieee36 --agent "$runs" --episodes 45 --screen 360 --workers 2 $AUG --try act_rho=null,0.95 \
