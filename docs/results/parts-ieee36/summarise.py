@@ -1,8 +1,9 @@
-"""parts-ieee36: the three held-out evaluations of run.sh (pure as trained, pure as chosen, shielded) of
-the same twelve runs as one table, one row per method and way of acting, and ``parts.png``.  Run from
-the repository root after run.sh:
+"""parts-<grid>: the three held-out evaluations of a parts run.sh (pure as trained, pure as chosen,
+shielded) of the same runs as one table, one row per method and way of acting, and ``parts.png``.
+Run from the repository root after that grid's run.sh:
 
-    python docs/results/parts-ieee36/summarise.py > docs/results/parts-ieee36/tables.md
+    python docs/results/parts-ieee36/summarise.py ieee36 > docs/results/parts-ieee36/tables.md
+    python docs/results/parts-ieee36/summarise.py ieee118 > docs/results/parts-ieee118/tables.md
 """
 
 from __future__ import annotations
@@ -14,14 +15,30 @@ import numpy as np
 
 from magrid.experiments.spec import results
 
-E = Path("experiments/parts-ieee36")
-OUT = Path(__file__).parent
-METHODS = ["safety-sac", "safety-sac+teacher", "ours", "ours+teacher"]
-ACTING = {  # folder, its label suffix, what the row says
-    "pure": ("pure", "", "pure, as trained (the reward gate from 0.85)"),
-    "pure-chosen": ("pure-chosen", "", "pure, the actors' gate from 0.95"),
-    "shielded": ("shielded", "+shield16", "shielded, K = 16"),
+# per grid: the methods, and each way of acting as (folder, its label suffix, what the row says),
+# as that grid's run.sh fixed them
+GRIDS = {
+    "ieee36": (
+        ["safety-sac", "safety-sac+teacher", "ours", "ours+teacher"],
+        {
+            "pure": ("pure", "", "pure, as trained (the reward gate from 0.85)"),
+            "pure-chosen": ("pure-chosen", "", "pure, the actors' gate from 0.95"),
+            "shielded": ("shielded", "+shield16", "shielded, K = 16"),
+        },
+    ),
+    "ieee118": (
+        ["safety-sac", "safety-sac+teacher"],
+        {
+            "pure": ("pure", "", "pure, as trained (the actors' gate from 0.99)"),
+            "pure-chosen": ("pure-chosen", "", "pure, the reward gate with a margin of 1"),
+            "shielded": ("shielded", "+shield16", "shielded, K = 16"),
+        },
+    ),
 }
+GRID = sys.argv[1] if len(sys.argv) > 1 else "ieee36"
+E = Path(f"experiments/parts-{GRID}")
+OUT = Path(__file__).parent.parent / f"parts-{GRID}"
+METHODS, ACTING = GRIDS[GRID]
 
 
 def lost_episodes(reference: dict) -> dict[tuple[str, int], int]:
@@ -38,15 +55,16 @@ def main() -> None:
     references = evaluations["pure"]
     nothing, greedy = references["do-nothing"], references["greedy"]
     lost = lost_episodes(nothing)
+    length = int(nothing["episodes"][0]["episode_length"])
     print(
-        "ieee36, 9 held-out episodes per run, 3 training seeds x 10,000 grid steps (mean ± std over seeds; "
-        "the references over episodes); `docs/results/parts-ieee36/run.sh`.\n"
+        f"{GRID}, 9 held-out episodes per run, 3 training seeds x 10,000 grid steps (mean ± std over seeds; "
+        f"the references over episodes); `docs/results/parts-{GRID}/run.sh`.\n"
     )
     played = len(nothing["episodes"])
     head = (
-        "| method | acting | survival of 864 | SafetyCost | voltage % | longer than doing nothing where it "
-        f"fails (of its {len(lost)} losses x 3 runs) | shorter than doing nothing (of {played} x 3) | shield "
-        "overrode the policy, % | decision ms, danger steps |"
+        f"| method | acting | survival of {length} | SafetyCost | voltage % | longer than doing nothing "
+        f"where it fails (of its {len(lost)} losses x 3 runs) | shorter than doing nothing (of {played} x 3) "
+        "| shield overrode the policy, % | decision ms, danger steps |"
     )
     print(head)
     print("|---|---|---|---|---|---|---|---|---|")
@@ -84,7 +102,7 @@ def main() -> None:
         "Decision times are each evaluation's own (the references ran with the pure compare): "
         "machine-dependent, not the time bar, which scripts/bench_step.py measures in one process."
     )
-    plot(bars, nothing["mean"]["survival_steps"], greedy["mean"]["survival_steps"])
+    plot(bars, nothing["mean"]["survival_steps"], greedy["mean"]["survival_steps"], length)
 
 
 def nothing_steps(nothing: dict, episode: dict) -> int:
@@ -92,7 +110,7 @@ def nothing_steps(nothing: dict, episode: dict) -> int:
     return steps[(episode["scenario"], episode["seed"])]
 
 
-def plot(bars: dict[str, list[float]], nothing: float, greedy: float) -> None:
+def plot(bars: dict[str, list[float]], nothing: float, greedy: float, length: int) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -107,10 +125,11 @@ def plot(bars: dict[str, list[float]], nothing: float, greedy: float) -> None:
     ax.axhline(nothing, color="black", linestyle="--", label="do-nothing")
     ax.axhline(greedy, color="grey", linestyle=":", label="greedy")
     ax.set_xticks(x + width * (len(labels) - 1) / 2, list(bars))
-    ax.set_ylabel("held-out survival (of 864)")
-    ax.set_ylim(min(min(v) for v in bars.values()) - 30, 880)
+    ax.set_ylabel(f"held-out survival (of {length})")
+    low = min(nothing, *(min(v) for v in bars.values()))
+    ax.set_ylim(low - (length - low) * 0.3, length + (length - low) * 0.1)
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=5)
-    ax.set_title("ieee36: each part's effect (3 seeds x 10k steps, 9 held-out episodes)")
+    ax.set_title(f"{GRID}: each part's effect (3 seeds x 10k steps, 9 held-out episodes)")
     fig.tight_layout()
     fig.savefig(OUT / "parts.png", dpi=120)
     print(f"wrote {OUT / 'parts.png'}", file=sys.stderr)
