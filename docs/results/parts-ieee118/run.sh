@@ -23,12 +23,7 @@ mkdir -p $E/pure/runs
 common="--env ieee118 --methods safety-sac,safety-sac+teacher --teacher $B/teach --seeds 3 --steps 10000 \
   --checkpoint last --set eval.every=0 --set refine.every=40 --workers 2"
 time $M compare $common --gate actor --shields 0 --out $E/pure   # trains the untaught runs
-held() {  # held NAME [compare flags]: pure's runs linked, its references copied, evaluated again
-  name=$1; shift
-  [ -f $E/$name/results.json ] && return
-  mkdir -p $E/$name/eval && ln -sfn ../pure/runs $E/$name/runs
-  cp -r $E/pure/eval/do-nothing $E/pure/eval/greedy $E/$name/eval/
-  time $M compare $common "$@" --out $E/$name
-}
-held pure-chosen --gate reward --gate-margin 1 --shields 0
-held shielded --gate actor --shields 16 --shield-act-rho 0.99 --shield-screen 8 --shield-unsafe 128
+X=$E
+source "$(dirname "$0")/../shield-cost/held.sh"  # held SOURCE NAME [flags]: pure's runs and references
+held $E/pure pure-chosen $common --gate reward --gate-margin 1 --shields 0
+held $E/pure shielded $common --gate actor --shields 16 --shield-act-rho 0.99 --shield-screen 8 --shield-unsafe 128

@@ -28,13 +28,8 @@ common="--env ieee36 --methods safety-sac,safety-sac+teacher,ours,ours+teacher \
   --teacher $D/teach-expert $D/teach-dagger1 --seeds 3 --steps 10000 --danger-rho 0.85 --checkpoint last \
   --set eval.every=0 --set teacher.imitate_rho=1.0 --set sac.buffer_size=12000 --workers 2"
 time $M compare $common --gate reward --shields 0 --out $E/pure   # trains the untaught runs
-held() {  # held NAME [compare flags]: pure's runs linked, its references copied, evaluated again
-  name=$1; shift
-  [ -f $E/$name/results.json ] && return
-  mkdir -p $E/$name/eval && ln -sfn ../pure/runs $E/$name/runs
-  cp -r $E/pure/eval/do-nothing $E/pure/eval/greedy $E/$name/eval/
-  time $M compare $common "$@" --out $E/$name
-}
-held pure-chosen --gate actor --act-rho 0.95 --shields 0
-held shielded --gate reward --shields 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 \
+X=$E
+source "$(dirname "$0")/../shield-cost/held.sh"  # held SOURCE NAME [flags]: pure's runs and references
+held $E/pure pure-chosen $common --gate actor --act-rho 0.95 --shields 0
+held $E/pure shielded $common --gate reward --shields 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 \
   --shield-choice safety --shield-cost metric
