@@ -196,21 +196,25 @@ def _evaluation(
     )
 
 
+def in_plan_order(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """An evaluation's episodes by plan index: episode ``i`` of a plan plays with the ``i``-th seed
+    (``episode_plan``), so the seeds order them."""
+    return sorted(episodes, key=lambda e: e["seed"])
+
+
 def screen_passes(episodes: list[dict[str, Any]]) -> dict[int, tuple[float, int]]:
     """Doing nothing's screened episodes as plan index -> (the share of the episode it survives, its
-    danger steps): a share, as a dataset's windows may differ in length.  Episode ``i`` of a plan
-    plays with the ``i``-th seed (``episode_plan``), so the seeds order them."""
-    ordered = sorted(episodes, key=lambda e: e["seed"])
+    danger steps): a share, as a dataset's windows may differ in length."""
     return {
-        i: (e["survival_steps"] / e["episode_length"], int(e["danger_steps"])) for i, e in enumerate(ordered)
+        i: (e["survival_steps"] / e["episode_length"], int(e["danger_steps"]))
+        for i, e in enumerate(in_plan_order(episodes))
     }
 
 
 def screened_reference(episodes: list[dict[str, Any]], indices: list[int]) -> dict[str, Any]:
-    """Doing nothing on the kept ``indices`` of a screen, read off the screen's episodes (plan index
-    ``i`` is the ``i``-th seed, :func:`screen_passes`): each episode is reset with its own seed, so
-    playing them again would give these results step for step."""
-    ordered = sorted(episodes, key=lambda e: e["seed"])
+    """Doing nothing on the kept ``indices`` of a screen, read off the screen's episodes: each episode
+    is reset with its own seed, so playing them again would give these results step for step."""
+    ordered = in_plan_order(episodes)
     kept = [ordered[i] for i in indices]
     return {"episodes": kept, "mean": mean_metrics(kept), "std": std_metrics(kept)}
 
