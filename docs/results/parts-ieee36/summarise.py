@@ -4,6 +4,7 @@ Run from the repository root after that grid's run.sh:
 
     python docs/results/parts-ieee36/summarise.py ieee36 > docs/results/parts-ieee36/tables.md
     python docs/results/parts-ieee36/summarise.py ieee118 > docs/results/parts-ieee118/tables.md
+    python docs/results/parts-ieee36/summarise.py ieee36-neurips > docs/results/parts-ieee36-neurips/tables.md
 """
 
 from __future__ import annotations
@@ -23,6 +24,15 @@ GRIDS = {
         {
             "pure": ("pure", "", "pure, as trained (the reward gate from 0.85)"),
             "pure-chosen": ("pure-chosen", "", "pure, the actors' gate from 0.95"),
+            "shielded": ("shielded", "+shield16", "shielded, K = 16"),
+        },
+    ),
+    "ieee36-neurips": (
+        ["safety-sac", "safety-sac+teacher", "ours", "ours+teacher"],
+        {
+            "pure": ("pure", "", "pure, as trained (the reward gate from 0.85)"),
+            "pure-chosen": ("pure-chosen", "", "pure, the actors' gate from 0.85"),
+            "pure-actors-0.95": ("pure-actors-0.95", "", "pure, the actors' gate from 0.95"),
             "shielded": ("shielded", "+shield16", "shielded, K = 16"),
         },
     ),
@@ -50,8 +60,17 @@ def lost_episodes(reference: dict) -> dict[tuple[str, int], int]:
     }
 
 
+def held_out(folder: str) -> dict[str, dict]:
+    """One way of acting's evaluations: ``folder``'s, and ``ours-<folder>``'s where a run.sh trained
+    untaught ours in folders of its own (ieee36-neurips)."""
+    evaluations = results(E / folder)
+    if (E / f"ours-{folder}").is_dir():
+        evaluations.update(results(E / f"ours-{folder}"))
+    return evaluations
+
+
 def main() -> None:
-    evaluations = {name: results(E / folder) for name, (folder, _, _) in ACTING.items()}
+    evaluations = {name: held_out(folder) for name, (folder, _, _) in ACTING.items()}
     references = evaluations["pure"]
     nothing, greedy = references["do-nothing"], references["greedy"]
     lost = lost_episodes(nothing)
