@@ -147,10 +147,10 @@ def plot(bars: dict[str, list[float]], nothing: float, greedy: float, length: in
     ax.set_ylabel(f"held-out survival (of {length})")
     low = min(nothing, *(min(v) for v in bars.values()))
     ax.set_ylim(low - (length - low) * 0.3, length + (length - low) * 0.1)
-    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=5)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3)
     ax.set_title(f"{GRID}: each part's effect (3 seeds x 10k steps, 9 held-out episodes)")
     fig.tight_layout()
-    fig.savefig(OUT / "parts.png", dpi=120)
+    fig.savefig(OUT / "parts.png", dpi=120, bbox_inches="tight")
     print(f"wrote {OUT / 'parts.png'}", file=sys.stderr)
 
 
