@@ -205,7 +205,7 @@ Backend = Literal["lightsim2grid", "pandapower"]
 # how the simulation shield picks among its qualifying candidates (magrid/marl/shield.py)
 ShieldChoice = Literal["loading", "safety"]
 # which safety cost a shielded candidate must not raise over keep's (magrid/marl/shield.py)
-ShieldCost = Literal["paper", "metric", "paper-then-metric"]
+ShieldCost = Literal["paper", "metric", "paper-then-metric", "none"]
 # how magrid choose ranks its candidates (magrid/experiments/choose.py, RULES)
 ChoiceRule = Literal["survival", "no-harm", "confident"]
 # what picks a trained run's proposal and must prefer it to keep (magrid/runs/policy.py, gate_values)
@@ -286,9 +286,9 @@ class ActingOptions(_Strict):
         None,
         description="shielded runs: the safety cost a candidate must not raise over keep's: the paper's C "
         "(fractions of buses out of band and of overloaded lines, mostly voltage), the SafetyCost metric's "
-        "share of the step (0.9 for any overload, 0.1 for any bus out of band), or the paper's C and, where "
-        "every candidate it admits still overloads a line, the metric's too (default: the run's shield_cost, "
-        "paper)",
+        "share of the step (0.9 for any overload, 0.1 for any bus out of band), the paper's C and, where "
+        "every candidate it admits still overloads a line, the metric's too, or none (any candidate that "
+        "does not end the game: the greedy expert's rule) (default: the run's shield_cost, paper)",
     )
 
     def or_run(self, name: str, config: TrainConfig) -> Any:
@@ -944,8 +944,10 @@ class TrainConfig(_Strict):
     shield_cost: ShieldCost = Field(
         "paper",
         description="the safety cost a shielded candidate must not raise over keep's (and the safety "
-        "choice ranks by): the paper's C, the SafetyCost metric's share of the step (metric), or the "
-        "paper's C and, where every candidate it admits still overloads a line, the metric's too",
+        "choice ranks by): the paper's C, the SafetyCost metric's share of the step (metric), the "
+        "paper's C and, where every candidate it admits still overloads a line, the metric's too, or none "
+        "(any candidate that does not end the game, the greedy expert's rule; the safety choice then ranks "
+        "by the metric's share)",
     )
     danger_rho: float | None = Field(
         None,

@@ -293,8 +293,9 @@ def test_each_cost_rule_admits_what_it_says_and_paper_then_metric_relaxes_only_a
     any overload, 0.1 for any bus out of band) over keep's; the paper's C (fractions of lines and buses)
     refuses more: a candidate that moves one more bus out of band where one already is.
     ``paper-then-metric``: the paper's C, and where every candidate it admits still overloads a line,
-    what either admits."""
-    admitted_only_by_metric = relaxed = kept_paper = 0
+    what either admits.  ``none``: every candidate that does not end the game (the greedy expert's
+    rule), also one that raises the metric's share."""
+    admitted_only_by_metric = admitted_only_by_none = relaxed = kept_paper = 0
     for env, sets, safety in (tight14, mild14):
         shields = {cost: Shield(sets, safety, 10_000, cost=cost) for cost in get_args(ShieldCost)}
         for obs in _unsafe_states(env, grid14):
@@ -318,7 +319,9 @@ def test_each_cost_rule_admits_what_it_says_and_paper_then_metric_relaxes_only_a
                 "paper": admitted(["paper"]),
                 "metric": admitted(["metric"]),
                 "paper-then-metric": admitted(["paper", "metric"] if relax else ["paper"]),
+                "none": [c for c in candidates if not outcomes[c].game_over],
             }
+            assert admitted(["none"]) == wanted["none"]
             for cost, shield in shields.items():
                 qualifying = [c for c in wanted[cost] if outcomes[c].max_rho < keep.max_rho]
                 decision = shield.decide(obs, env.action_space, {}, given(candidates))
@@ -329,7 +332,9 @@ def test_each_cost_rule_admits_what_it_says_and_paper_then_metric_relaxes_only_a
                 else:
                     assert not decision.executed, cost
             admitted_only_by_metric += len(set(admitted(["metric"])) - set(admitted(["paper"])))
+            admitted_only_by_none += len(set(wanted["none"]) - set(admitted(["metric"])))
     assert admitted_only_by_metric, "some candidate raises the paper's C but not the metric's share"
+    assert admitted_only_by_none, "some candidate that does not end the game raises the metric's share"
     assert relaxed and kept_paper, "the relaxation applies on some states (limits at 60 %), not all (75 %)"
     assert Shield(sets, safety, 4).cost == "paper"  # the default: every earlier result
     with pytest.raises(ValueError, match="cost"):

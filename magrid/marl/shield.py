@@ -29,7 +29,11 @@ share of the step (0.9 for any overloaded line, 0.1 for any bus out of band: mos
 overloaded line that stays so trips; the greedy expert, which looks at the loading alone, takes it.
 ``paper-then-metric`` keeps the paper's C wherever it leaves a candidate below the line limits and,
 where every candidate it admits (the reserve's too) still overloads a line, admits those the metric's
-share admits as well: the voltage protection stays where it costs no overload.
+share admits as well: the voltage protection stays where it costs no overload.  ``none`` checks no
+safety cost: any candidate that does not end the game qualifies, the greedy expert's rule, which takes
+a move that ends a climb in loading by moving a bus out of band while keep's own forecast is still
+below the line limits (held-out episode 5 of ieee36-neurips, docs/results/parts-ieee36-neurips/);
+with the ``safety`` choice it ranks by the metric's share.
 
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
 whether it overrode the policy, so evaluations can report how often the shield stepped in.
@@ -50,7 +54,7 @@ from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import best_reconnection, simulate
 
 Candidate = tuple[int, int]  # (sub_id, action index)
-CostRule = Literal["paper", "metric"]  # one safety cost a candidate may not raise over keep's
+CostRule = Literal["paper", "metric", "none"]  # one safety cost a candidate may not raise over keep's
 # what computes the candidates to simulate and the reserve, ``() -> (ranked, reserve)``: called only when
 # keep's forecast is unsafe, so a state where keep is safe costs one simulation and no ranking (a DC
 # screen of every configuration)
@@ -112,6 +116,8 @@ class Shield:
         """``result`` neither ends the game nor raises ``rule``'s safety cost over keep's."""
         if result.game_over:
             return False
+        if rule == "none":
+            return True
         if rule == "paper":
             return result.cost <= keep.cost
         return result.metric_cost <= keep.metric_cost
@@ -170,7 +176,7 @@ class Shield:
             """The lowest simulated max loading they admit: is the search wide enough?"""
             return min((o.max_rho for _, o in admitted(rules)), default=float("inf"))
 
-        rules: tuple[CostRule, ...] = ("metric",) if self.cost == "metric" else ("paper",)
+        rules: tuple[CostRule, ...] = (self.cost,) if self.cost in ("metric", "none") else ("paper",)
         if reserve and lowest_rho(rules) >= 1.0:  # still overloaded: the expert's wider search
             more = [c for c in reserve if c not in seen]
             outcomes += [self.outcome(obs, self.sets.to_action(action_space, *c, obs)) for c in more]
