@@ -1,10 +1,12 @@
-"""Where the shielded runs leave greedy on held-out episode 5 of ieee36-neurips (README, "Shielded").
+"""Where the shielded runs leave greedy on held-out episode 5 of ieee36-neurips (README: "Where
+the shield leaves greedy on episode 5").
 
 Every shielded run plays greedy's moves on that episode up to step 776 and parts from it at step
 777 (`steps.csv` of the shielded and reference evaluations).  This replays greedy to that state and
-prints, for the DC screen's first candidates, the simulated max loading, the paper's safety cost C
-and the metric's share, and whether the shield's rule (neither raise C over keep's) admits it.
-Run from the repository root (about a minute):
+prints, for the DC screen's first candidates (the 32 greedy simulates), the simulated max loading,
+the paper's safety cost C and the metric's share, and whether the shield's default rule (not raise C
+over keep's) admits it.
+Run from the repository root (about 20 s):
 
     python docs/results/parts-ieee36-neurips/episode5.py
 """
@@ -16,7 +18,7 @@ from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import episode_plan, reset_augmented_episode
 from magrid.marl.shield import Shield
 
-EPISODE, PARTS_AT, SHOWN = 5, 777, 12
+EPISODE, PARTS_AT = 5, 777
 
 
 def main() -> None:
@@ -37,7 +39,7 @@ def main() -> None:
     print("| DC rank | substation | configuration | simulated max rho | C | metric share | shield admits |")
     print("|---|---|---|---|---|---|---|")
     ranked = greedy.screen.rank(obs, greedy.candidates(obs))
-    for position, (sub_id, index, _) in enumerate(ranked[:SHOWN]):
+    for position, (sub_id, index, _) in enumerate(ranked[: greedy.config.top]):
         outcome = shield.outcome(obs, runner.action_sets.to_action(env.action_space, sub_id, index, obs))
         admitted = "yes" if Shield.admits(outcome, keep, "paper") else "no"
         print(
