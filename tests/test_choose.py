@@ -17,6 +17,7 @@ from magrid.experiments.choose import (
     RULES,
     candidate_figures,
     candidates,
+    choice_figure,
     choose,
     confident_z,
     lead,
@@ -277,6 +278,50 @@ def _tensors(tree):
     elif isinstance(tree, dict):
         for value in tree.values():
             yield from _tensors(value)
+
+
+def test_the_choice_figure_keeps_its_plot_wide_and_every_label_inside_the_image():
+    # the base setting spelled out as seven options (how `magrid choose` labels a shield's base) once
+    # took half the figure and pushed the x label past its right edge
+    base = (
+        "as set: act_rho=0.95 shield_act_rho=0.95 shield_screen=8 "
+        "shield_unsafe=128 shield_choice=loading shield=16"
+    )
+    labels = [base, "shield_cost=metric", "shield_cost=none"]
+    choice = {
+        "grid": "ieee36-neurips",
+        "episodes": 63,
+        "screen": 360,
+        "max_steps": 30,
+        "chosen_label": base,
+        "do_nothing": {"survival_steps": 204.7},
+        "candidates": [
+            {
+                "label": label,
+                "survival_steps": 530.0 - i,
+                "survival_std": 3.0,
+                "survival_per_run": [527.0, 533.0],
+            }
+            for i, label in enumerate(labels)
+        ],
+    }
+    fig = choice_figure(choice)
+    try:
+        fig.canvas.draw()
+        (ax,) = fig.axes
+        assert ax.get_position().width > 0.5  # the plot, not the labels, takes most of the width
+        image = fig.bbox
+        texts = [ax.xaxis.label, ax.title, *ax.get_yticklabels()]
+        for text in texts:
+            box = text.get_window_extent()
+            assert image.x0 <= box.x0 and box.x1 <= image.x1 and image.y0 <= box.y0 and box.y1 <= image.y1, (
+                text
+            )
+        assert [t.get_text().replace("\n", " ") for t in ax.get_yticklabels()] == labels  # wrapped, not cut
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
 
 
 def test_a_candidates_figures_are_means_over_runs_and_counts_over_their_episodes():

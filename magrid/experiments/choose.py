@@ -39,6 +39,7 @@ from __future__ import annotations
 import itertools
 import json
 import os
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from statistics import NormalDist
@@ -549,29 +550,47 @@ def _chosen(choice: dict[str, Any]) -> dict[str, Any]:
     return next(r for r in choice["candidates"] if r["label"] == choice["chosen_label"])
 
 
-def plot_choice(choice: dict[str, Any], path: Path) -> None:
+LABEL_WIDTH = 34  # characters a candidate's label keeps on one line of the figure before it wraps
+
+
+def choice_figure(choice: dict[str, Any]) -> Any:
     """Mean survival per candidate (std over the runs, each run a dot), doing nothing's as a line.
-    Points, not bars from zero: candidates often differ by a few steps of several hundred."""
+    Points, not bars from zero: candidates often differ by a few steps of several hundred.  Labels
+    wrap at :data:`LABEL_WIDTH` and the figure grows with their lines: a base setting spelled out
+    as seven options would otherwise take half the width and push the x label off the image."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = choice["candidates"]
-    fig, ax = plt.subplots(figsize=(9.5, 0.45 * len(rows) + 1.8))
-    y = np.arange(len(rows))[::-1]
+    labels = [textwrap.fill(r["label"], LABEL_WIDTH) for r in rows]
+    label_lines = [label.count("\n") + 1 for label in labels]
+    heights = [0.45 + 0.14 * (lines - 1) for lines in label_lines]  # inches a candidate's row takes
+    y = np.cumsum(heights[::-1])[::-1] - np.array(heights) / 2  # the first candidate on top
+    fig, ax = plt.subplots(figsize=(9.5, sum(heights) + 2.0))
     for row, at in zip(rows, y, strict=True):
         colour = "tab:green" if row["label"] == choice["chosen_label"] else "tab:blue"
         runs = row.get("survival_per_run", [])
         ax.plot(runs, [at] * len(runs), ".", color="grey", markersize=5)
         ax.errorbar(row["survival_steps"], at, xerr=row["survival_std"], fmt="o", color=colour, capsize=3)
     ax.axvline(choice["do_nothing"]["survival_steps"], color="black", linestyle="--", label="do-nothing")
-    ax.set_yticks(y, [r["label"] for r in rows], fontsize=8)
-    ax.set_xlabel("mean survival on the training episodes (grid steps; bars: std over runs, dots: runs)")
-    on = f"on {choice['episodes']} training episodes{episodes_note(choice)}"
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.set_ylim(0, sum(heights))
+    xlabel = "mean survival on the training episodes (grid steps)\nbars: std over runs, dots: runs"
+    ax.set_xlabel(xlabel, fontsize=9)
+    on = textwrap.fill(f"on {choice['episodes']} training episodes{episodes_note(choice)}", 90)
     ax.set_title(f"{choice['grid']}: acting options, chosen in green\n{on}", fontsize=9)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def plot_choice(choice: dict[str, Any], path: Path) -> None:
+    """:func:`choice_figure`, written atomically to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = choice_figure(choice)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
     plt.close(fig)
