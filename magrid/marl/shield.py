@@ -54,7 +54,9 @@ from magrid.grid.safety import SafetyModel
 from magrid.grid.screening import best_reconnection, simulate
 
 Candidate = tuple[int, int]  # (sub_id, action index)
-CostRule = Literal["paper", "metric", "none"]  # one safety cost a candidate may not raise over keep's
+# the safety cost a candidate may not raise over keep's (the paper's C, the SafetyCost metric's share),
+# or "none": no cost check, only the game over (the greedy expert's rule)
+CostRule = Literal["paper", "metric", "none"]
 # what computes the candidates to simulate and the reserve, ``() -> (ranked, reserve)``: called only when
 # keep's forecast is unsafe, so a state where keep is safe costs one simulation and no ranking (a DC
 # screen of every configuration)
