@@ -281,13 +281,18 @@ def _tensors(tree):
 
 
 def test_the_choice_figure_keeps_its_plot_wide_and_every_label_inside_the_image():
+    import matplotlib.pyplot as plt
+
     # the base setting spelled out as seven options (how `magrid choose` labels a shield's base) once
-    # took half the figure and pushed the x label past its right edge
+    # took 70 % of the width and pushed the x label past the image's right edge
     base = (
         "as set: act_rho=0.95 shield_act_rho=0.95 shield_screen=8 "
         "shield_unsafe=128 shield_choice=loading shield=16"
     )
     labels = [base, "shield_cost=metric", "shield_cost=none"]
+    rows = [
+        {"label": label, "survival_steps": 530.0 - i, "survival_std": 3.0} for i, label in enumerate(labels)
+    ]
     choice = {
         "grid": "ieee36-neurips",
         "episodes": 63,
@@ -295,33 +300,28 @@ def test_the_choice_figure_keeps_its_plot_wide_and_every_label_inside_the_image(
         "max_steps": 30,
         "chosen_label": base,
         "do_nothing": {"survival_steps": 204.7},
-        "candidates": [
-            {
-                "label": label,
-                "survival_steps": 530.0 - i,
-                "survival_std": 3.0,
-                "survival_per_run": [527.0, 533.0],
-            }
-            for i, label in enumerate(labels)
-        ],
+        "candidates": rows,
     }
     fig = choice_figure(choice)
-    try:
-        fig.canvas.draw()
-        (ax,) = fig.axes
-        assert ax.get_position().width > 0.5  # the plot, not the labels, takes most of the width
-        image = fig.bbox
-        texts = [ax.xaxis.label, ax.title, *ax.get_yticklabels()]
-        for text in texts:
-            box = text.get_window_extent()
-            assert image.x0 <= box.x0 and box.x1 <= image.x1 and image.y0 <= box.y0 and box.y1 <= image.y1, (
-                text
-            )
-        assert [t.get_text().replace("\n", " ") for t in ax.get_yticklabels()] == labels  # wrapped, not cut
-    finally:
-        import matplotlib.pyplot as plt
+    fig.canvas.draw()
+    (ax,) = fig.axes
+    image = fig.bbox
+    assert ax.get_position().width > 0.5  # the plot, not the labels, takes most of the width
+    for text in [ax.xaxis.label, ax.title, *ax.get_yticklabels()]:
+        box = text.get_window_extent()
+        assert image.x0 <= box.x0 < box.x1 <= image.x1 and image.y0 <= box.y0 < box.y1 <= image.y1, text
+    assert [t.get_text().replace("\n", " ") for t in ax.get_yticklabels()] == labels  # wrapped, not cut
+    plt.close(fig)
 
-        plt.close(fig)
+    # candidates that tie to a thousandth of a step (every learned setting keeping on the screened
+    # episodes of ieee36-neurips) are drawn on an axis of a few steps, not blown up into a spread
+    for row in rows:
+        row.update(survival_steps=4.644, survival_std=0.0, survival_per_run=[4.64, 4.64, 4.6533])
+    choice["do_nothing"]["survival_steps"] = 4.6444
+    fig = choice_figure(choice)
+    low, high = fig.axes[0].get_xlim()
+    plt.close(fig)
+    assert high - low >= 4.0 and low < 4.64 and high > 4.6533
 
 
 def test_a_candidates_figures_are_means_over_runs_and_counts_over_their_episodes():

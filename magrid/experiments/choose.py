@@ -550,7 +550,8 @@ def _chosen(choice: dict[str, Any]) -> dict[str, Any]:
     return next(r for r in choice["candidates"] if r["label"] == choice["chosen_label"])
 
 
-LABEL_WIDTH = 34  # characters a candidate's label keeps on one line of the figure before it wraps
+LABEL_WIDTH = 40  # characters a candidate's label keeps on one line of the figure before it wraps
+MIN_SPAN = 4.0  # grid steps the survival axis spans at least, so a tie does not look like a spread
 
 
 def choice_figure(choice: dict[str, Any]) -> Any:
@@ -581,6 +582,10 @@ def choice_figure(choice: dict[str, Any]) -> Any:
     ax.set_xlabel(xlabel, fontsize=9)
     on = textwrap.fill(f"on {choice['episodes']} training episodes{episodes_note(choice)}", 90)
     ax.set_title(f"{choice['grid']}: acting options, chosen in green\n{on}", fontsize=9)
+    low, high = ax.get_xlim()
+    if high - low < MIN_SPAN:  # candidates that tie to a fraction of a step are drawn as a tie
+        middle = (low + high) / 2
+        ax.set_xlim(middle - MIN_SPAN / 2, middle + MIN_SPAN / 2)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     return fig
