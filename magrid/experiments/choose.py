@@ -29,7 +29,8 @@ Its folder resumes (a candidate whose evaluation finished is not played again)::
     choice.yaml               the rule (``rule_name``, and its text), the chosen options and every
                               candidate's figures, with its paired lead over the base setting
                               (``versus_base``; ``magrid evaluate --acting``)
-    choice.md, choice.png     the same as a table and as bars, do-nothing's survival the line
+    choice.md, choice.png     the same as a table and as a figure (each candidate's mean and runs;
+                              do-nothing's survival the line)
 
 ``magrid evaluate --acting DIR`` then plays the held-out episodes with the chosen options.
 """
