@@ -12,14 +12,19 @@ Measured on the same machine in the same process, one after the other:
 * the PettingZoo ``SubstationParallelEnv`` step (graph, masks and observations included, every agent
   proposing keep, no skipping of safe steps so that one call is one grid step);
 * one look-ahead: ``obs.simulate`` against :func:`magrid.grid.screening.simulate` (the same forecast
-  step without the copy of the simulated observation), and the DC screen of every candidate;
+  step without the copy of the simulated observation) and against one power flow of
+  :class:`magrid.grid.screening.ForecastGrid` (the same numbers; its share of candidates answered,
+  the rest left to grid2op's step), and the DC screen of every candidate;
 * each reference agent's decision (``agent.act``): mean over the same episode prefix, and mean over
   ``--states`` do-nothing states of the *evaluation* episodes in danger (max loading >= the grid's
   ``danger_rho``), where the experts simulate; ``greedy-exhaustive (obs.simulate)`` is the search as it
   was before the fast look-ahead, timed on ``--slow-states`` of those states;
+* the fast greedy again with every candidate through grid2op's step (``direct`` off): what
+  ForecastGrid saves it;
 * with ``--run`` (repeatable), each trained run's decision on the same danger states, acting as the
   ``--shield*`` / ``--checkpoint`` options say (:class:`magrid.config.PolicyOptions`): the
   shielded agent's cost beside the experts' in one process, so the ratio does not depend on the load;
+  then again with its shield's candidates through grid2op's step;
 * the screen's ranking quality on the danger states: the share where the exhaustive search's best
   configuration is in the screened top N (N = 8, 32, 128), and how often ``greedy`` and
   ``greedy-exhaustive`` take the same action.
@@ -46,7 +51,7 @@ from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import episode_plan, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
-from magrid.grid.screening import DCScreen, simulate
+from magrid.grid.screening import DCScreen, ForecastGrid, simulate
 from magrid.runs.policy import load_policy_agent
 
 TOP_N = (8, 32, 128)
@@ -125,10 +130,21 @@ def time_lookahead(env, sets, obs, screen: DCScreen) -> dict[str, float]:
     for action in actions:
         simulate(obs, action)
     fast = (time.perf_counter() - t0) / len(actions)
+    t0 = time.perf_counter()
+    forecast = ForecastGrid(obs, expert.action_space)  # its keep simulation counted in, once
+    answered = sum(forecast.result(action) is not None for action in actions)
+    direct = (time.perf_counter() - t0) / len(actions)
     candidates = expert.candidates(obs)
     t0 = time.perf_counter()
     screen.rank(obs, candidates)
-    return {"simulate": slow, "fast": fast, "screen": time.perf_counter() - t0, "candidates": len(candidates)}
+    return {
+        "simulate": slow,
+        "fast": fast,
+        "direct": direct,
+        "direct_share": answered / len(actions),
+        "screen": time.perf_counter() - t0,
+        "candidates": len(candidates),
+    }
 
 
 def time_decisions(agent, states: list) -> float:
@@ -214,13 +230,19 @@ def main() -> None:
         )
         figures["one obs.simulate"] = look["simulate"]
         figures["one fast simulate (no copy)"] = look["fast"]
+        figures[f"one direct power flow (ForecastGrid; {look['direct_share']:.0%} answered)"] = look["direct"]
         figures[f"DC screen of {look['candidates']} candidates"] = look["screen"]
     for name in REFERENCE_AGENTS:
         figures[f"{name} decision (in danger)"] = time_decisions(runner.agent(name), states)
+    stepped = runner.agent("greedy")
+    stepped.direct = False  # every candidate through grid2op's step, as before ForecastGrid
+    figures["greedy, grid2op's step per candidate, decision (in danger)"] = time_decisions(stepped, states)
     for run in args.run:
         agent = load_policy_agent(run, runner.env, options)
-        name = f"{Path(run).parent.name}/{Path(run).name} (K={agent.shield.k}) decision (in danger)"
-        figures[name] = time_decisions(agent, states)
+        name = f"{Path(run).parent.name}/{Path(run).name} (K={agent.shield.k})"
+        figures[f"{name} decision (in danger)"] = time_decisions(agent, states)
+        agent.shield.direct = False
+        figures[f"{name}, grid2op's step per candidate, decision (in danger)"] = time_decisions(agent, states)
     slow = _SlowExhaustive(runner.env.action_space, runner.action_sets, grid.danger_rho)
     figures["greedy-exhaustive (obs.simulate) decision (in danger)"] = time_decisions(
         slow, states[: args.slow_states]
@@ -272,8 +294,15 @@ def main() -> None:
     fig, ax = plt.subplots(figsize=(9, 5.2))
     names = [r["what"] for r in rows]
     ratios = np.array([r["ratio"] for r in rows])
-    colours = [
-        "#888" if "step" in n or "flow" in n else "#c55" if "exhaustive" in n else "#3a7" for n in names
+    colours = [  # grey: steps and look-aheads; red: the exhaustive search; orange: without ForecastGrid
+        "#888"
+        if "decision" not in n
+        else "#c55"
+        if "exhaustive" in n
+        else "#e90"
+        if "per candidate" in n
+        else "#3a7"
+        for n in names
     ]
     ax.barh(names, ratios, color=colours)
     ax.set_xscale("log")

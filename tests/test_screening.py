@@ -1,4 +1,5 @@
-"""The fast look-ahead: simulate() gives obs.simulate's numbers, the DC screen's closed form is exact."""
+"""The fast look-ahead: simulate() gives obs.simulate's numbers, ForecastGrid gives simulate's (or
+leaves the candidate to it), the DC screen's closed form is exact."""
 
 from __future__ import annotations
 
@@ -8,8 +9,9 @@ import pytest
 from magrid.agents.references import ExhaustiveGreedyAgent, GreedyExpertAgent
 from magrid.config import ExpertConfig
 from magrid.grid.actions import KEEP, load_action_sets
-from magrid.grid.make import reset_episode
-from magrid.grid.screening import DCScreen, simulate
+from magrid.grid.make import make_env, reset_episode
+from magrid.grid.safety import SafetyModel
+from magrid.grid.screening import DCScreen, ForecastGrid, simulate
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +42,83 @@ def test_simulate_gives_the_numbers_of_obs_simulate(state14):
             np.testing.assert_array_equal(fast_obs.topo_vect, slow_obs.topo_vect)
         checked += 1
     assert checked > 10
+
+
+@pytest.fixture(scope="module")
+def tight14(grid14):
+    """ieee14 with thermal limits cut to 60 %: doing nothing overloads lines, their protection
+    counters run, some lines trip, and some candidates would trip more."""
+    env = make_env(grid14)
+    env.set_thermal_limit(0.6 * np.asarray(env.get_thermal_limit()))
+    yield env, load_action_sets(env, "ieee14"), SafetyModel(env, grid14.voltage_band)
+    env.close()
+
+
+def _states(env, grid, steps):
+    obs = reset_episode(env, grid.splits.train[0], seed=0)
+    states = [obs.copy()]
+    for _ in range(steps):
+        obs, _, done, _ = env.step(env.action_space({}))
+        if done:
+            break
+        states.append(obs.copy())
+    return states
+
+
+@pytest.mark.parametrize("grid_state", ["quiet", "tight"])
+def test_forecast_grid_gives_simulates_numbers_to_the_bit_or_leaves_the_candidate_to_it(
+    state14, tight14, grid14, grid_state
+):
+    """Every legal configuration of every substation: the direct power flow's loading, element
+    voltages and safety indicators are grid2op's forecast step's, bit for bit, or it answers None;
+    it answers None wherever grid2op's step trips a line (the protection's second power flow) or ends
+    the game, so the shield and the expert decide exactly as they did with grid2op's step alone."""
+    if grid_state == "quiet":
+        env, sets, obs = state14
+        states, safety = [obs], SafetyModel(env, grid14.voltage_band)
+    else:
+        env, sets, safety = tight14
+        states = _states(env, grid14, 40)[::4]  # overloads with their counters running, and trips
+    answered = tripped = ended = 0
+    for obs in states:
+        forecast = ForecastGrid(obs, env.action_space)
+        for sub_id in sets.sub_ids:
+            for index in np.flatnonzero(sets.legal_mask(obs, sub_id)):
+                if index == KEEP:
+                    continue
+                action = sets.to_action(env.action_space, sub_id, int(index), obs)
+                fast = forecast.result(action)
+                sim_obs, _, done, info = simulate(obs, action)
+                trips = not done and (np.asarray(info.get("disc_lines", [])) >= 0).any()
+                tripped += bool(trips)
+                ended += bool(done)
+                if fast is None:
+                    continue
+                assert forecast.available and not done and not trips
+                np.testing.assert_array_equal(fast.rho, sim_obs.rho)
+                for name in ("load_v", "gen_v", "v_or", "v_ex", "topo_vect"):
+                    np.testing.assert_array_equal(getattr(fast, name), getattr(sim_obs, name), err_msg=name)
+                assert safety.indicators(fast) == safety.indicators(sim_obs)
+                answered += 1
+    assert answered > 30  # the fast path is taken, not always refused
+    if grid_state == "tight":
+        assert tripped > 0 and ended > 0  # the refusals were tried: candidates that trip and that end
+
+
+def test_forecast_grid_refuses_what_it_does_not_model(state14):
+    env, sets, obs = state14
+    forecast = ForecastGrid(obs, env.action_space)
+    assert forecast.available
+    line = int(np.flatnonzero(np.asarray(obs.line_status))[0])
+    assert forecast.result(env.action_space({"set_line_status": [(line, -1)]})) is None
+    assert forecast.result(env.action_space({"change_bus": {"lines_or_id": [line]}})) is None
+    sub_id, index = next(
+        (s, int(i)) for s in sets.sub_ids for i in np.flatnonzero(sets.legal_mask(obs, s)) if i
+    )
+    action = sets.to_action(env.action_space, sub_id, index, obs)
+    assert forecast.result(action) is not None
+    forecast.cooldown[sub_id] = 1  # as if the substation had just changed: grid2op refuses the action
+    assert forecast.result(action) is None
 
 
 @pytest.mark.parametrize("start", ["merged", "split"])

@@ -150,6 +150,23 @@ def test_the_safety_choice_takes_the_lowest_cost_out_of_danger_then_the_lowest_l
         Shield(sets, safety, 4, choice="cheapest")
 
 
+@pytest.mark.parametrize("choice", ["loading", "safety"])
+def test_the_direct_look_ahead_changes_no_decision(tight14, grid14, choice):
+    """The shield decides the same with its candidates through ForecastGrid as through grid2op's
+    step alone (the reserve too: a K of 2 leaves the search overloaded, so the reserve is played)."""
+    env, sets, safety = tight14
+    for obs in _unsafe_states(env, grid14, n=4):
+        ranked = _legal(sets, obs)
+        decisions = [
+            Shield(sets, safety, 2, choice=choice, cost=cost, direct=direct).decide(
+                obs, env.action_space, {}, given(ranked[:2], ranked[2:])
+            )
+            for cost in ("paper", "metric")
+            for direct in (True, False)
+        ]
+        assert decisions[0] == decisions[1] and decisions[2] == decisions[3]
+
+
 def test_candidates_are_ranked_only_when_keep_is_unsafe(tight14, grid14, env14):
     env, sets, safety = tight14
     shield = Shield(sets, safety, k=3)

@@ -29,6 +29,7 @@ from magrid.config import ExpertConfig, expert_defaults
 from magrid.grid.actions import KEEP, ActionSets
 from magrid.grid.screening import (
     DCScreen,
+    ForecastGrid,
     best_reconnection,
     forecast_max,
     keep_forecast,
@@ -89,6 +90,11 @@ class ReconnectAgent(BaseAgent):
 class _TopologyExpert(BaseAgent):
     """Safe mode plus simulated topology search in danger; subclasses choose the candidates."""
 
+    # candidates by one power flow on keep's forecast network where it answers (ForecastGrid: the
+    # numbers grid2op's step gives, a fraction of its cost), else by grid2op's step; False: every one
+    # by grid2op's step (the exhaustive reference, and benches timing what ForecastGrid saves)
+    direct = True
+
     def __init__(self, action_space: Any, action_sets: ActionSets, danger_rho: float = 0.95) -> None:
         super().__init__(action_space)
         self.action_sets = action_sets
@@ -106,20 +112,24 @@ class _TopologyExpert(BaseAgent):
             if index != KEEP
         ]
 
-    def simulated(self, obs: Any, candidates: Iterable[tuple[int, int]]) -> list[tuple[int, int, float]]:
-        """``(sub_id, index, simulated max loading)`` of each candidate, in the given order."""
-        return [
-            (
-                sub_id,
-                index,
-                simulated_max_rho(obs, self.action_sets.to_action(self.action_space, sub_id, index, obs)),
-            )
-            for sub_id, index in candidates
-        ]
+    def simulated(
+        self, obs: Any, candidates: Iterable[tuple[int, int]], forecast: ForecastGrid | None = None
+    ) -> list[tuple[int, int, float]]:
+        """``(sub_id, index, simulated max loading)`` of each candidate, in the given order; with
+        ``forecast``, by its power flow where it answers (the same number), else by grid2op's step."""
+        found = []
+        for sub_id, index in candidates:
+            action = self.action_sets.to_action(self.action_space, sub_id, index, obs)
+            result = forecast.result(action) if forecast is not None else None
+            rho = float(result.rho.max()) if result is not None else simulated_max_rho(obs, action)
+            found.append((sub_id, index, rho))
+        return found
 
     def ranked_topologies(self, obs: Any) -> list[tuple[int, int, float]]:
         """The simulated candidates ``(sub_id, index, simulated max loading)``, best (lowest) first."""
-        return sorted(self.simulated(obs, self.candidates(obs)), key=lambda f: f[2])
+        candidates = self.candidates(obs)
+        forecast = ForecastGrid(obs, self.action_space) if self.direct and candidates else None
+        return sorted(self.simulated(obs, candidates, forecast), key=lambda f: f[2])
 
     def topology_choice(self, obs: Any) -> tuple[tuple[int, int] | None, float, np.ndarray]:
         """The best simulated configuration if it beats keep's simulation, else None; its simulated max
@@ -156,7 +166,10 @@ class _TopologyExpert(BaseAgent):
 
 
 class ExhaustiveGreedyAgent(_TopologyExpert):
-    """In danger, simulates every action of every substation and takes the best (``greedy-exhaustive``)."""
+    """In danger, simulates every action of every substation and takes the best (``greedy-exhaustive``),
+    each through grid2op's step: the reference the faster searches are timed against."""
+
+    direct = False
 
     def candidate_substations(self, obs: Any) -> Iterable[int]:
         return self.action_sets.sub_ids
@@ -169,8 +182,14 @@ class GreedyExpertAgent(ExhaustiveGreedyAgent):
     substation by its estimated max loading; the ``top`` first are simulated (``top_unsafe`` while the
     best simulated still overloads a line) and the lowest simulated max loading wins, as in the
     exhaustive search.  With ``stop_rho`` the search ends at the first candidate below it.  Without a
-    screen (a backend other than lightsim2grid) it is the exhaustive search.
+    screen (a backend other than lightsim2grid) it is the exhaustive search.  Each simulated candidate
+    is one power flow on keep's forecast network (:class:`~magrid.grid.screening.ForecastGrid`: the
+    numbers grid2op's step gives, at a fraction of its cost), grid2op's step where that cannot say.
+    ``greedy-exhaustive`` keeps grid2op's step for every candidate: the reference the time is measured
+    against.
     """
+
+    direct = True
 
     def __init__(
         self,
@@ -188,6 +207,7 @@ class GreedyExpertAgent(ExhaustiveGreedyAgent):
         if self.screen is None or not self.screen.available:
             return super().ranked_topologies(obs)
         order = [(sub_id, index) for sub_id, index, _ in self.screen.rank(obs, self.candidates(obs))]
+        forecast = ForecastGrid(obs, self.action_space) if self.direct and order else None
         found: list[tuple[int, int, float]] = []
         budget = self.config.top
         for position, (sub_id, index) in enumerate(order):
@@ -196,7 +216,7 @@ class GreedyExpertAgent(ExhaustiveGreedyAgent):
                 if best < 1.0 or budget >= self.config.top_unsafe:
                     break
                 budget = self.config.top_unsafe  # still overloaded: look further down the ranking
-            found.extend(self.simulated(obs, [(sub_id, index)]))
+            found.extend(self.simulated(obs, [(sub_id, index)], forecast))
             if self.config.stop_rho is not None and found[-1][2] < self.config.stop_rho:
                 break
         return sorted(found, key=lambda f: f[2])

@@ -17,6 +17,8 @@ logging, but neither the encoder nor the actors see it, and lambda stays 0.
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -29,6 +31,20 @@ from magrid.algos.safety_sac import LagrangeMultiplier, safety_hinge, safety_tar
 from magrid.config import TrainConfig
 from magrid.nn.encoder import EncoderConfig, GridEncoder
 from magrid.nn.heads import ActionLayout, ActorHead, CentralCritic, LineLoadingHead, executed_distribution
+
+
+@contextmanager
+def eval_mode(model: nn.Module) -> Iterator[None]:
+    """``model`` in eval mode for one call, its mode restored after.  Free when it is in eval mode
+    already (acting): ``train()`` / ``eval()`` walk every submodule, 5 ms of a 100 ms shield decision."""
+    if not model.training:
+        yield
+        return
+    model.eval()
+    try:
+        yield
+    finally:
+        model.train()
 
 
 class EncodedState(NamedTuple):
@@ -388,11 +404,11 @@ class Learner:
     def encode_state(self, x: np.ndarray, edge_attr: np.ndarray) -> EncodedState:
         """One state's embeddings (eval mode), for :meth:`evaluate_encoded` and :meth:`forecast_encoded`."""
         m = self.model
-        was_training = m.training
-        m.eval()
-        e = torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device)
-        nodes, graph = m.encode_nodes(torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device), e)
-        m.train(was_training)
+        with eval_mode(m):
+            e = torch.from_numpy(np.asarray(edge_attr, np.float32)[None]).to(self.device)
+            nodes, graph = m.encode_nodes(
+                torch.from_numpy(np.asarray(x, np.float32)[None]).to(self.device), e
+            )
         return EncodedState(nodes, graph, e)
 
     @torch.no_grad()
@@ -401,13 +417,11 @@ class Learner:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Slot log-probabilities (S,), reward values ``min(Q1, Q2)`` and safety values (n_joint,)."""
         m = self.model
-        was_training = m.training
-        m.eval()
-        h, g = state.nodes[:, m.agent_nodes], state.graph
-        log_pi = m.policy(h, torch.from_numpy(slot_mask[None]).to(self.device))[0].cpu().numpy()
-        q = torch.min(m.q1(g, h), m.q2(g, h))[0].cpu().numpy()
-        qc = m.qc(g, h)[0].cpu().numpy()
-        m.train(was_training)
+        with eval_mode(m):
+            h, g = state.nodes[:, m.agent_nodes], state.graph
+            log_pi = m.policy(h, torch.from_numpy(slot_mask[None]).to(self.device))[0].cpu().numpy()
+            q = torch.min(m.q1(g, h), m.q2(g, h))[0].cpu().numpy()
+            qc = m.qc(g, h)[0].cpu().numpy()
         return log_pi, q, qc
 
     @torch.no_grad()
@@ -416,10 +430,8 @@ class Learner:
         m = self.model
         if m.forecast is None:
             return None
-        was_training = m.training
-        m.eval()
-        loading = m.forecast(state.nodes, state.edge_attr)[0].cpu().numpy()
-        m.train(was_training)
+        with eval_mode(m):
+            loading = m.forecast(state.nodes, state.edge_attr)[0].cpu().numpy()
         return loading
 
     def evaluate_state(

@@ -1,4 +1,5 @@
-"""Cheap look-ahead for topology search: a faster ``obs.simulate`` and a DC screen of bus splits.
+"""Cheap look-ahead for topology search: a faster ``obs.simulate``, a direct power flow per candidate
+and a DC screen of bus splits.
 
 Where the time of a one-step look-ahead goes (``scripts/bench_step.py``): on these CPUs
 ``obs.simulate`` spends about 70 % of its time deep-copying the simulated observation it returns,
@@ -6,6 +7,9 @@ and only the rest in grid2op's forecast step and lightsim2grid's power flow.  :f
 the same forecast step on the observation's own forecast environment and returns that environment's
 observation without the copy, so searches that read a few numbers per candidate pay for physics,
 not for copies.  The numbers are the ones ``obs.simulate`` gives (``tests/test_screening.py``).
+:class:`ForecastGrid` goes further for the many candidates of one decision: keep's forecast network,
+copied once, and one lightsim2grid power flow a candidate, grid2op's numbers to the bit, or no answer
+where grid2op's step would do more (the candidate is then simulated).
 
 :class:`DCScreen` ranks candidate bus configurations *before* any simulation, from the linearised
 (DC) network: splitting a substation node ``s`` by moving the branch set ``M`` and the injection
@@ -108,6 +112,154 @@ def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
         if np.isfinite(score) and (best is None or score < best[1]):
             best = (action, score)
     return best
+
+
+@dataclass(frozen=True)
+class ForecastResult:
+    """What a search reads of a simulated observation -- the loading and the element voltages
+    (:meth:`~magrid.grid.safety.SafetyModel.indicators` reads these attributes) -- as grid2op's
+    forecast step sets them, from one AC power flow of :class:`ForecastGrid`."""
+
+    rho: np.ndarray  # float32, grid2op's obs.rho
+    load_v: np.ndarray
+    gen_v: np.ndarray
+    v_or: np.ndarray
+    v_ex: np.ndarray
+    topo_vect: np.ndarray
+
+
+class ForecastGrid:
+    """One decision's look-ahead straight on lightsim2grid's network, a fraction of :func:`simulate`'s cost.
+
+    Where the time of :func:`simulate` goes on ieee36 (2.4-3.5 ms a candidate here): grid2op's forecast
+    step -- the forecast environment's reset from the observation, the action's bookkeeping, the
+    observation's update -- and only 0.3 ms in the power flow.  Between two candidates of one decision
+    only the topology differs: the forecast injections, maintenance, redispatching and the protection
+    counters are the same.  So keep is simulated once, through grid2op; its network
+    (``backend._grid``, after the forecast step) is copied, and each candidate is that copy with the
+    candidate's buses (``update_topo``), initialised as the backend does (a DC power flow from a flat
+    start: ``initdc``) and solved by the same AC solver, iterations and tolerance.  The loading and
+    voltages are read back as LightSimBackend reads them, in the same float32 arithmetic, so they are
+    grid2op's numbers to the bit (``tests/test_screening.py``; a backend without ``initdc`` starts
+    from keep's solution where grid2op starts from the last simulation's: the same to the solver's
+    tolerance).
+
+    :meth:`result` answers None wherever grid2op's step would do more than one power flow or refuse
+    the action -- a set-bus action on a substation in cooldown or on a disconnected element, any other
+    kind of action, a power flow that diverges, a load or generator cut off, a line over the
+    protection's thresholds (the cascade's second power flow) -- and the caller simulates it with
+    :func:`simulate`: the fast path never changes an answer, it only skips work.  ``available`` is
+    False (every candidate simulated) when the backend is not lightsim2grid, when keep's own step
+    disconnected a line by protection, or when grid2op's internals are not the ones read here.
+    """
+
+    def __init__(self, obs: Any, action_space: Any) -> None:
+        self.available = False
+        sim_obs, _, done, info = simulate(obs, action_space({}))
+        forecast_env = getattr(obs, "_obs_env", None)
+        backend = getattr(forecast_env, "backend", None)
+        network = getattr(backend, "_grid", None)
+        if done or info.get("exception") or network is None or not hasattr(network, "update_topo"):
+            return
+        try:
+            cascade = np.asarray(backend._disconnected_during_cf)
+            # the protection's counters as the forecast step starts them (its own are after the step)
+            self._counters = np.asarray(obs.timestep_protection_engaged, dtype=np.int64).copy()
+            self._max_counter = np.asarray(forecast_env._nb_ts_max_protection_counter).copy()
+            self._hard = np.asarray(forecast_env._hard_overflow_threshold).copy()
+            self._soft = np.asarray(forecast_env._parameters.SOFT_OVERFLOW_THRESHOLD).copy()
+            self._no_protection = bool(forecast_env._no_overflow_disconnection)
+            self._max_it, self._tol, self._initdc = (
+                int(backend.max_it),
+                float(backend.tol),
+                bool(backend.initdc),
+            )
+            self._stop_if_load_cut = bool(backend._stop_if_load_disco)
+            self._stop_if_gen_cut = bool(backend._stop_if_gen_disco)
+            self._stop_if_storage_cut = bool(backend._stop_if_storage_disco)
+            self._has_storage = int(type(backend).n_storage) > 0
+            self._n_bus = int(backend.V.shape[0])
+            self._v_start = backend.V.copy()
+        except AttributeError:  # another grid2op / lightsim2grid: simulate everything
+            return
+        if (cascade >= 0).any():  # keep's step tripped a line: a candidate's starts from before that
+            return
+        self.network = network.copy()
+        self.n_powerline = len(self.network.get_lines())
+        self.thermal = np.asarray(backend.get_thermal_limit(), dtype=np.float32).copy()
+        self.topo = np.asarray(sim_obs.topo_vect, dtype=np.int32).copy()
+        self.cooldown = np.asarray(obs.time_before_cooldown_sub).copy()
+        self.element_sub = np.repeat(np.arange(int(type(obs).n_sub)), np.asarray(type(obs).sub_info))
+        self.available = self.topo.shape == self.element_sub.shape and self.thermal.shape == (
+            int(obs.n_line),
+        )
+
+    def _two_sides(self, line: Any, trafo: Any, field: int) -> np.ndarray:
+        """One result field of every grid2op line (power lines, then transformers), as float32."""
+        values = np.empty(self.thermal.shape[0], dtype=np.float32)
+        values[: self.n_powerline] = line[field]
+        values[self.n_powerline :] = trafo[field]
+        return values
+
+    def result(self, action: Any) -> ForecastResult | None:
+        """``action``'s simulated loading and voltages, or None where :func:`simulate` must decide."""
+        if not self.available:
+            return None
+        injection, voltage, _, line, redispatch, storage, curtailment = action.get_types()
+        if injection or voltage or line or redispatch or storage or curtailment:
+            return None  # not a pure bus change
+        set_bus = np.asarray(action.set_bus)
+        moved = set_bus != 0
+        if np.asarray(action.change_bus).any():
+            return None  # read here as set-bus only
+        if (set_bus[moved] < 0).any() or (self.topo[moved] < 0).any():
+            return None  # a disconnection or a disconnected element: grid2op's line bookkeeping
+        if (self.cooldown[np.unique(self.element_sub[moved])] > 0).any():
+            return None  # illegal: grid2op refuses it
+        topo = self.topo.copy()
+        topo[moved] = set_bus[moved]
+        network = self.network.copy()
+        network.update_topo(moved, topo)
+        if self._initdc:  # LightSimBackend.runpf: a DC start from a flat voltage profile
+            network.deactivate_result_computation()
+            start = network.dc_pf(np.ones(self._n_bus, dtype=complex), self._max_it, self._tol)
+            network.reactivate_result_computation()
+            if start.shape[0] == 0:
+                return None
+        else:
+            start = self._v_start.copy()
+        if network.ac_pf(start, self._max_it, self._tol).shape[0] == 0:
+            return None  # diverged: grid2op ends the game, or a warm start it tries differently
+        # LightSimBackend._fetch_grid_data / runpf: the same readers (p, q, v, a, theta) and checks
+        lines_1, trafos_1 = network.get_line_res1_full(), network.get_trafo_res1_full()
+        lines_2, trafos_2 = network.get_line_res2_full(), network.get_trafo_res2_full()
+        a_or = self._two_sides(lines_1, trafos_1, 3)
+        a_or *= 1000.0  # kA in lightsim2grid, A in grid2op (the backend's own float32 product)
+        v_or, v_ex = self._two_sides(lines_1, trafos_1, 2), self._two_sides(lines_2, trafos_2, 2)
+        for values in (a_or, v_or, v_ex):
+            values[~np.isfinite(values)] = 0.0
+        load_v = np.asarray(network.get_loads_res_full()[2], dtype=np.float32)
+        gen_v = np.asarray(network.get_gen_res_full()[2], dtype=np.float32)
+        if self._stop_if_load_cut and ((~np.isfinite(load_v)) | (load_v <= 0)).any():
+            return None
+        if self._stop_if_gen_cut and ((~np.isfinite(gen_v)) | (gen_v <= 0)).any():
+            return None
+        if self._has_storage and self._stop_if_storage_cut:
+            storage_v = np.asarray(network.get_storages_res_full()[2], dtype=np.float32)
+            storage_v[storage_v == -1.0] = 0.0
+            active = np.abs(network.get_storage_target_p()) > 0.0
+            if (((~np.isfinite(storage_v)) | (storage_v <= 0)) & active).any():
+                return None
+        theta = [self._two_sides(lines_1, trafos_1, 4), self._two_sides(lines_2, trafos_2, 4)]
+        if any((np.abs(t) >= 1e6).any() for t in theta):
+            return None
+        if not self._no_protection:  # Backend.next_grid_state's first pass: would a line trip?
+            status = np.concatenate([network.get_lines_status(), network.get_trafo_status()]).astype(bool)
+            hard = (a_or > self._hard * self.thermal) & status
+            soft = (a_or > self._soft * self.thermal) & status
+            if hard.any() or ((self._counters + soft > self._max_counter) & status).any():
+                return None
+        return ForecastResult(np.divide(a_or, self.thermal), load_v, gen_v, v_or, v_ex, topo)
 
 
 def branch_susceptances(env: Any) -> np.ndarray | None:
