@@ -157,7 +157,7 @@ def time_decisions(agent, states: list) -> float:
 class _SlowExhaustive(ExhaustiveGreedyAgent):
     """The exhaustive search as it was: every candidate through ``obs.simulate`` (copy included)."""
 
-    def simulated(self, obs, candidates):
+    def simulated(self, obs, candidates, forecast=None):  # no forecast: every candidate simulated
         found = []
         for sub_id, index in candidates:
             sim_obs, _, done, info = obs.simulate(
