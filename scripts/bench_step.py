@@ -291,7 +291,7 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9, 5.2))
+    fig, ax = plt.subplots(figsize=(12, 0.3 * len(rows) + 1.6))
     names = [r["what"] for r in rows]
     ratios = np.array([r["ratio"] for r in rows])
     colours = [  # grey: steps and look-aheads; red: the exhaustive search; orange: without ForecastGrid
@@ -311,7 +311,7 @@ def main() -> None:
     ax.set_title(f"{args.env}: cost per step or decision ({1000 * base:.2f} ms = 1)")
     ax.invert_yaxis()
     fig.tight_layout()
-    fig.savefig(out / f"step_costs_{args.env}.png", dpi=120)
+    fig.savefig(out / f"step_costs_{args.env}.png", dpi=120, bbox_inches="tight")  # long labels: all in
     if quality:
         fig, ax = plt.subplots(figsize=(4.5, 3.2))
         ax.bar([str(n) for n in TOP_N], [quality[f"best in top {n}"] for n in TOP_N], color="#3a7")
