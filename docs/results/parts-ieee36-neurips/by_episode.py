@@ -38,6 +38,9 @@ def table(folder: str) -> list[str]:
     nothing = episodes(evaluations / "do-nothing" / "results.json")
     greedy = episodes(evaluations / "greedy" / "results.json")
     methods = runs_of(evaluations)
+    untaught_ours = EXPERIMENT / f"ours-{folder}" / "eval"  # run.sh's last step, in folders of its own
+    if untaught_ours.is_dir():
+        methods.update(runs_of(untaught_ours))
     header = "| episode | do-nothing | greedy | " + " | ".join(methods) + " |"
     lines = [header, "|" + "---|" * (3 + len(methods))]
     gaps = {m: [0.0, 0.0] for m in methods}  # the mean gap to greedy: survival, SafetyCost
