@@ -117,6 +117,13 @@ def test_forecast_grid_refuses_what_it_does_not_model(state14):
     )
     action = sets.to_action(env.action_space, sub_id, index, obs)
     assert forecast.result(action) is not None
+    other, other_index = next(
+        (s, int(i)) for s in sets.sub_ids if s != sub_id for i in np.flatnonzero(sets.legal_mask(obs, s)) if i
+    )
+    both = np.asarray(action.set_bus) + np.asarray(
+        sets.to_action(env.action_space, other, other_index, obs).set_bus
+    )
+    assert forecast.result(env.action_space({"set_bus": both})) is None  # two substations: illegal here
     forecast.cooldown[sub_id] = 1  # as if the substation had just changed: grid2op refuses the action
     assert forecast.result(action) is None
 

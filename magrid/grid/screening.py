@@ -179,6 +179,8 @@ class ForecastGrid:
             self._stop_if_storage_cut = bool(backend._stop_if_storage_disco)
             self._has_storage = int(type(backend).n_storage) > 0
             self._n_bus = int(backend.V.shape[0])
+            self._max_subs_changed = int(forecast_env._parameters.MAX_SUB_CHANGED)
+            self._busbars = int(getattr(type(obs), "n_busbar_per_sub", 2))
             self._v_start = backend.V.copy()
         except AttributeError:  # another grid2op / lightsim2grid: simulate everything
             return
@@ -214,7 +216,10 @@ class ForecastGrid:
             return None  # read here as set-bus only
         if (set_bus[moved] < 0).any() or (self.topo[moved] < 0).any():
             return None  # a disconnection or a disconnected element: grid2op's line bookkeeping
-        if (self.cooldown[np.unique(self.element_sub[moved])] > 0).any():
+        if (set_bus[moved] > self._busbars).any():
+            return None  # ambiguous: grid2op refuses it
+        touched = np.unique(self.element_sub[moved])
+        if (self.cooldown[touched] > 0).any() or touched.size > self._max_subs_changed:
             return None  # illegal: grid2op refuses it
         topo = self.topo.copy()
         topo[moved] = set_bus[moved]
