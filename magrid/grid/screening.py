@@ -146,8 +146,9 @@ class ForecastGrid:
 
     :meth:`result` answers None wherever grid2op's step would do more than one power flow or refuse
     the action -- a set-bus action on a substation in cooldown, on more substations than a step may
-    change, past the substation's busbars or on a disconnected element, any other kind of action, a power flow that diverges, a load or generator cut off, a line over the
-    protection's thresholds (the cascade's second power flow) -- and the caller simulates it with
+    change, past the substation's busbars or on a disconnected element, any other kind of action, a
+    power flow that diverges, a load or generator cut off, a line over the protection's thresholds
+    (the cascade's second power flow) -- and the caller simulates it with
     :func:`simulate`: the fast path never changes an answer, it only skips work.  ``available`` is
     False (every candidate simulated) when the backend is not lightsim2grid, when keep's own step
     disconnected a line by protection, or when grid2op's internals are not the ones read here.
