@@ -132,7 +132,7 @@ def time_lookahead(env, sets, obs, screen: DCScreen) -> dict[str, float]:
     fast = (time.perf_counter() - t0) / len(actions)
     t0 = time.perf_counter()
     forecast = ForecastGrid(obs, expert.action_space)  # its keep simulation counted in, once
-    answered = sum(forecast.result(action) is not None for action in actions)
+    answered = sum(forecast.direct(action) is not None for action in actions)
     direct = (time.perf_counter() - t0) / len(actions)
     candidates = expert.candidates(obs)
     t0 = time.perf_counter()

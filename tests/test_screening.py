@@ -11,7 +11,7 @@ from magrid.config import ExpertConfig
 from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
-from magrid.grid.screening import DCScreen, ForecastGrid, simulate
+from magrid.grid.screening import GAME_OVER, DCScreen, ForecastGrid, ended, simulate
 
 
 @pytest.fixture(scope="module")
@@ -70,31 +70,51 @@ def test_forecast_grid_gives_simulates_numbers_to_the_bit_or_leaves_the_candidat
     state14, tight14, grid14, grid_state
 ):
     """Every legal configuration of every substation: the direct power flow's loading, element
-    voltages and safety indicators are grid2op's forecast step's, bit for bit, or it answers None;
-    it answers None wherever grid2op's step trips a line (the protection's second power flow) or ends
-    the game, so the shield and the expert decide exactly as they did with grid2op's step alone."""
+    voltages and safety indicators are grid2op's forecast step's, bit for bit; its game over is
+    grid2op's game over; else it answers None, and it does wherever grid2op's step trips a line (the
+    protection's second power flow), so the shield and the expert decide exactly as they did with
+    grid2op's step alone.  ``outcome`` (the direct answer, else grid2op's step) is grid2op's answer, and
+    so is ``candidate`` (the same by substation and index)."""
     if grid_state == "quiet":
         env, sets, obs = state14
         states, safety = [obs], SafetyModel(env, grid14.voltage_band)
     else:
         env, sets, safety = tight14
         states = _states(env, grid14, 40)[::4]  # overloads with their counters running, and trips
-    answered = tripped = ended = 0
+    answered = tripped = ended_ = game_overs = cascades = 0
     for obs in states:
         forecast = ForecastGrid(obs, env.action_space)
+        sim_obs, _, done, info = simulate(obs, env.action_space({}))
+        assert (forecast.keep is None) == ended(done, info)
+        if forecast.keep is not None:
+            np.testing.assert_array_equal(forecast.keep.rho, sim_obs.rho)
         for sub_id in sets.sub_ids:
             for index in np.flatnonzero(sets.legal_mask(obs, sub_id)):
                 if index == KEEP:
                     continue
                 action = sets.to_action(env.action_space, sub_id, int(index), obs)
-                fast = forecast.result(action)
+                fast = forecast.direct(action)
+                outcome = forecast.outcome(action)
                 sim_obs, _, done, info = simulate(obs, action)
                 trips = not done and (np.asarray(info.get("disc_lines", [])) >= 0).any()
                 tripped += bool(trips)
-                ended += bool(done)
+                ended_ += bool(done)
+                by_index = forecast.candidate(sets, sub_id, int(index))  # no grid2op action built
+                assert (outcome is None) == (by_index is None) == ended(done, info)
+                if outcome is not None:
+                    np.testing.assert_array_equal(outcome.rho, sim_obs.rho)
+                    np.testing.assert_array_equal(outcome.topo_vect, sim_obs.topo_vect)
+                    np.testing.assert_array_equal(by_index.rho, sim_obs.rho)
+                    np.testing.assert_array_equal(by_index.topo_vect, sim_obs.topo_vect)
                 if fast is None:
                     continue
-                assert forecast.available and not done and not trips
+                assert forecast.available
+                if fast == GAME_OVER:
+                    assert done
+                    game_overs += 1
+                    continue
+                assert not done
+                cascades += bool(trips)
                 np.testing.assert_array_equal(fast.rho, sim_obs.rho)
                 for name in ("load_v", "gen_v", "v_or", "v_ex", "topo_vect"):
                     np.testing.assert_array_equal(getattr(fast, name), getattr(sim_obs, name), err_msg=name)
@@ -102,7 +122,9 @@ def test_forecast_grid_gives_simulates_numbers_to_the_bit_or_leaves_the_candidat
                 answered += 1
     assert answered > 30  # the fast path is taken, not always refused
     if grid_state == "tight":
-        assert tripped > 0 and ended > 0  # the refusals were tried: candidates that trip and that end
+        assert tripped > 0 and ended_ > 0  # the refusals were tried: candidates that trip and that end
+        assert game_overs > 0  # and a failed power flow was answered as the game over it is
+        assert cascades > 0  # and lines tripped by the protection, with the power flows after
 
 
 def test_forecast_grid_refuses_what_it_does_not_model(state14):
@@ -110,22 +132,22 @@ def test_forecast_grid_refuses_what_it_does_not_model(state14):
     forecast = ForecastGrid(obs, env.action_space)
     assert forecast.available
     line = int(np.flatnonzero(np.asarray(obs.line_status))[0])
-    assert forecast.result(env.action_space({"set_line_status": [(line, -1)]})) is None
-    assert forecast.result(env.action_space({"change_bus": {"lines_or_id": [line]}})) is None
+    assert forecast.direct(env.action_space({"set_line_status": [(line, -1)]})) is None
+    assert forecast.direct(env.action_space({"change_bus": {"lines_or_id": [line]}})) is None
     sub_id, index = next(
         (s, int(i)) for s in sets.sub_ids for i in np.flatnonzero(sets.legal_mask(obs, s)) if i
     )
     action = sets.to_action(env.action_space, sub_id, index, obs)
-    assert forecast.result(action) is not None
+    assert forecast.direct(action) is not None
     other, other_index = next(
         (s, int(i)) for s in sets.sub_ids if s != sub_id for i in np.flatnonzero(sets.legal_mask(obs, s)) if i
     )
     both = np.asarray(action.set_bus) + np.asarray(
         sets.to_action(env.action_space, other, other_index, obs).set_bus
     )
-    assert forecast.result(env.action_space({"set_bus": both})) is None  # two substations: illegal here
+    assert forecast.direct(env.action_space({"set_bus": both})) is None  # two substations: illegal here
     forecast.cooldown[sub_id] = 1  # as if the substation had just changed: grid2op refuses the action
-    assert forecast.result(action) is None
+    assert forecast.direct(action) is None
 
 
 @pytest.mark.parametrize("start", ["merged", "split"])

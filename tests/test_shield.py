@@ -12,6 +12,7 @@ from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env, reset_episode
 from magrid.grid.safety import SafetyModel
+from magrid.grid.screening import ForecastResult, ended, simulate
 from magrid.marl.coordinator import Coordinator
 from magrid.marl.shield import Shield, given, interleave, ranked_candidates, shared_ranking
 
@@ -46,6 +47,13 @@ def _unsafe_states(env, grid, n=4):
     return states
 
 
+def _stepped(shield, obs, action):
+    """``action``'s outcome by grid2op's step alone: the reference the shield's decisions are checked
+    against, independent of ForecastGrid."""
+    sim_obs, _, done, info = simulate(obs, action)
+    return shield.outcome(None if ended(done, info) else ForecastResult.read(sim_obs))
+
+
 def _legal(sets, obs):
     return [(s, int(i)) for s in sets.sub_ids for i in np.flatnonzero(sets.legal_mask(obs, s)) if i != KEEP]
 
@@ -56,10 +64,10 @@ def test_shield_never_runs_what_ends_the_game_or_raises_the_cost_when_keep_does_
     states = _unsafe_states(env, grid14)
     assert states, "the tightened grid has overloaded states"
     for obs in states:
-        keep = shield.outcome(obs, env.action_space({}))
+        keep = _stepped(shield, obs, env.action_space({}))
         assert not keep.safe()
         candidates = _legal(sets, obs)
-        outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        outcomes = {c: _stepped(shield, obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
         # the policy's worst choice first, the rest in reverse physical order: the shield must not follow it
         worst = max(candidates, key=lambda c: outcomes[c].max_rho)
         ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)
@@ -81,9 +89,9 @@ def test_the_reserve_is_simulated_only_while_the_best_candidate_still_overloads(
     by_safety = Shield(sets, safety, k=2, choice="safety")  # the reserve is for the search, not the choice
     widened = 0
     for obs in _unsafe_states(env, grid14):
-        keep = shield.outcome(obs, env.action_space({}))
+        keep = _stepped(shield, obs, env.action_space({}))
         candidates = _legal(sets, obs)
-        outcomes = {c: shield.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        outcomes = {c: _stepped(shield, obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
         ranked = sorted(candidates, key=lambda c: -outcomes[c].max_rho)  # the worst first
         decision = shield.decide(obs, env.action_space, {}, given(ranked, ranked[::-1]))
         assert by_safety.decide(obs, env.action_space, {}, given(ranked, ranked[::-1])).simulations == (
@@ -116,11 +124,13 @@ def test_the_safety_choice_takes_the_lowest_cost_out_of_danger_then_the_lowest_l
     differed = 0
     assert Shield(sets, safety, 4).choice == "loading"  # the default: the greedy expert's rule
     for obs in _unsafe_states(env, grid14):
-        keep = by_loading.outcome(obs, env.action_space({}))
+        keep = _stepped(by_loading, obs, env.action_space({}))
         if keep.safe(act_rho):
             continue
         candidates = _legal(sets, obs)
-        outcomes = {c: by_loading.outcome(obs, sets.to_action(env.action_space, *c, obs)) for c in candidates}
+        outcomes = {
+            c: _stepped(by_loading, obs, sets.to_action(env.action_space, *c, obs)) for c in candidates
+        }
         qualifying = [
             c
             for c in candidates
@@ -316,10 +326,10 @@ def test_each_cost_rule_admits_what_it_says_and_paper_then_metric_relaxes_only_a
     for env, sets, safety in (tight14, mild14):
         shields = {cost: Shield(sets, safety, 10_000, cost=cost) for cost in get_args(ShieldCost)}
         for obs in _unsafe_states(env, grid14):
-            keep = shields["paper"].outcome(obs, env.action_space({}))
+            keep = _stepped(shields["paper"], obs, env.action_space({}))
             candidates = _legal(sets, obs)
             outcomes = {
-                c: shields["paper"].outcome(obs, sets.to_action(env.action_space, *c, obs))
+                c: _stepped(shields["paper"], obs, sets.to_action(env.action_space, *c, obs))
                 for c in candidates
             }
             shares = {round(o.metric_cost, 9) for o in outcomes.values() if not o.game_over}

@@ -32,7 +32,7 @@ from magrid.grid.screening import (
     ForecastGrid,
     best_reconnection,
     forecast_max,
-    keep_forecast,
+    lines_or_nan,
     simulated_max_rho,
 )
 
@@ -90,9 +90,9 @@ class ReconnectAgent(BaseAgent):
 class _TopologyExpert(BaseAgent):
     """Safe mode plus simulated topology search in danger; subclasses choose the candidates."""
 
-    # candidates by one power flow on keep's forecast network where it answers (ForecastGrid: the
-    # numbers grid2op's step gives, a fraction of its cost), else by grid2op's step; False: every one
-    # by grid2op's step (the exhaustive reference, and benches timing what ForecastGrid saves)
+    # candidates by lightsim2grid's power flows on keep's forecast network where they answer
+    # (ForecastGrid: the numbers grid2op's step gives, a fraction of its cost), else by grid2op's step;
+    # False: every one by grid2op's step (the exhaustive reference, and benches timing what it saves)
     direct = True
 
     def __init__(self, action_space: Any, action_sets: ActionSets, danger_rho: float = 0.95) -> None:
@@ -112,41 +112,49 @@ class _TopologyExpert(BaseAgent):
             if index != KEEP
         ]
 
+    def forecast(self, obs: Any) -> ForecastGrid:
+        """One decision's look-ahead: keep simulated once, the candidates by ForecastGrid (or, with
+        ``direct`` off, each by grid2op's step)."""
+        return ForecastGrid(obs, self.action_space, direct=self.direct)
+
     def simulated(
         self, obs: Any, candidates: Iterable[tuple[int, int]], forecast: ForecastGrid | None = None
     ) -> list[tuple[int, int, float]]:
-        """``(sub_id, index, simulated max loading)`` of each candidate, in the given order; with
-        ``forecast``, by its power flow where it answers (the same number), else by grid2op's step."""
+        """``(sub_id, index, simulated max loading)`` of each candidate, in the given order (inf where it
+        ends the game), on ``forecast`` (a new one if not given)."""
+        forecast = forecast or self.forecast(obs)
         found = []
         for sub_id, index in candidates:
-            action = self.action_sets.to_action(self.action_space, sub_id, index, obs)
-            result = forecast.result(action) if forecast is not None else None
-            rho = float(result.rho.max()) if result is not None else simulated_max_rho(obs, action)
-            found.append((sub_id, index, rho))
+            result = forecast.candidate(self.action_sets, sub_id, index)
+            found.append((sub_id, index, float("inf") if result is None else result.max_rho))
         return found
 
-    def ranked_topologies(self, obs: Any) -> list[tuple[int, int, float]]:
+    def ranked_topologies(
+        self, obs: Any, forecast: ForecastGrid | None = None
+    ) -> list[tuple[int, int, float]]:
         """The simulated candidates ``(sub_id, index, simulated max loading)``, best (lowest) first."""
         candidates = self.candidates(obs)
-        forecast = ForecastGrid(obs, self.action_space) if self.direct and candidates else None
+        if not candidates:
+            return []
         return sorted(self.simulated(obs, candidates, forecast), key=lambda f: f[2])
 
     def topology_choice(self, obs: Any) -> tuple[tuple[int, int] | None, float, np.ndarray]:
         """The best simulated configuration if it beats keep's simulation, else None; its simulated max
-        loading (keep's when None); and every line's loading under keep (:func:`keep_forecast`: all NaN
-        where keep ends the game), so that one simulation of keep serves the expert and the loading
-        forecast's target.  The expert's decision as teacher data records it."""
-        keep_lines = keep_forecast(obs, self.action_space)
+        loading (keep's when None); and every line's loading under keep (as :func:`keep_forecast` gives
+        it: all NaN where keep ends the game), so that one simulation of keep serves the expert and the
+        loading forecast's target.  The expert's decision as teacher data records it."""
+        forecast = self.forecast(obs)
+        keep_lines = lines_or_nan(None if forecast.keep is None else forecast.keep.rho, int(type(obs).n_line))
         keep = forecast_max(keep_lines)
-        ranked = self.ranked_topologies(obs)
+        ranked = self.ranked_topologies(obs, forecast)
         if ranked and ranked[0][2] < keep:
             sub_id, index, rho = ranked[0]
             return (sub_id, index), rho, keep_lines
         return None, keep, keep_lines
 
-    def best_topology(self, obs: Any) -> tuple[Any, float] | None:
+    def best_topology(self, obs: Any, forecast: ForecastGrid | None = None) -> tuple[Any, float] | None:
         """The candidate with the lowest simulated max loading, and that loading."""
-        ranked = self.ranked_topologies(obs)
+        ranked = self.ranked_topologies(obs, forecast)
         if not ranked:
             return None
         sub_id, index, score = ranked[0]
@@ -157,8 +165,9 @@ class _TopologyExpert(BaseAgent):
         if float(obs.rho.max()) < self.danger_rho:
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
         do_nothing = self.action_space({})
-        options = [(do_nothing, simulated_max_rho(obs, do_nothing))]
-        for found in (best_reconnection(obs, self.action_space), self.best_topology(obs)):
+        forecast = self.forecast(obs)
+        options = [(do_nothing, float("inf") if forecast.keep is None else forecast.keep.max_rho)]
+        for found in (best_reconnection(obs, self.action_space), self.best_topology(obs, forecast)):
             if found is not None:
                 options.append(found)
         action, score = min(options, key=lambda o: o[1])
@@ -183,8 +192,8 @@ class GreedyExpertAgent(ExhaustiveGreedyAgent):
     best simulated still overloads a line) and the lowest simulated max loading wins, as in the
     exhaustive search.  With ``stop_rho`` the search ends at the first candidate below it.  Without a
     screen (a backend other than lightsim2grid) it is the exhaustive search.  Each simulated candidate
-    is one power flow on keep's forecast network (:class:`~magrid.grid.screening.ForecastGrid`: the
-    numbers grid2op's step gives, at a fraction of its cost), grid2op's step where that cannot say.
+    runs on keep's forecast network (:class:`~magrid.grid.screening.ForecastGrid`: the numbers
+    grid2op's step gives, at a fraction of its cost), through grid2op's step where that cannot say.
     ``greedy-exhaustive`` keeps grid2op's step for every candidate: the reference the time is measured
     against.
     """
@@ -203,11 +212,15 @@ class GreedyExpertAgent(ExhaustiveGreedyAgent):
         self.screen = screen
         self.config = config or expert_defaults()
 
-    def ranked_topologies(self, obs: Any) -> list[tuple[int, int, float]]:
+    def ranked_topologies(
+        self, obs: Any, forecast: ForecastGrid | None = None
+    ) -> list[tuple[int, int, float]]:
         if self.screen is None or not self.screen.available:
-            return super().ranked_topologies(obs)
+            return super().ranked_topologies(obs, forecast)
         order = [(sub_id, index) for sub_id, index, _ in self.screen.rank(obs, self.candidates(obs))]
-        forecast = ForecastGrid(obs, self.action_space) if self.direct and order else None
+        if not order:
+            return []
+        forecast = forecast or self.forecast(obs)
         found: list[tuple[int, int, float]] = []
         budget = self.config.top
         for position, (sub_id, index) in enumerate(order):

@@ -7,9 +7,10 @@ and only the rest in grid2op's forecast step and lightsim2grid's power flow.  :f
 the same forecast step on the observation's own forecast environment and returns that environment's
 observation without the copy, so searches that read a few numbers per candidate pay for physics,
 not for copies.  The numbers are the ones ``obs.simulate`` gives (``tests/test_screening.py``).
-:class:`ForecastGrid` goes further for the many candidates of one decision: keep's forecast network,
-copied once, and one lightsim2grid power flow a candidate, grid2op's numbers to the bit, or no answer
-where grid2op's step would do more (the candidate is then simulated).
+:class:`ForecastGrid` goes further for the many candidates of one decision: keep simulated once,
+its forecast network copied, and each candidate that copy with its buses through lightsim2grid's
+power flows as grid2op's forecast step runs them (the protection's cascade included): grid2op's
+numbers to the bit, or no answer where grid2op's step must decide (the candidate is then simulated).
 
 :class:`DCScreen` ranks candidate bus configurations *before* any simulation, from the linearised
 (DC) network: splitting a substation node ``s`` by moving the branch set ``M`` and the injection
@@ -33,7 +34,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
+from typing import Any, Final, Literal
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -73,10 +74,16 @@ def simulate(obs: Any, action: Any) -> tuple[Any, float, bool, dict[str, Any]]:
     return forecast_env.simulate(action)
 
 
+def ended(done: bool, info: dict[str, Any]) -> bool:
+    """A simulation that ends the episode or that grid2op refused (illegal, ambiguous): a look-ahead
+    counts either as a game over (it cannot be run as asked)."""
+    return bool(done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"))
+
+
 def simulated_rho(obs: Any, action: Any) -> np.ndarray | None:
     """Every line's loading one step after ``action`` (None if it ends the episode or is refused)."""
     sim_obs, _, done, info = simulate(obs, action)
-    if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
+    if ended(done, info):
         return None
     return np.array(sim_obs.rho, dtype=np.float32)  # a copy: grid2op reuses the simulated observation
 
@@ -85,7 +92,12 @@ def keep_forecast(obs: Any, action_space: Any) -> np.ndarray:
     """Every line's loading one step after doing nothing, all NaN where that ends the game: what the
     learned loading forecast (``sac.forecast``) is taught, from teacher data and training."""
     rho = simulated_rho(obs, action_space({}))
-    return np.full(int(type(obs).n_line), np.nan, np.float32) if rho is None else rho
+    return lines_or_nan(rho, int(type(obs).n_line))
+
+
+def lines_or_nan(rho: np.ndarray | None, n_line: int) -> np.ndarray:
+    """A simulated loading as :func:`keep_forecast` gives it: a float32 copy, all NaN for a game over."""
+    return np.full(n_line, np.nan, np.float32) if rho is None else np.array(rho, dtype=np.float32)
 
 
 def forecast_max(rho: np.ndarray) -> float:
@@ -118,7 +130,8 @@ def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
 class ForecastResult:
     """What a search reads of a simulated observation -- the loading and the element voltages
     (:meth:`~magrid.grid.safety.SafetyModel.indicators` reads these attributes) -- as grid2op's
-    forecast step sets them, from one AC power flow of :class:`ForecastGrid`."""
+    forecast step sets them, from one AC power flow of :class:`ForecastGrid` or copied from grid2op's
+    simulated observation."""
 
     rho: np.ndarray  # float32, grid2op's obs.rho
     load_v: np.ndarray
@@ -127,41 +140,62 @@ class ForecastResult:
     v_ex: np.ndarray
     topo_vect: np.ndarray
 
+    @classmethod
+    def read(cls, sim_obs: Any) -> ForecastResult:
+        """Copies of a simulated observation's arrays (grid2op overwrites it at the next simulation)."""
+        return cls(*(np.array(getattr(sim_obs, name)) for name in _RESULT_FIELDS))
+
+    @property
+    def max_rho(self) -> float:
+        return float(self.rho.max()) if self.rho.size else 0.0
+
+
+_RESULT_FIELDS = ("rho", "load_v", "gen_v", "v_or", "v_ex", "topo_vect")
+GAME_OVER: Final = "game over"  # ForecastGrid.direct: the power flow fails, so grid2op's step ends the game
+
 
 class ForecastGrid:
-    """One decision's look-ahead straight on lightsim2grid's network, a fraction of :func:`simulate`'s cost.
+    """One decision's look-ahead: keep simulated once, every candidate by lightsim2grid's power flows
+    on keep's forecast network where that gives grid2op's answer, by grid2op's step where it cannot.
 
     Where the time of :func:`simulate` goes on ieee36 (2.4-3.5 ms a candidate here): grid2op's forecast
     step -- the forecast environment's reset from the observation, the action's bookkeeping, the
     observation's update -- and only 0.3 ms in the power flow.  Between two candidates of one decision
     only the topology differs: the forecast injections, maintenance, redispatching and the protection
-    counters are the same.  So keep is simulated once, through grid2op; its network
-    (``backend._grid``, after the forecast step) is copied, and each candidate is that copy with the
-    candidate's buses (``update_topo``), initialised as the backend does (a DC power flow from a flat
-    start: ``initdc``) and solved by the same AC solver, iterations and tolerance.  The loading and
-    voltages are read back as LightSimBackend reads them, in the same float32 arithmetic, so they are
-    grid2op's numbers to the bit (``tests/test_screening.py``; a backend without ``initdc`` starts
-    from keep's solution where grid2op starts from the last simulation's: the same to the solver's
-    tolerance).
+    counters are the same.  So keep is simulated once, through grid2op (:attr:`keep`, which the caller
+    reads instead of simulating keep again); its network (``backend._grid``, after the forecast step's
+    first power flow) is copied, and each candidate is that copy with the candidate's buses
+    (``update_topo``) run through grid2op's forecast step as the backend runs it: a DC power flow from
+    a flat start (``initdc``), the same AC solver, iterations and tolerance, the same checks after it,
+    then ``Backend.next_grid_state``'s cascade -- lines over the protection's thresholds disconnected
+    and the power flow run again, until none trips.  The loading and voltages are read back as
+    LightSimBackend reads them, in the same float32 arithmetic, so they are grid2op's numbers to the
+    bit (``tests/test_screening.py``).
 
-    :meth:`result` answers None wherever grid2op's step would do more than one power flow or refuse
-    the action -- a set-bus action on a substation in cooldown, on more substations than a step may
-    change, past the substation's busbars or on a disconnected element, any other kind of action, a
-    power flow that diverges, a load or generator cut off, a line over the protection's thresholds
-    (the cascade's second power flow) -- and the caller simulates it with
-    :func:`simulate`: the fast path never changes an answer, it only skips work.  ``available`` is
-    False (every candidate simulated) when the backend is not lightsim2grid, when keep's own step
-    disconnected a line by protection, or when grid2op's internals are not the ones read here.
+    :meth:`outcome` (any action) and :meth:`candidate` (an action set's configuration, without building
+    grid2op's action) are the entries: :meth:`direct`'s answer where it has one, else grid2op's step
+    (:func:`simulate`), so the fast path never changes an answer, it only skips work.  :meth:`direct`
+    answers :data:`GAME_OVER` where a power flow fails as grid2op's would (it diverges, a load or
+    generator is cut off, an angle runs away: grid2op's step ends the game), and None where grid2op's
+    step must decide: a set-bus action on a substation in cooldown, on more substations than a step
+    may change, past the substation's busbars or on a disconnected element, any other kind of action,
+    and, for a backend that starts from its last solution (no ``initdc``), a failure or a cascade.
+    ``available`` is False (every candidate through grid2op's step) with ``direct=False`` (to time
+    without it), when keep's first power flow fails, when the backend is not lightsim2grid or detaches
+    islands itself, or when grid2op's internals are not the ones read here.
     """
 
-    def __init__(self, obs: Any, action_space: Any) -> None:
-        self.available = False
+    def __init__(self, obs: Any, action_space: Any, direct: bool = True) -> None:
+        self.obs, self.action_space, self.available = obs, action_space, False
         sim_obs, _, done, info = simulate(obs, action_space({}))
+        #: keep's simulated loading and voltages, None where keep ends the game
+        self.keep = None if ended(done, info) else ForecastResult.read(sim_obs)
         forecast_env = getattr(obs, "_obs_env", None)
         backend = getattr(forecast_env, "backend", None)
-        network = getattr(backend, "_grid", None)
-        if done or info.get("exception") or network is None or not hasattr(network, "update_topo"):
+        if not direct or not hasattr(getattr(backend, "_grid", None), "update_topo"):
             return
+        if getattr(backend, "_automatically_disconnect", False) or getattr(backend, "_next_pf_fails", None):
+            return  # islands detached by the backend, or a failure it was told to fake: grid2op decides
         try:
             cascade = np.asarray(backend._disconnected_during_cf)
             # the protection's counters as the forecast step starts them (its own are after the step)
@@ -182,20 +216,47 @@ class ForecastGrid:
             self._n_bus = int(backend.V.shape[0])
             self._max_subs_changed = int(forecast_env._parameters.MAX_SUB_CHANGED)
             self._busbars = int(getattr(type(obs), "n_busbar_per_sub", 2))
-            self._v_start = backend.V.copy()
         except AttributeError:  # another grid2op / lightsim2grid: simulate everything
             return
-        if (cascade >= 0).any():  # keep's step tripped a line: a candidate's starts from before that
+        if (cascade >= 0).any():  # keep's step tripped a line: a candidate starts from before that,
+            sim_obs, done, info = self._unprotected_keep(obs, action_space, forecast_env)  # keep's first pass
+        elif self.keep is None:
+            return  # keep's first power flow failed: the network holds no solved state to start from
+        if ended(done, info):
             return
-        self.network = network.copy()
+        self.network = backend._grid.copy()
+        self._v_start = backend.V.copy()
         self.n_powerline = len(self.network.get_lines())
         self.thermal = np.asarray(backend.get_thermal_limit(), dtype=np.float32).copy()
         self.topo = np.asarray(sim_obs.topo_vect, dtype=np.int32).copy()
         self.cooldown = np.asarray(obs.time_before_cooldown_sub).copy()
         self.element_sub = np.repeat(np.arange(int(type(obs).n_sub)), np.asarray(type(obs).sub_info))
+        self.line_or_pos = np.asarray(type(obs).line_or_pos_topo_vect)
+        self.line_ex_pos = np.asarray(type(obs).line_ex_pos_topo_vect)
         self.available = self.topo.shape == self.element_sub.shape and self.thermal.shape == (
             int(obs.n_line),
         )
+
+    @staticmethod
+    def _unprotected_keep(obs: Any, action_space: Any, forecast_env: Any) -> tuple[Any, bool, dict]:
+        """Keep's forecast step without the protection: its first power flow, the state every
+        candidate's forecast step starts its own protection from."""
+        protected = forecast_env._no_overflow_disconnection
+        forecast_env._no_overflow_disconnection = True
+        try:
+            sim_obs, _, done, info = simulate(obs, action_space({}))
+        finally:
+            forecast_env._no_overflow_disconnection = protected
+        return sim_obs, done, info
+
+    def outcome(self, action: Any) -> ForecastResult | None:
+        """``action``'s simulated loading and voltages, None where it ends the game or grid2op refuses
+        it: by :meth:`direct` where that answers, else by grid2op's step."""
+        answer = self.direct(action)
+        if answer is None:
+            sim_obs, _, done, info = simulate(self.obs, action)
+            return None if ended(done, info) else ForecastResult.read(sim_obs)
+        return None if answer == GAME_OVER else answer
 
     def _two_sides(self, line: Any, trafo: Any, field: int) -> np.ndarray:
         """One result field of every grid2op line (power lines, then transformers), as float32."""
@@ -204,17 +265,37 @@ class ForecastGrid:
         values[self.n_powerline :] = trafo[field]
         return values
 
-    def result(self, action: Any) -> ForecastResult | None:
-        """``action``'s simulated loading and voltages, or None where :func:`simulate` must decide."""
+    def direct(self, action: Any) -> ForecastResult | Literal["game over"] | None:
+        """``action``'s outcome by one power flow: its loading and voltages, :data:`GAME_OVER`, or None
+        where grid2op's step must decide (see the class docstring)."""
         if not self.available:
             return None
         injection, voltage, _, line, redispatch, storage, curtailment = action.get_types()
         if injection or voltage or line or redispatch or storage or curtailment:
             return None  # not a pure bus change
-        set_bus = np.asarray(action.set_bus)
-        moved = set_bus != 0
         if np.asarray(action.change_bus).any():
             return None  # read here as set-bus only
+        return self._solve(np.asarray(action.set_bus))
+
+    def candidate(self, sets: ActionSets, sub_id: int, index: int) -> ForecastResult | None:
+        """:meth:`outcome` of configuration ``index`` of substation ``sub_id``
+        (:meth:`ActionSets.to_action`), without building grid2op's action unless grid2op's step must
+        decide: a search's many candidates skip the action's bookkeeping."""
+        answer = None
+        if self.available and index != KEEP:
+            sub = sets.subs[sub_id]
+            set_bus = np.zeros(self.topo.shape[0], dtype=np.int32)
+            set_bus[sub.start : sub.start + len(sub.elements)] = sets.set_bus_vector(sub_id, index, self.obs)
+            answer = self._solve(set_bus)
+        if answer is None:
+            return self.outcome(sets.to_action(self.action_space, sub_id, index, self.obs))
+        return None if answer == GAME_OVER else answer
+
+    def _solve(self, set_bus: np.ndarray) -> ForecastResult | Literal["game over"] | None:
+        """:meth:`direct` of a set-bus vector (0: leave the element alone): grid2op's forecast step
+        (``Backend.next_grid_state``) on a copy of keep's network -- a power flow, then while the
+        protection trips lines, their disconnection and another power flow."""
+        moved = set_bus != 0
         if (set_bus[moved] < 0).any() or (self.topo[moved] < 0).any():
             return None  # a disconnection or a disconnected element: grid2op's line bookkeeping
         if (set_bus[moved] > self._busbars).any():
@@ -226,7 +307,43 @@ class ForecastGrid:
         topo[moved] = set_bus[moved]
         network = self.network.copy()
         network.update_topo(moved, topo)
-        if self._initdc:  # LightSimBackend.runpf: a DC start from a flat voltage profile
+        flows = self._power_flow(network)
+        if flows is None:
+            # grid2op's game over only from the start grid2op takes (initdc); from keep's solution
+            # (no initdc) it might be the start's fault, so grid2op's step decides
+            return GAME_OVER if self._initdc else None
+        if not self._no_protection:
+            counters = self._counters.copy()
+            counted = np.zeros(counters.shape, dtype=bool)  # a line's counter runs once a step
+            while True:  # Backend.next_grid_state's cascade
+                a_or, status = flows[0], flows[5]
+                trip = (a_or > self._hard * self.thermal) & status
+                soft = (a_or > self._soft * self.thermal) & status & ~counted
+                counters[soft] += 1
+                counted |= soft
+                trip |= (counters > self._max_counter) & status
+                if not trip.any():
+                    break
+                if not self._initdc:
+                    return None  # grid2op's next power flow starts from this one's solution
+                for line in np.flatnonzero(trip):
+                    if line < self.n_powerline:
+                        network.deactivate_powerline(int(line))
+                    else:
+                        network.deactivate_trafo(int(line) - self.n_powerline)
+                topo[self.line_or_pos[trip]] = -1
+                topo[self.line_ex_pos[trip]] = -1
+                flows = self._power_flow(network)
+                if flows is None:
+                    return GAME_OVER
+        a_or, v_or, v_ex, load_v, gen_v, _ = flows
+        return ForecastResult(np.divide(a_or, self.thermal), load_v, gen_v, v_or, v_ex, topo)
+
+    def _power_flow(self, network: Any) -> tuple[np.ndarray, ...] | None:
+        """LightSimBackend.runpf on ``network``: the start it takes, its solver and the checks after it,
+        read back as ``_fetch_grid_data`` reads them (float32): ``(a_or, v_or, v_ex, load_v, gen_v,
+        line status)``, or None where grid2op's power flow fails (the step's game over)."""
+        if self._initdc:  # a DC start from a flat voltage profile
             network.deactivate_result_computation()
             start = network.dc_pf(np.ones(self._n_bus, dtype=complex), self._max_it, self._tol)
             network.reactivate_result_computation()
@@ -235,8 +352,7 @@ class ForecastGrid:
         else:
             start = self._v_start.copy()
         if network.ac_pf(start, self._max_it, self._tol).shape[0] == 0:
-            return None  # diverged: grid2op ends the game, or a warm start it tries differently
-        # LightSimBackend._fetch_grid_data / runpf: the same readers (p, q, v, a, theta) and checks
+            return None
         lines_1, trafos_1 = network.get_line_res1_full(), network.get_trafo_res1_full()
         lines_2, trafos_2 = network.get_line_res2_full(), network.get_trafo_res2_full()
         a_or = self._two_sides(lines_1, trafos_1, 3)
@@ -259,13 +375,8 @@ class ForecastGrid:
         theta = [self._two_sides(lines_1, trafos_1, 4), self._two_sides(lines_2, trafos_2, 4)]
         if any((np.abs(t) >= 1e6).any() for t in theta):
             return None
-        if not self._no_protection:  # Backend.next_grid_state's first pass: would a line trip?
-            status = np.concatenate([network.get_lines_status(), network.get_trafo_status()]).astype(bool)
-            hard = (a_or > self._hard * self.thermal) & status
-            soft = (a_or > self._soft * self.thermal) & status
-            if hard.any() or ((self._counters + soft > self._max_counter) & status).any():
-                return None
-        return ForecastResult(np.divide(a_or, self.thermal), load_v, gen_v, v_or, v_ex, topo)
+        status = np.concatenate([network.get_lines_status(), network.get_trafo_status()]).astype(bool)
+        return a_or, v_or, v_ex, load_v, gen_v, status
 
 
 def branch_susceptances(env: Any) -> np.ndarray | None:

@@ -35,9 +35,9 @@ a move that ends a climb in loading by moving a bus out of band while keep's own
 below the line limits (held-out episode 5 of ieee36-neurips, docs/results/parts-ieee36-neurips/);
 with the ``safety`` choice it ranks by the metric's share.
 
-Candidates are simulated by one power flow each on keep's forecast network
-(:class:`~magrid.grid.screening.ForecastGrid`, the figures grid2op's step gives) and by grid2op's
-step where that cannot answer.
+Keep is simulated once a decision, and the candidates on its forecast network by lightsim2grid's
+power flows (:class:`~magrid.grid.screening.ForecastGrid`, the figures grid2op's step gives), through
+grid2op's step where that cannot answer.
 
 ``k = 0`` is the pure policy: nothing is simulated and the policy's choice runs.  Each decision says
 whether it overrode the policy, so evaluations can report how often the shield stepped in.
@@ -55,7 +55,7 @@ import numpy as np
 from magrid.config import ShieldChoice, ShieldCost
 from magrid.grid.actions import ActionSets
 from magrid.grid.safety import SafetyModel
-from magrid.grid.screening import ForecastGrid, best_reconnection, simulate
+from magrid.grid.screening import ForecastGrid, ForecastResult, best_reconnection
 
 Candidate = tuple[int, int]  # (sub_id, action index)
 # the safety cost a candidate may not raise over keep's (the paper's C, the SafetyCost metric's share),
@@ -117,7 +117,9 @@ class Shield:
             raise ValueError(f"the shield's cost must be one of {get_args(ShieldCost)}, not {cost!r}")
         self.sets, self.safety, self.k, self.act_rho, self.choice = action_sets, safety, k, act_rho, choice
         self.cost = cost
-        self.direct = direct  # candidates through ForecastGrid (the same outcomes); False to time without
+        self.direct = (
+            direct  # candidates by ForecastGrid's power flow (the same outcomes); False to time without
+        )
 
     @staticmethod
     def admits(result: Outcome, keep: Outcome, rule: CostRule) -> bool:
@@ -138,14 +140,10 @@ class Shield:
             return (0.0, result.cost if rule == "paper" else result.metric_cost, result.max_rho)
         return (1.0, 0.0, result.max_rho)
 
-    def outcome(self, obs: Any, action: Any, forecast: ForecastGrid | None = None) -> Outcome:
-        """``action``'s one-step outcome: by ``forecast``'s power flow where it answers, else by
-        grid2op's step (the same figures either way)."""
-        result = forecast.result(action) if forecast is not None else None
+    def outcome(self, result: ForecastResult | None) -> Outcome:
+        """A simulated step's outcome (None: it ends the game or grid2op refuses it)."""
         if result is None:
-            result, _, done, info = simulate(obs, action)
-            if done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous"):
-                return Outcome(True, float("inf"), float("inf"), float("inf"))
+            return Outcome(True, float("inf"), float("inf"), float("inf"))
         indicators = self.safety.indicators(result)
         return Outcome(False, indicators.max_rho, indicators.cost, indicators.metric_cost)
 
@@ -163,7 +161,8 @@ class Shield:
         choice = dict(policy_choice)
         if self.k == 0:
             return ShieldDecision(choice, reason="pure policy")
-        keep = self.outcome(obs, action_space({}))
+        forecast = ForecastGrid(obs, action_space, direct=self.direct)
+        keep = self.outcome(forecast.keep)
         if keep.safe(self.act_rho):
             return ShieldDecision({}, overridden=bool(choice), simulations=1, reason="keep is safe")
         ranked, reserve = candidates_of()
@@ -178,10 +177,11 @@ class Shield:
             if candidate not in seen:
                 seen.add(candidate)
                 candidates.append(candidate)
-        forecast = ForecastGrid(obs, action_space) if self.direct and (candidates or reserve) else None
-        outcomes = [
-            self.outcome(obs, self.sets.to_action(action_space, *c, obs), forecast) for c in candidates
-        ]
+
+        def simulated(batch: Sequence[Candidate]) -> list[Outcome]:
+            return [self.outcome(forecast.candidate(self.sets, *c)) for c in batch]
+
+        outcomes = simulated(candidates)
 
         def admitted(rules: tuple[CostRule, ...]) -> list[tuple[int, Outcome]]:
             """(position in the ranking, outcome) of the candidates some rule of ``rules`` admits."""
@@ -194,9 +194,7 @@ class Shield:
         rules: tuple[CostRule, ...] = (self.cost,) if self.cost in ("metric", "none") else ("paper",)
         if reserve and lowest_rho(rules) >= 1.0:  # still overloaded: the expert's wider search
             more = [c for c in reserve if c not in seen]
-            outcomes += [
-                self.outcome(obs, self.sets.to_action(action_space, *c, obs), forecast) for c in more
-            ]
+            outcomes += simulated(more)
             candidates += more
         if self.cost == "paper-then-metric" and lowest_rho(rules) >= 1.0:
             rules = ("paper", "metric")  # the paper's C leaves every candidate overloaded: relax it
