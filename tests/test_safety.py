@@ -73,3 +73,33 @@ def test_metric_accumulator_rates_and_safety_cost():
 
 def test_safety_cost_metric_is_the_papers():
     assert safety_cost_metric(1.0, 10.0) == pytest.approx(1.9)
+
+
+def test_many_indicators_are_each_states_indicators_bit_for_bit(env14, grid14, obs14):
+    """The batched indicators (the shield's candidates) equal one call per state, on states with
+    split substations, overloads and buses out of band (a band narrowed so that some fall out)."""
+    from magrid.grid.actions import KEEP, load_action_sets
+    from magrid.grid.screening import ForecastGrid
+
+    sets = load_action_sets(env14, "ieee14")
+    model = SafetyModel(env14, VoltageBand(low=1.0, high=1.06), SafetyConfig())
+    original = np.array(env14.get_thermal_limit())
+    env14.set_thermal_limit(0.7 * original)  # some candidates overload lines, some do not
+    try:
+        obs, *_ = env14.step(env14.action_space({}))
+        forecast = ForecastGrid(obs, env14.action_space)
+        states = [obs, forecast.keep] + [
+            forecast.candidate(sets, sub_id, int(index))
+            for sub_id in sets.sub_ids
+            for index in np.flatnonzero(sets.legal_mask(obs, sub_id))
+            if index != KEEP
+        ]
+        states = [s for s in states if s is not None]
+        many = model.many_indicators(states)
+        single = [model.indicators(s) for s in states]
+    finally:
+        env14.set_thermal_limit(original)
+    assert many == single and len(many) > 30
+    assert len({i.cost_voltage for i in many}) > 3 and len({i.cost_overload for i in many}) > 2
+    assert any(i.any_overload for i in many) and not all(i.any_overload for i in many)
+    assert model.many_indicators([]) == []

@@ -15,6 +15,7 @@ implementation of them; evaluation and training logs both use it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -139,6 +140,48 @@ class SafetyModel:
             bool(out_of_band.any()),
             float(rho.max()) if rho.size else 0.0,
         )
+
+    def many_indicators(self, states: Sequence[Any]) -> list[Indicators]:
+        """:meth:`indicators` of many states at once, the same numbers bit for bit: a search's
+        candidates (the shield's 16 to 144 a decision) cost one pass of numpy over a stacked array
+        instead of one pass each (0.13 ms each on ieee36-neurips here, most of it per-call overhead).
+        Reads the states' arrays only; the last-read cache of :meth:`bus_voltages_pu` is left alone."""
+        if not states:
+            return []
+        n = len(states)
+        v_elem = np.full((n, self._dim_topo), np.nan)
+        for pos, name in (
+            (self._load_pos, "load_v"),
+            (self._gen_pos, "gen_v"),
+            (self._or_pos, "v_or"),
+            (self._ex_pos, "v_ex"),
+        ):
+            v_elem[:, pos] = np.stack([np.asarray(getattr(state, name)) for state in states])
+        topo = np.stack([np.asarray(state.topo_vect) for state in states])
+        rows, positions = np.nonzero((topo > 0) & np.isfinite(v_elem) & (v_elem > 0))
+        v_bus = np.zeros((n, 2 * self.n_sub))
+        bus = 2 * self._pos_sub[positions] + (topo[rows, positions] - 1)
+        v_bus[rows, bus] = v_elem[rows, positions]  # row by row in position order, as indicators does
+        energised = v_bus > 0
+        v_pu = v_bus / np.repeat(self.sub_kv, 2)[None, :]
+        out_of_band = ((v_pu < self.band.low) | (v_pu > self.band.high)) & energised
+        buses = energised.sum(axis=1)
+        cost_voltage = np.where(buses > 0, out_of_band.sum(axis=1) / np.maximum(buses, 1), 0.0)
+        rho = np.stack([np.asarray(state.rho, dtype=float) for state in states])
+        overloaded = rho > 1.0
+        cost_overload = overloaded.mean(axis=1)
+        max_rho = rho.max(axis=1) if rho.shape[1] else np.zeros(n)
+        return [
+            Indicators(
+                float(cost_voltage[i]),
+                float(cost_overload[i]),
+                float(self.weights.a_v * float(cost_voltage[i]) + self.weights.a_l * float(cost_overload[i])),
+                bool(overloaded[i].any()),
+                bool(out_of_band[i].any()),
+                float(max_rho[i]),
+            )
+            for i in range(n)
+        ]
 
 
 def safety_cost_metric(overload_rate_pct: float, voltage_rate_pct: float) -> float:

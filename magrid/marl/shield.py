@@ -54,7 +54,7 @@ import numpy as np
 
 from magrid.config import ShieldChoice, ShieldCost
 from magrid.grid.actions import ActionSets
-from magrid.grid.safety import SafetyModel
+from magrid.grid.safety import Indicators, SafetyModel
 from magrid.grid.screening import ForecastGrid, ForecastResult, best_reconnection
 
 Candidate = tuple[int, int]  # (sub_id, action index)
@@ -142,10 +142,13 @@ class Shield:
 
     def outcome(self, result: ForecastResult | None) -> Outcome:
         """A simulated step's outcome (None: it ends the game or grid2op refuses it)."""
-        if result is None:
-            return Outcome(True, float("inf"), float("inf"), float("inf"))
-        indicators = self.safety.indicators(result)
-        return Outcome(False, indicators.max_rho, indicators.cost, indicators.metric_cost)
+        return self.outcomes([result])[0]
+
+    def outcomes(self, results: Sequence[ForecastResult | None]) -> list[Outcome]:
+        """:meth:`outcome` of each result, their safety indicators computed together."""
+        indicators = iter(self.safety.many_indicators([r for r in results if r is not None]))
+        game_over = Outcome(True, float("inf"), float("inf"), float("inf"))
+        return [game_over if r is None else _outcome_of(next(indicators)) for r in results]
 
     def decide(
         self,
@@ -179,7 +182,7 @@ class Shield:
                 candidates.append(candidate)
 
         def simulated(batch: Sequence[Candidate]) -> list[Outcome]:
-            return [self.outcome(forecast.candidate(self.sets, *c)) for c in batch]
+            return self.outcomes([forecast.candidate(self.sets, *c) for c in batch])
 
         outcomes = simulated(candidates)
 
@@ -212,6 +215,10 @@ class Shield:
                 {}, action=found[0], overridden=True, simulations=simulations, reason="reconnection"
             )
         return ShieldDecision({}, overridden=bool(choice), simulations=simulations, reason="keep")
+
+
+def _outcome_of(indicators: Indicators) -> Outcome:
+    return Outcome(False, indicators.max_rho, indicators.cost, indicators.metric_cost)
 
 
 def ranked_candidates(
