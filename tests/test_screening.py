@@ -80,12 +80,14 @@ def test_forecast_grid_gives_simulates_numbers_to_the_bit_or_leaves_the_candidat
         states, safety = [obs], SafetyModel(env, grid14.voltage_band)
     else:
         env, sets, safety = tight14
-        states = _states(env, grid14, 40)[::4]  # overloads with their counters running, and trips
-    answered = tripped = ended_ = game_overs = cascades = 0
+        states = _states(env, grid14, 40)  # overloads, their counters running, and keep's own trips
+    answered = tripped = ended_ = game_overs = cascades = keep_trips = 0
     for obs in states:
         forecast = ForecastGrid(obs, env.action_space)
         sim_obs, _, done, info = simulate(obs, env.action_space({}))
         assert (forecast.keep is None) == ended(done, info)
+        # keep's own step trips a line: the candidates start from keep's first power flow
+        keep_trips += forecast.available and (np.asarray(info.get("disc_lines", [])) >= 0).any()
         if forecast.keep is not None:
             np.testing.assert_array_equal(forecast.keep.rho, sim_obs.rho)
         for sub_id in sets.sub_ids:
@@ -125,6 +127,7 @@ def test_forecast_grid_gives_simulates_numbers_to_the_bit_or_leaves_the_candidat
         assert tripped > 0 and ended_ > 0  # the refusals were tried: candidates that trip and that end
         assert game_overs > 0  # and a failed power flow was answered as the game over it is
         assert cascades > 0  # and lines tripped by the protection, with the power flows after
+        assert keep_trips > 0  # and a state whose keep trips a line (and here ends the game)
 
 
 def test_forecast_grid_refuses_what_it_does_not_model(state14):
