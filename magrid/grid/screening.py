@@ -170,7 +170,8 @@ class ForecastGrid:
     then ``Backend.next_grid_state``'s cascade -- lines over the protection's thresholds disconnected
     and the power flow run again, until none trips.  The loading and voltages are read back as
     LightSimBackend reads them, in the same float32 arithmetic, so they are grid2op's numbers to the
-    bit (``tests/test_screening.py``).
+    bit (``tests/test_screening.py``; a backend without ``initdc`` starts from keep's solution where
+    grid2op starts from the last simulation's: the same to the solver's tolerance).
 
     :meth:`outcome` (any action) and :meth:`candidate` (an action set's configuration, without building
     grid2op's action) are the entries: :meth:`direct`'s answer where it has one, else grid2op's step

@@ -1,7 +1,9 @@
-"""The direct look-ahead's figure: decision time in danger of the fast greedy and of the shield, each
-with every candidate through grid2op's step and with ForecastGrid, on the three grids, beside the
-issue's 1/20 of the exhaustive greedy (README).  Reads the benches' JSON (run.sh); run from the
-repository root:
+"""The direct look-ahead's figure: decision time in danger of the fast greedy and of the shield on the
+three grids -- each candidate through grid2op's step, through ForecastGrid's first round (43edff9,
+``run.sh``) and its second (keep simulated once, the cascade and game over answered directly,
+``run-2.sh``) -- beside the issue's 1/20 of the exhaustive greedy measured in the same process (README).
+Each round's bars come from its own bench (one process each, so each round's bars are comparable with
+each other and with its own 1/20 line).  Run from the repository root:
 
     python docs/results/direct-lookahead/plot.py
 """
@@ -20,6 +22,7 @@ import numpy as np
 HERE = Path(__file__).parent
 GRIDS = ("ieee36", "ieee36-neurips", "ieee118")
 SHIELD = "safety-sac+teacher/seed-0 (K=16)"
+ROUNDS = (("first round (43edff9)", "step_costs_{grid}.json"), ("second round", "round-2/step_costs_{grid}.json"))
 BARS = (  # label, row of the bench, colour
     ("fast greedy, grid2op's step", "greedy, grid2op's step per candidate, decision (in danger)", "#e90"),
     ("fast greedy, ForecastGrid", "greedy decision (in danger)", "#3a7"),
@@ -29,31 +32,33 @@ BARS = (  # label, row of the bench, colour
 
 
 def main() -> None:
-    fig, ax = plt.subplots(figsize=(9, 4.6))
+    fig, axes = plt.subplots(1, len(ROUNDS), figsize=(13, 4.8), sharey=True)
     width = 0.2
-    for g, grid in enumerate(GRIDS):
-        rows = {
-            r["what"]: r["ms"] for r in json.loads((HERE / f"step_costs_{grid}.json").read_text())["rows"]
-        }
-        for b, (label, row, colour) in enumerate(BARS):
-            x = g + (b - 1.5) * width
-            ax.bar(x, rows[row], width, color=colour, label=label if g == 0 else None)
-            ax.text(x, rows[row], f"{rows[row]:.0f}", ha="center", va="bottom", fontsize=7)
-        twentieth = rows["greedy-exhaustive decision (in danger)"] / 20
-        ax.hlines(
-            twentieth,
-            g - 2 * width,
-            g + 2 * width,
-            colors="black",
-            linestyles="--",
-            label="1/20 of the exhaustive greedy" if g == 0 else None,
-        )
-    ax.set_xticks(np.arange(len(GRIDS)), GRIDS)
-    ax.set_ylabel("ms per decision on danger states")
-    ax.set_title(
-        "decision time in danger, one process per grid (scripts/bench_step.py, 2 shared cores)", fontsize=9
+    for ax, (title, pattern) in zip(axes, ROUNDS, strict=True):
+        for g, grid in enumerate(GRIDS):
+            bench = json.loads((HERE / pattern.format(grid=grid)).read_text())
+            rows = {r["what"]: r["ms"] for r in bench["rows"]}
+            for b, (label, row, colour) in enumerate(BARS):
+                x = g + (b - 1.5) * width
+                ax.bar(x, rows[row], width, color=colour, label=label if g == 0 else None)
+                ax.text(x, rows[row], f"{rows[row]:.0f}", ha="center", va="bottom", fontsize=7)
+            twentieth = rows["greedy-exhaustive decision (in danger)"] / 20
+            ax.hlines(
+                twentieth,
+                g - 2 * width,
+                g + 2 * width,
+                colors="black",
+                linestyles="--",
+                label="1/20 of the exhaustive greedy (same process)" if g == 0 else None,
+            )
+        ax.set_xticks(np.arange(len(GRIDS)), GRIDS)
+        ax.set_title(title, fontsize=10)
+    axes[0].set_ylabel("ms per decision on danger states")
+    axes[0].legend(fontsize=8, loc="upper left")
+    fig.suptitle(
+        "decision time in danger, one process per grid and round (scripts/bench_step.py, 2 shared cores)",
+        fontsize=10,
     )
-    ax.legend(fontsize=8, ncol=2, loc="upper left")
     fig.tight_layout()
     fig.savefig(HERE / "decision-times.png", dpi=120, bbox_inches="tight")
     print(f"saved {HERE / 'decision-times.png'}")
