@@ -22,7 +22,10 @@ import numpy as np
 HERE = Path(__file__).parent
 GRIDS = ("ieee36", "ieee36-neurips", "ieee118")
 SHIELD = "safety-sac+teacher/seed-0 (K=16)"
-ROUNDS = (("first round (43edff9)", "step_costs_{grid}.json"), ("second round", "round-2/step_costs_{grid}.json"))
+ROUNDS = (
+    ("first round (43edff9)", "step_costs_{grid}.json"),
+    ("second round (4aa69e5-a40e659)", "round-2/step_costs_{grid}.json"),
+)
 BARS = (  # label, row of the bench, colour
     ("fast greedy, grid2op's step", "greedy, grid2op's step per candidate, decision (in danger)", "#e90"),
     ("fast greedy, ForecastGrid", "greedy decision (in danger)", "#3a7"),
