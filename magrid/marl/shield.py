@@ -117,9 +117,8 @@ class Shield:
             raise ValueError(f"the shield's cost must be one of {get_args(ShieldCost)}, not {cost!r}")
         self.sets, self.safety, self.k, self.act_rho, self.choice = action_sets, safety, k, act_rho, choice
         self.cost = cost
-        self.direct = (
-            direct  # candidates by ForecastGrid's power flow (the same outcomes); False to time without
-        )
+        # candidates by ForecastGrid's power flows (the same outcomes); False: to time without them
+        self.direct = direct
 
     @staticmethod
     def admits(result: Outcome, keep: Outcome, rule: CostRule) -> bool:
