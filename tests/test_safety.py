@@ -2,8 +2,10 @@ import numpy as np
 import pytest
 
 from magrid.config import SafetyConfig, VoltageBand
+from magrid.grid.actions import KEEP, load_action_sets
 from magrid.grid.make import reset_episode
 from magrid.grid.safety import Indicators, MetricAccumulator, SafetyModel, safety_cost_metric
+from magrid.grid.screening import ForecastGrid
 
 
 @pytest.fixture()
@@ -78,9 +80,6 @@ def test_safety_cost_metric_is_the_papers():
 def test_many_indicators_are_each_states_indicators_bit_for_bit(env14, grid14, obs14):
     """The batched indicators (the shield's candidates) equal one call per state, on states with
     split substations, overloads and buses out of band (a band narrowed so that some fall out)."""
-    from magrid.grid.actions import KEEP, load_action_sets
-    from magrid.grid.screening import ForecastGrid
-
     sets = load_action_sets(env14, "ieee14")
     model = SafetyModel(env14, VoltageBand(low=1.0, high=1.06), SafetyConfig())
     original = np.array(env14.get_thermal_limit())
