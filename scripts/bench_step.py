@@ -51,7 +51,7 @@ from magrid.evaluation.runner import EpisodeRunner
 from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import episode_plan, make_env, reset_episode, sized
 from magrid.grid.safety import SafetyModel
-from magrid.grid.screening import DCScreen, ForecastGrid, simulate
+from magrid.grid.screening import DCScreen, ForecastGrid, ended, simulate
 from magrid.runs.policy import load_policy_agent
 
 TOP_N = (8, 32, 128)
@@ -163,8 +163,7 @@ class _SlowExhaustive(ExhaustiveGreedyAgent):
             sim_obs, _, done, info = obs.simulate(
                 self.action_sets.to_action(self.action_space, sub_id, index, obs)
             )
-            bad = done or info.get("exception") or info.get("is_illegal") or info.get("is_ambiguous")
-            found.append((sub_id, index, float("inf") if bad else float(sim_obs.rho.max())))
+            found.append((sub_id, index, float("inf") if ended(done, info) else float(sim_obs.rho.max())))
         return found
 
 

@@ -33,6 +33,7 @@ from magrid.grid.screening import (
     best_reconnection,
     forecast_max,
     lines_or_nan,
+    result_max_rho,
     simulated_max_rho,
 )
 
@@ -123,11 +124,10 @@ class _TopologyExpert(BaseAgent):
         """``(sub_id, index, simulated max loading)`` of each candidate, in the given order (inf where it
         ends the game), on ``forecast`` (a new one if not given)."""
         forecast = forecast or self.forecast(obs)
-        found = []
-        for sub_id, index in candidates:
-            result = forecast.candidate(self.action_sets, sub_id, index)
-            found.append((sub_id, index, float("inf") if result is None else result.max_rho))
-        return found
+        return [
+            (sub_id, index, result_max_rho(forecast.candidate(self.action_sets, sub_id, index)))
+            for sub_id, index in candidates
+        ]
 
     def ranked_topologies(
         self, obs: Any, forecast: ForecastGrid | None = None
@@ -166,7 +166,7 @@ class _TopologyExpert(BaseAgent):
             return safe_mode_action(obs, self.action_space, self.action_sets, self.danger_rho)
         do_nothing = self.action_space({})
         forecast = self.forecast(obs)
-        options = [(do_nothing, float("inf") if forecast.keep is None else forecast.keep.max_rho)]
+        options = [(do_nothing, result_max_rho(forecast.keep))]
         for found in (best_reconnection(obs, self.action_space), self.best_topology(obs, forecast)):
             if found is not None:
                 options.append(found)

@@ -150,6 +150,12 @@ class ForecastResult:
         return float(self.rho.max()) if self.rho.size else 0.0
 
 
+def result_max_rho(result: ForecastResult | None) -> float:
+    """The max loading of a look-ahead's result, inf where it ends the game (None), as
+    :func:`simulated_max_rho` gives it."""
+    return float("inf") if result is None else result.max_rho
+
+
 _RESULT_FIELDS = ("rho", "load_v", "gen_v", "v_or", "v_ex", "topo_vect")
 GAME_OVER: Final = "game over"  # ForecastGrid.direct: the power flow fails, so grid2op's step ends the game
 
