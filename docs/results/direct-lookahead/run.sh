@@ -8,7 +8,7 @@
 # Run from the repository root after those run.sh; each bench takes a few minutes here.
 set -euo pipefail
 PY="${PYTHON:-.venv/bin/python}"
-O=experiments/direct-lookahead
+O="${OUT:-experiments/direct-lookahead}"  # ./run-2.sh: the second round's folder
 $PY scripts/bench_step.py --env ieee36-neurips --states 24 --slow-states 4 --out $O/ieee36-neurips \
   --shield 16 --gate reward --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe 128 \
   --shield-choice loading --shield-cost paper \
