@@ -38,3 +38,9 @@ hard:
 #   (`magrid compare --act-forecast 1.0`: the runs of this variant act on it, the others as they are).
 forecast:
   sac.forecast: true
+
+# unmasked: the action space before no-op masking (2026-12-14): a configuration equal to a substation's
+#   current topology may be proposed and runs, changing nothing but spending the substation's cooldown
+#   (noop_configs: allow).  An ablation of the masking (docs/results/noop-ieee36/), not a recipe.
+unmasked:
+  noop_configs: allow

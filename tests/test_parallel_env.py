@@ -184,6 +184,31 @@ def test_cached_masks_follow_the_topology_a_change_leaves():
     env.close()
 
 
+def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
+    """``noop_configs="allow"`` (the +unmasked ablation): the configuration a substation is in stays
+    legal and runs, changing no bus, as before the masking (ieee14 has no cooldown to spend)."""
+    env = SubstationParallelEnv(
+        "ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False, noop_configs="allow"
+    )
+    obs, _ = env.reset(seed=0)
+    sets = env.action_sets
+    agent = next(a for a, o in obs.items() if o["action_mask"][1:].any())
+    sub_id = env.sub_of[agent]
+    split = int(np.flatnonzero(obs[agent]["action_mask"])[-1])
+    env.step({agent: split})
+    while int(env.obs.time_before_cooldown_sub[sub_id]) > 0:
+        env.step({})
+    assert env.all_masks()[sub_id][split] and not sets.legal_mask(env.obs, sub_id)[split]
+    np.testing.assert_array_equal(env.all_masks()[sub_id], sets.legal_mask(env.obs, sub_id, True))
+    buses = np.asarray(env.obs.topo_vect).copy()
+    _, _, _, _, infos = env.step({agent: split})
+    assert infos[agent]["executed"] == split and infos[agent]["refused"] == ""
+    np.testing.assert_array_equal(np.asarray(env.obs.topo_vect), buses)
+    env.close()
+    with pytest.raises(ValueError, match="noop_configs"):
+        SubstationParallelEnv("ieee14", noop_configs="keep")
+
+
 @pytest.mark.parametrize("grid", ["ieee14", "ieee36", "ieee118"])
 def test_random_masked_policy_never_sends_an_illegal_action(grid):
     env = SubstationParallelEnv(grid, max_steps=150 if grid != "ieee14" else 300, skip_safe_steps=False)

@@ -244,15 +244,17 @@ class ActionSets:
         swapped = ((3 - configs == part) | free).all(axis=1)
         return same | swapped
 
-    def legal_mask(self, obs: Any, sub_id: int) -> np.ndarray:
-        """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`."""
+    def legal_mask(self, obs: Any, sub_id: int, allow_unchanged: bool = False) -> np.ndarray:
+        """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`;
+        ``allow_unchanged`` leaves the configuration equal to the current topology legal (a run's
+        ``noop_configs: allow``, the action space before no-op masking)."""
         sub = self.subs[sub_id]
         mask = np.zeros(sub.size, dtype=bool)
         mask[KEEP] = True
         if int(obs.time_before_cooldown_sub[sub_id]) == 0:
-            mask[1:] = (
-                self._stranded_busbar(sub, self._connected(obs, sub), sub.configs) == 0
-            ) & ~self.unchanged_configs(obs, sub, sub.configs)
+            mask[1:] = self._stranded_busbar(sub, self._connected(obs, sub), sub.configs) == 0
+            if not allow_unchanged:
+                mask[1:] &= ~self.unchanged_configs(obs, sub, sub.configs)
         return mask
 
     # -- text <-> actions --------------------------------------------------------------------------

@@ -147,6 +147,7 @@ class SubstationParallelEnv(ParallelEnv):
             reconnect=config.safe_reconnect,
             safety=config.safety,
             reward=config.reward,
+            noop_configs=config.noop_configs,
         )
 
     def __init__(
@@ -167,6 +168,7 @@ class SubstationParallelEnv(ParallelEnv):
         max_steps: int | None = None,
         safety: SafetyConfig | None = None,
         reward: RewardConfig | None = None,
+        noop_configs: str = "mask",
     ) -> None:
         self.grid = resolve_grid(grid) if isinstance(grid, str) else grid
         if augment is not None:
@@ -192,6 +194,9 @@ class SubstationParallelEnv(ParallelEnv):
         self.skip_safe_steps = skip_safe_steps
         self.revert_to_reference = revert_to_reference
         self.reconnect = self.grid.reconnect if reconnect is None else reconnect
+        if noop_configs not in ("mask", "allow"):
+            raise ValueError(f"noop_configs: {noop_configs!r}, expected 'mask' or 'allow'")
+        self.allow_unchanged = noop_configs == "allow"  # TrainConfig.noop_configs
 
         self.sub_of = {f"sub_{s}": s for s in self.action_sets.sub_ids}
         self.possible_agents = list(self.sub_of)
@@ -255,7 +260,7 @@ class SubstationParallelEnv(ParallelEnv):
             )
             cached = self._mask_cache.get(sub_key)
             if cached is None:
-                cached = self.action_sets.legal_mask(obs, sub_id).astype(np.int8)
+                cached = self.action_sets.legal_mask(obs, sub_id, self.allow_unchanged).astype(np.int8)
                 self._mask_cache[sub_key] = cached
             masks[sub_id] = cached
         self._masks_key, self._masks = key, masks

@@ -210,7 +210,8 @@ class PolicyAgent(BaseAgent):
             return safe_mode_action(
                 obs, self.action_space, self.action_sets, self.danger_rho, reconnect=self.safe_reconnect
             )
-        masks = {s: self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids}
+        allow_unchanged = self.config.noop_configs == "allow"
+        masks = {s: self.action_sets.legal_mask(obs, s, allow_unchanged) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
         pure = decide_pure(self.learner, self.layout, encoded, slot_mask, self.gate)
         log_pi, q, qc = self.last_evaluation = pure.evaluation
