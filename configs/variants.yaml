@@ -44,3 +44,9 @@ forecast:
 #   (noop_configs: allow).  An ablation of the masking (docs/results/noop-ieee36/), not a recipe.
 unmasked:
   noop_configs: allow
+
+# noop-keep: such a configuration may be proposed, as unmasked, but is mapped to keep: nothing reaches
+#   Grid2Op and no cooldown is spent (noop_configs: keep; issue 12 item 4's "or mapped to keep").  The
+#   actors' probability of it acts as probability of keep.  An ablation (docs/results/noop-ieee36/).
+noop-keep:
+  noop_configs: keep

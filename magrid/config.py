@@ -908,12 +908,13 @@ class TrainConfig(_Strict):
         description="perturb training episodes (None: the grid's own augmentation, off unless it sets one)",
     )
     skip_safe_steps: bool = True
-    noop_configs: Literal["mask", "allow"] = Field(
+    noop_configs: Literal["mask", "allow", "keep"] = Field(
         "mask",
         description="a configuration equal to a substation's current topology: mask (not a legal proposal: "
-        "'change' always means a change, issue 12) or allow (the action space before that masking, "
-        "2026-12-14: it may be proposed and runs, changing nothing but the substation's cooldown; an "
-        "ablation, docs/results/noop-ieee36/)",
+        "'change' always means a change, issue 12), allow (the action space before that masking, "
+        "2026-12-14: it may be proposed and runs, changing nothing but the substation's cooldown) or "
+        "keep (it may be proposed and is mapped to keep: nothing reaches Grid2Op, no cooldown is "
+        "spent); allow and keep are ablations, docs/results/noop-ieee36/",
     )
     shield: int = Field(
         0,

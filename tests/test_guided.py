@@ -71,6 +71,7 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
     with pytest.raises(MagridInputError, match="unknown variant"):
         method_variant("safety-sac+nope")
     assert method_variant("sac+unmasked") == ("sac", {"noop_configs": "allow"})  # the masking's ablation
+    assert method_variant("sac+noop-keep") == ("sac", {"noop_configs": "keep"})
     spec = ExperimentSpec(
         grid="ieee14", methods=["safety-sac", "safety-sac+guided"], references=["do-nothing"], seeds=1,
         steps=100, episodes=1, shields=[0, 16],

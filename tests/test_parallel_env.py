@@ -206,7 +206,31 @@ def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
     np.testing.assert_array_equal(np.asarray(env.obs.topo_vect), buses)
     env.close()
     with pytest.raises(ValueError, match="noop_configs"):
-        SubstationParallelEnv("ieee14", noop_configs="keep")
+        SubstationParallelEnv("ieee14", noop_configs="bogus")
+
+
+def test_noop_keep_maps_the_current_topology_to_keep():
+    """``noop_configs="keep"`` (the +noop-keep ablation): the configuration a substation is in may be
+    proposed (the mask allows it) but is kept: no action reaches Grid2Op, a real change still runs."""
+    env = SubstationParallelEnv(
+        "ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False, noop_configs="keep"
+    )
+    obs, _ = env.reset(seed=0)
+    agent = next(a for a, o in obs.items() if o["action_mask"][1:].any())
+    sub_id = env.sub_of[agent]
+    split = int(np.flatnonzero(obs[agent]["action_mask"])[-1])
+    _, _, _, _, infos = env.step({agent: split})
+    assert infos[agent]["executed"] == split and not infos[agent]["kept"]  # a real change runs
+    while int(env.obs.time_before_cooldown_sub[sub_id]) > 0:
+        env.step({})
+    assert env.all_masks()[sub_id][split]  # proposable, as unmasked
+    sent = []
+    grid_step = env.env.step
+    env.env.step = lambda action: sent.append(action) or grid_step(action)
+    _, _, _, _, infos = env.step({agent: split})
+    assert infos[agent]["kept"] and infos[agent]["executed"] == 0 and infos[agent]["refused"] == ""
+    assert sent == [env.env.action_space({})]  # Grid2Op got do-nothing, not the unchanged set_bus
+    env.close()
 
 
 @pytest.mark.parametrize("grid", ["ieee14", "ieee36", "ieee118"])

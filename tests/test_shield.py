@@ -264,6 +264,11 @@ def test_configuration_equal_to_the_current_topology_is_masked_and_never_reaches
     masks = {s: sets.legal_mask(obs, s) for s in sets.sub_ids}
     resolution = coordinator.resolve(obs, {sub_id: merged}, masks)
     assert resolution.executed == {} and sub_id in resolution.refused
+    # noop_configs: keep leaves it legal (proposable) and maps it to keep: it runs nothing either
+    allowing = {s: sets.legal_mask(obs, s, allow_unchanged=True) for s in sets.sub_ids}
+    assert allowing[sub_id][merged]
+    kept = Coordinator(sets, unchanged_keeps=True).resolve(obs, {sub_id: merged}, allowing)
+    assert kept.executed == {} and kept.refused == {} and kept.kept == {sub_id: merged}
     # after a split, the split configuration itself is the no-op and the merged one a real change
     split = next(i for i in np.flatnonzero(mask) if i != KEEP)
     obs, _, done, _ = env14.step(sets.to_action(env14.action_space, sub_id, int(split), obs))

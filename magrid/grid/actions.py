@@ -244,10 +244,17 @@ class ActionSets:
         swapped = ((3 - configs == part) | free).all(axis=1)
         return same | swapped
 
+    def is_unchanged(self, obs: Any, sub_id: int, index: int) -> bool:
+        """Whether action ``index`` of ``sub_id`` is the configuration the substation is in now."""
+        if index == KEEP:
+            return False
+        sub = self.subs[sub_id]
+        return bool(self.unchanged_configs(obs, sub, sub.config(index)[None])[0])
+
     def legal_mask(self, obs: Any, sub_id: int, allow_unchanged: bool = False) -> np.ndarray:
         """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`;
         ``allow_unchanged`` leaves the configuration equal to the current topology legal (a run's
-        ``noop_configs: allow``, the action space before no-op masking)."""
+        ``noop_configs: allow`` or ``keep``, the action space before no-op masking)."""
         sub = self.subs[sub_id]
         mask = np.zeros(sub.size, dtype=bool)
         mask[KEEP] = True

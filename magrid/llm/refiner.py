@@ -545,7 +545,8 @@ class Refiner:
         fields["refused"] = {f"sub_{s}": r for s, r in resolution.refused.items()}
         fields["executed"] = {f"sub_{s}": i for s, i in resolution.executed.items()}
         if per_agent and not resolution.executed:
-            reason = "illegal now: " + "; ".join(resolution.refused.values())
+            kept = [f"sub {s}: configuration {i} is the current topology" for s, i in resolution.kept.items()]
+            reason = "illegal now: " + "; ".join([*resolution.refused.values(), *kept])
             return Judged(proposal, "rejected", reason, fields, parsed=True)
         if resolution.executed == snap.executed:
             return Judged(proposal, "rejected", SAME_ACTION, fields, parsed=True, mapped=True)

@@ -8,6 +8,8 @@ multi-agent environment turns an illegal sum into do-nothing.  magrid arbitrates
 2. the valid proposals are ranked: by ``scorer`` when one is given (the central critic's value of the
    joint action "this proposal alone", higher first), else by the loading of the most loaded line at
    the proposing substation (the rule-based picker used before training), ties by substation id;
+   With ``unchanged_keeps`` (a run's ``noop_configs: keep``) a proposal equal to the substation's
+   current topology is *kept*: mapped to keep, so it neither reaches Grid2Op nor spends a cooldown;
 3. the first ``max_sub_changed`` run; the others are *deferred* for this step.  With a scorer that
    values keep too (``keep_score``, the critic's value of changing nothing), a proposal runs only if
    it is valued above keep: the critic gates execution.
@@ -35,17 +37,23 @@ class Resolution:
     executed: dict[int, int]  # sub_id -> action index that ran
     refused: dict[int, str] = field(default_factory=dict)  # sub_id -> reason
     deferred: dict[int, int] = field(default_factory=dict)  # sub_id -> valid proposal that did not run
+    kept: dict[int, int] = field(default_factory=dict)  # sub_id -> proposal equal to its topology, kept
 
 
 class Coordinator:
     def __init__(
-        self, action_sets: ActionSets, max_sub_changed: int = 1, scorer: Scorer | None = None
+        self,
+        action_sets: ActionSets,
+        max_sub_changed: int = 1,
+        scorer: Scorer | None = None,
+        unchanged_keeps: bool = False,
     ) -> None:
         if max_sub_changed < 1:
             raise ValueError("max_sub_changed must be at least 1")
         self.action_sets = action_sets
         self.max_sub_changed = max_sub_changed
         self.scorer = scorer
+        self.unchanged_keeps = unchanged_keeps  # TrainConfig.noop_configs == "keep"
         self.keep_scorer: KeepScorer | None = None
         # lines at each substation, for the rule-based ranking
         self._sub_lines = {
@@ -77,6 +85,7 @@ class Coordinator:
     ) -> Resolution:
         """Refuse, gate, rank and pick (``scorer`` / ``keep_score`` override the coordinator's own)."""
         refused: dict[int, str] = {}
+        kept: dict[int, int] = {}
         valid: list[tuple[int, int]] = []
         for sub_id, index in sorted(proposals.items()):
             index = int(index)
@@ -87,6 +96,8 @@ class Coordinator:
                 refused[sub_id] = f"action {index} outside 0..{size - 1}"
             elif not masks[sub_id][index]:
                 refused[sub_id] = self.action_sets.legality(obs, sub_id, index).reason or "masked out"
+            elif self.unchanged_keeps and self.action_sets.is_unchanged(obs, sub_id, index):
+                kept[sub_id] = index
             else:
                 valid.append((sub_id, index))
         scorer = scorer or self.scorer
@@ -100,7 +111,7 @@ class Coordinator:
         ranked = self.rank(obs, valid, scorer) if len(valid) > self.max_sub_changed else valid
         executed = dict(ranked[: self.max_sub_changed])
         deferred = dict(ranked[self.max_sub_changed :] + held)
-        return Resolution(executed, refused, deferred)
+        return Resolution(executed, refused, deferred, kept)
 
     def to_action(self, action_space: Any, obs: Any, executed: Mapping[int, int]) -> Any:
         """One Grid2Op action setting every executed substation's configuration."""

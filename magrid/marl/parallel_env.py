@@ -189,14 +189,17 @@ class SubstationParallelEnv(ParallelEnv):
             )
         self.safety = SafetyModel(self.env, self.grid.voltage_band, safety or safety_defaults())
         self.graphs = GraphBuilder(self.env, self.safety, frame_stack)
-        self.coordinator = Coordinator(self.action_sets, self.max_sub_changed, scorer)
+        if noop_configs not in ("mask", "allow", "keep"):
+            raise ValueError(f"noop_configs: {noop_configs!r}, expected 'mask', 'allow' or 'keep'")
+        # TrainConfig.noop_configs: whether a configuration equal to the current topology is legal, and
+        # whether the coordinator then runs it (allow) or maps it to keep (keep)
+        self.allow_unchanged = noop_configs in ("allow", "keep")
+        self.unchanged_keeps = noop_configs == "keep"
+        self.coordinator = Coordinator(self.action_sets, self.max_sub_changed, scorer, self.unchanged_keeps)
         self.danger_rho = float(danger_rho if danger_rho is not None else self.grid.danger_rho)
         self.skip_safe_steps = skip_safe_steps
         self.revert_to_reference = revert_to_reference
         self.reconnect = self.grid.reconnect if reconnect is None else reconnect
-        if noop_configs not in ("mask", "allow"):
-            raise ValueError(f"noop_configs: {noop_configs!r}, expected 'mask' or 'allow'")
-        self.allow_unchanged = noop_configs == "allow"  # TrainConfig.noop_configs
 
         self.sub_of = {f"sub_{s}": s for s in self.action_sets.sub_ids}
         self.possible_agents = list(self.sub_of)
@@ -457,6 +460,7 @@ class SubstationParallelEnv(ParallelEnv):
                 "executed": resolution.executed.get(sub_id, 0),
                 "refused": resolution.refused.get(sub_id, ""),
                 "deferred": sub_id in resolution.deferred,
+                "kept": sub_id in resolution.kept,  # noop_configs: keep mapped it to keep
             }
         reward_sum = float(sum(step_rewards))
         rewards = dict.fromkeys(self.agents, reward_sum)
@@ -503,7 +507,9 @@ class SubstationParallelEnv(ParallelEnv):
         twin.env = self.env.copy()
         twin.obs = self.obs.copy()
         twin.graphs = self.graphs.fork()
-        twin.coordinator = Coordinator(self.action_sets, self.max_sub_changed)
+        twin.coordinator = Coordinator(
+            self.action_sets, self.max_sub_changed, unchanged_keeps=self.unchanged_keeps
+        )
         twin.agents = list(self.agents)
         return twin
 

@@ -181,7 +181,9 @@ class PolicyAgent(BaseAgent):
         self.safe_reconnect = acts["safe_reconnect"]
         self.act_forecast = acts["act_forecast"]
         require_forecast(learner, self.act_forecast, "act_forecast")
-        self.coordinator = Coordinator(self.action_sets, 1)
+        self.coordinator = Coordinator(
+            self.action_sets, 1, unchanged_keeps=self.config.noop_configs == "keep"
+        )
         self.grid_layout = dict(env.grid_layout or {})
         self._last_step = -1
         self.last_proposals: dict[int, int] = {}
@@ -210,7 +212,7 @@ class PolicyAgent(BaseAgent):
             return safe_mode_action(
                 obs, self.action_space, self.action_sets, self.danger_rho, reconnect=self.safe_reconnect
             )
-        allow_unchanged = self.config.noop_configs == "allow"
+        allow_unchanged = self.config.noop_configs != "mask"
         masks = {s: self.action_sets.legal_mask(obs, s, allow_unchanged) for s in self.layout.sub_ids}
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
         pure = decide_pure(self.learner, self.layout, encoded, slot_mask, self.gate)
@@ -228,6 +230,9 @@ class PolicyAgent(BaseAgent):
         value = self.learner.candidate_values(q, qc)[1:]
         actor = log_pi[self.layout.joint_slot]
         allowed = slot_mask[self.layout.joint_slot]
+        if self.config.noop_configs == "keep":  # the shield simulates changes: an unchanged one is keep
+            strict = [self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids]
+            allowed = np.concatenate(strict)[self.layout.joint_slot]
 
         def candidates() -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
             """The shield's ranking (and reserve): only wanted when keep's forecast is unsafe."""
