@@ -73,6 +73,34 @@ def test_executed_distribution_matches_monte_carlo_of_the_coordinator(layout):
     assert p[layout.joint_index(0, 2)] == 0.0  # the masked action never runs
 
 
+def test_a_kept_proposal_counts_as_keep_and_blocks_no_one(layout):
+    """``noop_configs: keep``: an agent proposing its current configuration proposes keep, so the
+    distribution with that joint action marked kept equals the one where its probability sat on the
+    agent's keep slot."""
+    torch.manual_seed(1)
+    head = ActorHead(layout, node_dim=4)
+    every_slot = torch.ones(1, layout.n_slots, dtype=torch.bool)
+    log_pi = head.log_probs(head.logits(torch.randn(1, layout.n_agents, 4), every_slot))
+    score = torch.randn(1, layout.n_joint)
+    score[0, 0] = score[0, 1:].min() - 1.0  # no gating: every proposal beats keep
+    noop = layout.joint_index(0, 1)
+    score[0, noop] = score[0, 1:].max() + 1.0  # ranked first: unmarked, it would block every agent
+    kept = torch.zeros(1, layout.n_joint - 1, dtype=torch.bool)
+    kept[0, noop - 1] = True
+    p_kept = executed_distribution(
+        log_pi, score, layout, torch.as_tensor(layout.joint_slot), torch.as_tensor(layout.joint_agent),
+        torch.as_tensor(layout.slot_offsets), kept=kept,
+    )  # fmt: skip
+    pi = log_pi.exp().clone()
+    slot = int(layout.joint_slot[noop - 1])
+    pi[0, int(layout.slot_offsets[0])] += pi[0, slot]  # the same probability on agent 0's keep
+    pi[0, slot] = 0.0
+    p_moved = _distribution(layout, pi.clamp_min(1e-30).log(), score)
+    assert p_kept[0, noop] == 0.0
+    torch.testing.assert_close(p_kept, p_moved)
+    assert not torch.allclose(p_kept, _distribution(layout, log_pi, score))  # the mark matters
+
+
 def test_executed_distribution_is_differentiable_without_nans(layout):
     head = ActorHead(layout, node_dim=4)
     h = torch.randn(2, layout.n_agents, 4)
@@ -151,3 +179,12 @@ def test_replay_buffer_ring_sample_and_state_dict():
     other = ReplayBuffer(4, 3, 2, 4, 2, 5, 2)
     other.load_state_dict(buf.state_dict())
     assert other.row(1)["reward"] == buf.row(1)["reward"] and other.position == buf.position
+    # no kept slots recorded (every mode but noop_configs: keep) is stored as none, not as NaN -> True
+    assert not batch.kept_mask.any() and not batch.next_kept_mask.any()
+    kept = np.array([False, True, False, False, False])
+    row = buf.add(Transition(**{**vars(_transition(6, "policy")), "kept_mask": kept}))
+    assert buf.row(row)["kept_mask"].tolist() == kept.tolist() and not buf.row(row)["next_kept_mask"].any()
+    older = buf.state_dict()
+    del older["data"]["kept_mask"], older["data"]["next_kept_mask"]  # a checkpoint from before them
+    other.load_state_dict(older)
+    assert not other.data["kept_mask"].any()

@@ -72,6 +72,8 @@ def test_method_variants_and_shields_plan_one_evaluation_each(tmp_path):
         method_variant("safety-sac+nope")
     assert method_variant("sac+unmasked") == ("sac", {"noop_configs": "allow"})  # the masking's ablation
     assert method_variant("sac+noop-keep") == ("sac", {"noop_configs": "keep"})
+    with pytest.raises(MagridInputError, match="sets noop_configs=keep, an earlier one allow"):
+        method_variant("sac+unmasked+noop-keep")  # contradictory variants are refused, not merged
     spec = ExperimentSpec(
         grid="ieee14", methods=["safety-sac", "safety-sac+guided"], references=["do-nothing"], seeds=1,
         steps=100, episodes=1, shields=[0, 16],

@@ -204,6 +204,7 @@ def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
     _, _, _, _, infos = env.step({agent: split})
     assert infos[agent]["executed"] == split and infos[agent]["refused"] == ""
     np.testing.assert_array_equal(np.asarray(env.obs.topo_vect), buses)
+    assert not env.kept_mask().any()  # an unmasked no-op runs: nothing is kept for the learner
     env.close()
     with pytest.raises(ValueError, match="noop_configs"):
         SubstationParallelEnv("ieee14", noop_configs="bogus")
@@ -216,6 +217,7 @@ def test_noop_keep_maps_the_current_topology_to_keep():
         "ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False, noop_configs="keep"
     )
     obs, _ = env.reset(seed=0)
+    sets = env.action_sets
     agent = next(a for a, o in obs.items() if o["action_mask"][1:].any())
     sub_id = env.sub_of[agent]
     split = int(np.flatnonzero(obs[agent]["action_mask"])[-1])
@@ -224,6 +226,11 @@ def test_noop_keep_maps_the_current_topology_to_keep():
     while int(env.obs.time_before_cooldown_sub[sub_id]) > 0:
         env.step({})
     assert env.all_masks()[sub_id][split]  # proposable, as unmasked
+    # ... and marked kept for the learner: exactly the legal slots the strict mask refuses
+    strict = np.concatenate([sets.legal_mask(env.obs, s) for s in sets.sub_ids])
+    np.testing.assert_array_equal(env.kept_mask(), env.slot_mask() & ~strict)
+    offset = int(np.cumsum([0] + [sets.size(s) for s in sets.sub_ids])[sets.sub_ids.index(sub_id)])
+    assert env.kept_mask()[offset + split]
     sent = []
     grid_step = env.env.step
     env.env.step = lambda action: sent.append(action) or grid_step(action)

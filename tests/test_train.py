@@ -65,6 +65,24 @@ def test_resumed_run_ends_where_a_straight_run_ends(tmp_path):
     assert resumed.learner.multiplier.value == straight.learner.multiplier.value
 
 
+def test_noop_keep_training_stores_the_kept_slots_and_never_runs_them(tmp_path):
+    """``noop_configs: keep``: every stored state carries the slots the coordinator maps to keep (legal
+    ones, none executed), so the learner counts them as keep."""
+    trainer = Trainer(tiny(steps=40, noop_configs="keep"), tmp_path / "keep")
+    trainer.run()
+    d, n = trainer.buffer.data, trainer.buffer.size
+    kept, legal = d["kept_mask"][:n], d["slot_mask"][:n]
+    assert kept.any() and not (kept & ~legal).any()  # the reference's own configurations, at least
+    joint_slot = trainer.layout.joint_slot
+    ran = d["joint"][:n]
+    assert not any(kept[i, joint_slot[j - 1]] for i, j in enumerate(ran) if j > 0)  # kept never runs
+    masked = Trainer(tiny(steps=40), tmp_path / "mask")
+    masked.run()
+    assert not masked.buffer.data["kept_mask"].any()  # the default mode has none
+    trainer.close()
+    masked.close()
+
+
 def test_run_folder_holds_config_progress_tensorboard_checkpoint(tmp_path):
     trainer = Trainer(tiny(), tmp_path / "run")
     trainer.run()

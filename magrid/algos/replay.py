@@ -43,6 +43,8 @@ class Batch(NamedTuple):
     expert: torch.Tensor  # (B,) 1.0 on the expert's rows: it chose what ran, or labelled it (teach --policy)
     imitation: torch.Tensor  # (B,) the joint action an expert row teaches the actor (see Transition)
     keep_rho: torch.Tensor  # (B, n_line) every line's simulated loading under keep; NaN: not recorded
+    kept_mask: torch.Tensor  # (B, S) bool: legal slots the coordinator maps to keep (noop_configs: keep)
+    next_kept_mask: torch.Tensor
 
 
 @dataclass
@@ -73,6 +75,10 @@ class Transition:
     # every line's loading one step after doing nothing in s (simulated; what the loading forecast
     # learns, ``sac.forecast``); None (stored as NaN): not recorded, or keep ends the game
     keep_rho: np.ndarray | None = None
+    # the legal slots the coordinator maps to keep in s and s' (``noop_configs: keep``: a configuration
+    # equal to the current topology); None (stored as False): none, every other mode
+    kept_mask: np.ndarray | None = None
+    next_kept_mask: np.ndarray | None = None
 
 
 class ReplayBuffer:
@@ -111,6 +117,8 @@ class ReplayBuffer:
             "refined": np.zeros(capacity, bool),
             "imitation": np.full(capacity, -1, np.int64),
             "keep_rho": np.full((capacity, n_edges // 2), np.nan, f32),  # two directed edges a line
+            "kept_mask": np.zeros((capacity, n_slots), bool),
+            "next_kept_mask": np.zeros((capacity, n_slots), bool),
         }
         self.position = 0
         self.size = 0
@@ -125,8 +133,8 @@ class ReplayBuffer:
         for key, value in vars(t).items():
             if key == "source":
                 value = SOURCES.index(value)
-            elif value is None:  # keep_rho not recorded
-                value = np.nan
+            elif value is None:  # keep_rho not recorded (NaN), no kept slots (False)
+                value = False if self.data[key].dtype == bool else np.nan
             self.data[key][row] = value
         self.data["refined"][row] = False
         self.position = (self.position + 1) % self.capacity
@@ -164,6 +172,8 @@ class ReplayBuffer:
                 np.where(d["imitation"][index] < 0, d["joint"][index], d["imitation"][index])
             ),
             keep_rho=torch.from_numpy(d["keep_rho"][index]),
+            kept_mask=torch.from_numpy(d["kept_mask"][index]),
+            next_kept_mask=torch.from_numpy(d["next_kept_mask"][index]),
         )
 
     def row(self, index: int) -> dict[str, Any]:

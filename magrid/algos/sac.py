@@ -116,9 +116,12 @@ class MultiAgentModel(nn.Module):
         """Per-agent log-probabilities over slots (B, S)."""
         return self.actor.log_probs(self.actor.logits(h_agents, slot_mask))
 
-    def distribution(self, log_pi: torch.Tensor, score: torch.Tensor) -> torch.Tensor:
+    def distribution(
+        self, log_pi: torch.Tensor, score: torch.Tensor, kept_mask: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        kept = None if kept_mask is None else kept_mask[:, self.joint_slot]
         return executed_distribution(
-            log_pi, score, self.layout, self.joint_slot, self.joint_agent, self.keep_slots
+            log_pi, score, self.layout, self.joint_slot, self.joint_agent, self.keep_slots, kept=kept
         )
 
 
@@ -246,7 +249,7 @@ class Learner:
             log_pi_next = m.policy(h_next, batch.next_slot_mask)
             th_next, tg_next = self.target.encode(batch.next_x, batch.next_edge_attr)
             q_next = torch.min(self.target.q1(tg_next, th_next), self.target.q2(tg_next, th_next))
-            p_next = m.distribution(log_pi_next, q_next)
+            p_next = m.distribution(log_pi_next, q_next, batch.next_kept_mask)
             h_ent_next = entropies(log_pi_next, self.slot_agent, n_agents)
             v_next = (p_next * q_next).sum(1) + (self.alpha * h_ent_next).sum(1)
             y_r = batch.reward + discount * not_done * v_next  # eq. yr
@@ -338,7 +341,7 @@ class Learner:
             q_all = torch.min(m.q1(g_d, h_d), m.q2(g_d, h_d))
             qc_now = m.qc(g_d, h_d)
         log_pi = m.policy(h_d, batch.slot_mask)
-        p = m.distribution(log_pi, q_all)
+        p = m.distribution(log_pi, q_all, batch.kept_mask)
         h_ent = entropies(log_pi, self.slot_agent, n_agents)
         loss_pi_r = -((p * q_all).sum(1) + (self.alpha * h_ent).sum(1)).mean()  # eq. Lpir
         loss_pi_c = (p * safety_hinge(qc_now, cfg.safety_sac.eps_c)).sum(1).mean()  # eq. Lpic

@@ -135,6 +135,12 @@ def method_variant(
         if name not in variants:
             valid = ", ".join(f"{method}+{v}" for v in variants)
             raise MagridInputError(f"{flag} {label}: unknown variant {name!r}; valid: {valid}")
+        for path, value in variants[name].items():
+            if path in overrides and overrides[path] != value:  # +unmasked+noop-keep: say, not guess
+                raise MagridInputError(
+                    f"{flag} {label}: variant {name!r} sets {path}={value}, an earlier one "
+                    f"{overrides[path]}; use one of them"
+                )
         overrides.update(variants[name])
     for path, value in overrides.items():
         if value == "$TEACHER":

@@ -546,7 +546,8 @@ class Refiner:
         fields["executed"] = {f"sub_{s}": i for s, i in resolution.executed.items()}
         if per_agent and not resolution.executed:
             kept = [f"sub {s}: configuration {i} is the current topology" for s, i in resolution.kept.items()]
-            reason = "illegal now: " + "; ".join([*resolution.refused.values(), *kept])
+            prefix = "nothing to run: " if kept else "illegal now: "  # kept: legal, mapped to keep
+            reason = prefix + "; ".join([*resolution.refused.values(), *kept])
             return Judged(proposal, "rejected", reason, fields, parsed=True)
         if resolution.executed == snap.executed:
             return Judged(proposal, "rejected", SAME_ACTION, fields, parsed=True, mapped=True)
@@ -613,6 +614,8 @@ class Refiner:
             step=snap.decision_step,
             parent=snap.row,
             keep_rho=original["keep_rho"],  # the same state s: keep's forecast is the original's
+            kept_mask=original["kept_mask"],
+            next_kept_mask=outcome.next_kept_mask,
         )
 
     def _write(self, record: dict[str, Any]) -> None:
@@ -678,6 +681,7 @@ class Outcome:
     next_edge_attr: np.ndarray
     next_slot_mask: np.ndarray
     rho_after: list[float]
+    next_kept_mask: np.ndarray | None = None  # SubstationParallelEnv.kept_mask of s'
 
     @property
     def mean_reward(self) -> float:
@@ -746,6 +750,7 @@ def resimulate(env: SubstationParallelEnv, executed: dict[int, int]) -> Outcome:
         next_edge_attr=twin.graph.edge_attr,
         next_slot_mask=twin.slot_mask(),
         rho_after=_rounded(twin.obs.rho),
+        next_kept_mask=twin.kept_mask(),
     )
 
 

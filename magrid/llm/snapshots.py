@@ -59,7 +59,7 @@ def collect(
             env.reset(seed=seed + episode)
             continue
         twin = env.fork()
-        x, edge, mask = env.graph.x.copy(), env.graph.edge_attr.copy(), env.slot_mask()
+        x, edge, mask, kept = env.graph.x.copy(), env.graph.edge_attr.copy(), env.slot_mask(), env.kept_mask()
         grid_step = int(env.grid_steps)
         actions: dict[str, int] = {}
         if rng.random() >= keep:
@@ -100,6 +100,8 @@ def collect(
                 terminated=step.terminated,
                 episode=episode,
                 step=decisions,
+                kept_mask=kept,
+                next_kept_mask=env.kept_mask(),
             )
         )
         out.snapshots.append(

@@ -485,6 +485,23 @@ class SubstationParallelEnv(ParallelEnv):
         masks = self.all_masks()
         return np.concatenate([masks[s].astype(bool) for s in self.action_sets.sub_ids])
 
+    def kept_mask(self) -> np.ndarray:
+        """The legal slots the coordinator maps to keep, in :meth:`slot_mask`'s layout (bool).
+
+        With ``noop_configs: keep`` a configuration equal to the substation's current topology is
+        legal but never runs: the learner must count its probability as keep's, not as a joint action
+        that executes (``executed_distribution``'s ``kept``), so it is stored beside the mask.  All
+        False in the other modes (mask: such a slot is illegal; allow: it runs).
+        """
+        mask = self.slot_mask()
+        if not self.unchanged_keeps:
+            return np.zeros_like(mask)
+        obs, parts = self.obs, []
+        for sub_id in self.action_sets.sub_ids:
+            sub = self.action_sets.subs[sub_id]
+            parts.append(np.concatenate([[False], self.action_sets.unchanged_configs(obs, sub, sub.configs)]))
+        return mask & np.concatenate(parts)
+
     def action_masks(self) -> dict[str, np.ndarray]:
         """Every agent's current mask, also after the episode ended (for a truncated last state)."""
         masks = self.all_masks()

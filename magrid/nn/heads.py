@@ -206,6 +206,7 @@ def executed_distribution(
     joint_agent: torch.Tensor,
     keep_slots: torch.Tensor,
     gate: bool = True,
+    kept: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Probability of each joint action being the one the coordinator executes, (B, n_joint).
 
@@ -217,10 +218,14 @@ def executed_distribution(
         P(j) = pi_i(j) * prod_{l != i} (1 - sum_{m of l, score(m) > score(j)} pi_l(m))
         P(keep) = 1 - sum_j P(j)
 
-    Differentiable in every ``pi``.
+    ``kept`` (B, A) marks joint actions the coordinator maps to keep (``noop_configs: keep``: the
+    substation's current configuration): proposing one is proposing keep, so it neither runs nor
+    outranks another agent's proposal, and its probability is keep's.  Differentiable in every ``pi``.
     """
     pi = log_pi.exp()
     pi_joint = pi[:, joint_slot]  # (B, A) non-keep joint actions
+    if kept is not None:
+        pi_joint = pi_joint * (~kept).to(pi_joint.dtype)
     order = torch.argsort(score[:, 1:], dim=1, descending=True)
     pi_sorted = pi_joint.gather(1, order)
     agent_sorted = joint_agent[order]  # (B, A)

@@ -233,6 +233,9 @@ def teach(
     """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable.  ``roll_in``:
     a run's policy decides part of the steps (module docstring)."""
     config = with_safe_mode(with_dataset(config))  # the card records the data, network and safe mode
+    # the strict masks whatever the run's noop_configs: a row then never holds a slot the coordinator
+    # maps to keep (which the learner would need told: Transition.kept_mask), so any run can use it
+    config = config.model_copy(update={"noop_configs": "mask"})
     folder = Path(out)
     card_path = folder / CARD
     if card_path.exists():

@@ -119,6 +119,7 @@ class PendingDecision:
     grid_step: int  # the episode's grid step at s_t
     refine: bool  # whether the refiner was active: the twin is for its pool
     twin: SubstationParallelEnv | None = None  # s_t, forked for the refiner
+    kept_mask: np.ndarray | None = None  # the slots mapped to keep at s_t (None: a checkpoint before it)
 
     def state(self) -> dict[str, Any]:
         return {k: v for k, v in vars(self).items() if k != "twin"}
@@ -293,9 +294,11 @@ class Trainer:
         )
         joint_slot = layout.joint_slot
 
+        changes = slot_mask & ~env.kept_mask()  # the shield simulates changes only (noop_configs: keep)
+
         def candidates() -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
             value = self.learner.candidate_values(q, qc)[1:]
-            return ranked_candidates(value, log_pi[joint_slot], self._joint, slot_mask[joint_slot]), []
+            return ranked_candidates(value, log_pi[joint_slot], self._joint, changes[joint_slot]), []
 
         decision = self._shield.decide(env.obs, env.env.action_space, policy.executed, candidates)
         to_run = np.zeros_like(proposals)
@@ -391,6 +394,7 @@ class Trainer:
             grid_step=env.grid_steps,
             refine=refine,
             twin=env.fork() if refine else None,  # s_t, kept if the transition turns out poor
+            kept_mask=env.kept_mask(),
         )
         env.step(actions, max_grid_steps=budget)
         return decision
@@ -449,6 +453,8 @@ class Trainer:
                 step=c.episode_decisions,
                 imitation=decision.imitation if source == "expert" else -1,
                 keep_rho=decision.keep_rho,
+                kept_mask=decision.kept_mask,
+                next_kept_mask=env.kept_mask(),
             )
         )
         if decision.twin is not None:
