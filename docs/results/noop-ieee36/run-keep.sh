@@ -6,7 +6,9 @@
 # +unmasked changes: the actors' extra probability of changing nothing, and the cooldown that a no-op
 # spends.  The same protocol as run.sh (5 seeds x 10,000 grid steps, the 9 held-out episodes, danger
 # 0.85, pure policies) with its references measured again in this run.  Resumable; MAGRID overrides
-# the command.
+# the command.  First run on 177dfcd, where only the coordinator knew of the mapping: the learner
+# counted a kept proposal as a change that runs (its critic value never trained).  Run again, unchanged,
+# on 7e5361f, which stores the kept slots and counts them as keep; the README gives both.
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
 time $M compare --env ieee36 --methods sac+noop-keep,safety-sac+noop-keep --seeds 5 \
