@@ -201,8 +201,12 @@ def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
     assert env.all_masks()[sub_id][split] and not sets.legal_mask(env.obs, sub_id)[split]
     np.testing.assert_array_equal(env.all_masks()[sub_id], sets.legal_mask(env.obs, sub_id, True))
     buses = np.asarray(env.obs.topo_vect).copy()
+    sent = []
+    grid_step = env.env.step
+    env.env.step = lambda action: sent.append(action) or grid_step(action)
     _, _, _, _, infos = env.step({agent: split})
     assert infos[agent]["executed"] == split and infos[agent]["refused"] == ""
+    assert sent[0] != env.env.action_space({})  # the unchanged set_bus itself reached Grid2Op
     np.testing.assert_array_equal(np.asarray(env.obs.topo_vect), buses)
     assert not env.kept_mask().any()  # an unmasked no-op runs: nothing is kept for the learner
     env.close()
