@@ -184,26 +184,40 @@ def test_cached_masks_follow_the_topology_a_change_leaves():
     env.close()
 
 
-def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
-    """``noop_configs="allow"`` (the +unmasked ablation): the configuration a substation is in stays
-    legal and runs, changing no bus, as before the masking (ieee14 has no cooldown to spend)."""
+def _split_and_cooled(noop_configs: str):
+    """An ieee14 environment whose first substation with a legal change has run its last change (a
+    split) and is off cooldown again: proposing that split once more is the no-op.  Returns the
+    environment, the agent, its substation, the split and the first step's infos."""
     env = SubstationParallelEnv(
-        "ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False, noop_configs="allow"
+        "ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False, noop_configs=noop_configs
     )
     obs, _ = env.reset(seed=0)
-    sets = env.action_sets
     agent = next(a for a, o in obs.items() if o["action_mask"][1:].any())
     sub_id = env.sub_of[agent]
     split = int(np.flatnonzero(obs[agent]["action_mask"])[-1])
-    env.step({agent: split})
+    _, _, _, _, infos = env.step({agent: split})
     while int(env.obs.time_before_cooldown_sub[sub_id]) > 0:
         env.step({})
+    return env, agent, sub_id, split, infos
+
+
+def _record_grid2op_actions(env: SubstationParallelEnv) -> list:
+    """Every action the environment hands Grid2Op from now on."""
+    sent: list = []
+    grid_step = env.env.step
+    env.env.step = lambda action: sent.append(action) or grid_step(action)
+    return sent
+
+
+def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
+    """``noop_configs="allow"`` (the +unmasked ablation): the configuration a substation is in stays
+    legal and runs, changing no bus, as before the masking (ieee14 has no cooldown to spend)."""
+    env, agent, sub_id, split, _ = _split_and_cooled("allow")
+    sets = env.action_sets
     assert env.all_masks()[sub_id][split] and not sets.legal_mask(env.obs, sub_id)[split]
     np.testing.assert_array_equal(env.all_masks()[sub_id], sets.legal_mask(env.obs, sub_id, True))
     buses = np.asarray(env.obs.topo_vect).copy()
-    sent = []
-    grid_step = env.env.step
-    env.env.step = lambda action: sent.append(action) or grid_step(action)
+    sent = _record_grid2op_actions(env)
     _, _, _, _, infos = env.step({agent: split})
     assert infos[agent]["executed"] == split and infos[agent]["refused"] == ""
     assert sent[0] != env.env.action_space({})  # the unchanged set_bus itself reached Grid2Op
@@ -217,27 +231,16 @@ def test_unmasked_action_space_lets_the_current_topology_run_as_a_no_op():
 def test_noop_keep_maps_the_current_topology_to_keep():
     """``noop_configs="keep"`` (the +noop-keep ablation): the configuration a substation is in may be
     proposed (the mask allows it) but is kept: no action reaches Grid2Op, a real change still runs."""
-    env = SubstationParallelEnv(
-        "ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False, noop_configs="keep"
-    )
-    obs, _ = env.reset(seed=0)
+    env, agent, sub_id, split, first = _split_and_cooled("keep")
     sets = env.action_sets
-    agent = next(a for a, o in obs.items() if o["action_mask"][1:].any())
-    sub_id = env.sub_of[agent]
-    split = int(np.flatnonzero(obs[agent]["action_mask"])[-1])
-    _, _, _, _, infos = env.step({agent: split})
-    assert infos[agent]["executed"] == split and not infos[agent]["kept"]  # a real change runs
-    while int(env.obs.time_before_cooldown_sub[sub_id]) > 0:
-        env.step({})
+    assert first[agent]["executed"] == split and not first[agent]["kept"]  # a real change runs
     assert env.all_masks()[sub_id][split]  # proposable, as unmasked
     # ... and marked kept for the learner: exactly the legal slots the strict mask refuses
     strict = np.concatenate([sets.legal_mask(env.obs, s) for s in sets.sub_ids])
     np.testing.assert_array_equal(env.kept_mask(), env.slot_mask() & ~strict)
     offset = int(np.cumsum([0] + [sets.size(s) for s in sets.sub_ids])[sets.sub_ids.index(sub_id)])
     assert env.kept_mask()[offset + split]
-    sent = []
-    grid_step = env.env.step
-    env.env.step = lambda action: sent.append(action) or grid_step(action)
+    sent = _record_grid2op_actions(env)
     _, _, _, _, infos = env.step({agent: split})
     assert infos[agent]["kept"] and infos[agent]["executed"] == 0 and infos[agent]["refused"] == ""
     assert sent == [env.env.action_space({})]  # Grid2Op got do-nothing, not the unchanged set_bus
