@@ -251,6 +251,12 @@ class ActionSets:
         sub = self.subs[sub_id]
         return bool(self.unchanged_configs(obs, sub, sub.config(index)[None])[0])
 
+    def unchanged_mask(self, obs: Any, sub_id: int) -> np.ndarray:
+        """Per action of ``sub_id`` (keep False), whether it is the configuration the substation is in
+        now: what the strict mask refuses and ``noop_configs: keep`` maps to keep."""
+        sub = self.subs[sub_id]
+        return np.concatenate([[False], self.unchanged_configs(obs, sub, sub.configs)])
+
     def legal_mask(self, obs: Any, sub_id: int, allow_unchanged: bool = False) -> np.ndarray:
         """Boolean mask over the substation's actions (keep always legal), the rule of :meth:`legality`;
         ``allow_unchanged`` leaves the configuration equal to the current topology legal (a run's
@@ -261,7 +267,7 @@ class ActionSets:
         if int(obs.time_before_cooldown_sub[sub_id]) == 0:
             mask[1:] = self._stranded_busbar(sub, self._connected(obs, sub), sub.configs) == 0
             if not allow_unchanged:
-                mask[1:] &= ~self.unchanged_configs(obs, sub, sub.configs)
+                mask &= ~self.unchanged_mask(obs, sub_id)
         return mask
 
     # -- text <-> actions --------------------------------------------------------------------------

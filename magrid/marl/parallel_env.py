@@ -496,11 +496,8 @@ class SubstationParallelEnv(ParallelEnv):
         mask = self.slot_mask()
         if not self.unchanged_keeps:
             return np.zeros_like(mask)
-        obs, parts = self.obs, []
-        for sub_id in self.action_sets.sub_ids:
-            sub = self.action_sets.subs[sub_id]
-            parts.append(np.concatenate([[False], self.action_sets.unchanged_configs(obs, sub, sub.configs)]))
-        return mask & np.concatenate(parts)
+        sets = self.action_sets
+        return mask & np.concatenate([sets.unchanged_mask(self.obs, s) for s in sets.sub_ids])
 
     def action_masks(self) -> dict[str, np.ndarray]:
         """Every agent's current mask, also after the episode ended (for a truncated last state)."""

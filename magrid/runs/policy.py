@@ -231,8 +231,8 @@ class PolicyAgent(BaseAgent):
         actor = log_pi[self.layout.joint_slot]
         allowed = slot_mask[self.layout.joint_slot]
         if self.config.noop_configs == "keep":  # the shield simulates changes: an unchanged one is keep
-            strict = [self.action_sets.legal_mask(obs, s) for s in self.layout.sub_ids]
-            allowed = np.concatenate(strict)[self.layout.joint_slot]
+            unchanged = np.concatenate([self.action_sets.unchanged_mask(obs, s) for s in self.layout.sub_ids])
+            allowed = (slot_mask & ~unchanged)[self.layout.joint_slot]
 
         def candidates() -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
             """The shield's ranking (and reserve): only wanted when keep's forecast is unsafe."""

@@ -271,7 +271,7 @@ class Trainer:
         self._last_evaluation = self.learner.evaluate_state(graph.x, graph.edge_attr, slot_mask)
         return self.learner.proposals(self._last_evaluation[0], self.rng)
 
-    def _shielded(self, proposals: np.ndarray, slot_mask: np.ndarray) -> np.ndarray:
+    def _shielded(self, proposals: np.ndarray, slot_mask: np.ndarray, kept_mask: np.ndarray) -> np.ndarray:
         """``shield = K > 0``: the policy's proposals checked by the simulation shield (one changed agent).
 
         The same rule as a shielded evaluation (magrid/marl/shield.py); a reconnection the shield would
@@ -294,7 +294,7 @@ class Trainer:
         )
         joint_slot = layout.joint_slot
 
-        changes = slot_mask & ~env.kept_mask()  # the shield simulates changes only (noop_configs: keep)
+        changes = slot_mask & ~kept_mask  # the shield simulates changes only (noop_configs: keep)
 
         def candidates() -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
             value = self.learner.candidate_values(q, qc)[1:]
@@ -363,13 +363,13 @@ class Trainer:
     def _decide(self, budget: int) -> PendingDecision:
         """Choose the joint action at ``s_t`` and step the grid with it, at most ``budget`` grid steps."""
         env = self.env
-        slot_mask = env.slot_mask()
+        slot_mask, kept_mask = env.slot_mask(), env.kept_mask()
         graph = env.graph
         proposals = self._propose(slot_mask)
         learned = self._last_evaluation is not None
         to_run = proposals
         if learned and self.config.shield > 0:  # the shield decides what runs (it ran its own gate)
-            to_run, learned = self._shielded(proposals, slot_mask), False
+            to_run, learned = self._shielded(proposals, slot_mask, kept_mask), False
             self._source = "shield"
         gate_by(env.coordinator, self.layout, self._last_evaluation[1] if learned else None)
         actions = {f"sub_{s}": int(to_run[i]) for i, s in enumerate(self.layout.sub_ids)}
@@ -394,7 +394,7 @@ class Trainer:
             grid_step=env.grid_steps,
             refine=refine,
             twin=env.fork() if refine else None,  # s_t, kept if the transition turns out poor
-            kept_mask=env.kept_mask(),
+            kept_mask=kept_mask,
         )
         env.step(actions, max_grid_steps=budget)
         return decision
