@@ -69,14 +69,14 @@ def lost(run: dict) -> str:
 
 def lasts_longer(run: dict, reference: dict) -> str:
     """On the episodes the reference loses, how many of the run's (run-episodes) last longer."""
-    lost = {
+    reference_lost = {
         (e["scenario"], e["seed"]): e["survival_steps"]
         for e in reference["episodes"]
         if e["survival_steps"] < e["episode_length"]
     }
-    mine = [e for e in run["episodes"] if (e["scenario"], e["seed"]) in lost]
-    longer = sum(e["survival_steps"] > lost[(e["scenario"], e["seed"])] for e in mine)
-    shorter = sum(e["survival_steps"] < lost[(e["scenario"], e["seed"])] for e in mine)
+    mine = [e for e in run["episodes"] if (e["scenario"], e["seed"]) in reference_lost]
+    longer = sum(e["survival_steps"] > reference_lost[(e["scenario"], e["seed"])] for e in mine)
+    shorter = sum(e["survival_steps"] < reference_lost[(e["scenario"], e["seed"])] for e in mine)
     return f"{longer} / {len(mine)} ({shorter} shorter)"
 
 
