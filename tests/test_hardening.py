@@ -167,9 +167,11 @@ def test_threshold_out_of_range_is_refused(capsys, tmp_path, argv):
         ["train", "--env", "ieee14", "--steps", "10", "--out", "{file}"],
         ["export", "{run}", "{file}"],
         ["compare", "--env", "ieee14", "--seeds", "1", "--steps", "10", "--out", "{file}"],
+        ["teach", "--env", "ieee14", "--episodes", "1", "--out", "{file}"],
+        ["train", "--env", "ieee14", "--method", "sac+teacher", "--teacher", "{file}", "--out", "{file}.d"],
     ],
 )
-def test_an_existing_file_as_output_is_refused_before_any_work(capsys, run_dir, tmp_path, argv):
+def test_a_file_where_a_folder_is_expected_is_refused_before_any_work(capsys, run_dir, tmp_path, argv):
     file = tmp_path / "results.txt"
     file.write_text("keep me")
     line = one_line_error(capsys, [a.format(file=file, run=run_dir) for a in argv])

@@ -333,10 +333,12 @@ def cmd_teach(args: argparse.Namespace) -> int:
     import time
 
     from magrid.config import TrainConfig, train_config
+    from magrid.io import check_output_dir
     from magrid.runs.rundir import RunDir
     from magrid.runs.teacher import RollIn, card_line, teach
 
     resolve_env(args.env, args.split)
+    check_output_dir(args.out, "--out")  # before any episode: a file there would lose them all
     config = train_config(
         grid=args.env,
         preset=args.preset,

@@ -361,6 +361,10 @@ def load_card(folder: str | Path) -> dict[str, Any]:
         raise MagridInputError(
             f"--teacher {folder}: no teacher data ({CARD} missing; make it with magrid teach)"
         ) from None
+    except NotADirectoryError:
+        raise MagridInputError(
+            f"--teacher {folder}: a file, not a teacher data folder (one made by magrid teach --out)"
+        ) from None
     except yaml.YAMLError:
         raise MagridInputError(f"--teacher {folder}: {CARD} is corrupt (rerun magrid teach)") from None
     if not isinstance(card, dict) or card.get("format") != FORMAT:
