@@ -162,7 +162,8 @@ def test_without_skipping_every_grid_step_is_a_decision():
 
 def test_cached_masks_follow_the_topology_a_change_leaves():
     """After a split and its cooldown the split configuration is the no-op (masked) and the merged one
-    a real change: the environment's cached masks must say what the uncached rule says, every step."""
+    a real change: the cached masks (the environment's, and ``ActionSets.legal_masks`` in either no-op
+    mode) must say what the uncached rule says, every step."""
     env = SubstationParallelEnv("ieee14", max_steps=60, skip_safe_steps=False, revert_to_reference=False)
     obs, _ = env.reset(seed=0)
     sets = env.action_sets
@@ -175,8 +176,11 @@ def test_cached_masks_follow_the_topology_a_change_leaves():
     while env.agents and checked < 20:
         truth = {s: sets.legal_mask(env.obs, s).astype(np.int8) for s in sets.sub_ids}
         masks = env.all_masks()
+        unchanged_allowed = sets.legal_masks(env.obs, allow_unchanged=True)  # the shared cache's other key
         for s in sets.sub_ids:
             np.testing.assert_array_equal(masks[s], truth[s], err_msg=f"substation {s}, step {checked}")
+            np.testing.assert_array_equal(unchanged_allowed[s], sets.legal_mask(env.obs, s, True))
+            assert not unchanged_allowed[s].flags.writeable  # shared by every caller: read-only
         env.step({})
         checked += 1
     assert checked == 20 and int(env.obs.time_before_cooldown_sub[sub_id]) == 0

@@ -106,10 +106,11 @@ class _TopologyExpert(BaseAgent):
 
     def candidates(self, obs: Any) -> list[tuple[int, int]]:
         """The legal ``(sub_id, index)`` changes of the candidate substations, keep excluded."""
+        masks = self.action_sets.legal_masks(obs, sub_ids=self.candidate_substations(obs))
         return [
             (sub_id, int(index))
-            for sub_id in self.candidate_substations(obs)
-            for index in np.flatnonzero(self.action_sets.legal_mask(obs, sub_id))
+            for sub_id, mask in masks.items()
+            for index in np.flatnonzero(mask)
             if index != KEEP
         ]
 

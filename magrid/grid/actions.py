@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -127,6 +127,8 @@ class ActionSets:
         self.line_or_pos = np.asarray(cls.line_or_pos_topo_vect)
         self.line_ex_pos = np.asarray(cls.line_ex_pos_topo_vect)
         self.env_cls = cls
+        # legal_masks' cache: (sub_id, its elements' buses, in cooldown, allow_unchanged) -> mask
+        self._mask_cache: dict[tuple[int, bytes, bool, bool], np.ndarray] = {}
 
     # -- construction ------------------------------------------------------------------------------
     @staticmethod
@@ -269,6 +271,35 @@ class ActionSets:
             if not allow_unchanged:
                 mask &= ~self.unchanged_mask(obs, sub_id)
         return mask
+
+    def legal_masks(
+        self, obs: Any, allow_unchanged: bool = False, sub_ids: Iterable[int] | None = None
+    ) -> dict[int, np.ndarray]:
+        """:meth:`legal_mask` of every substation (or of ``sub_ids``), read-only arrays cached by all a
+        mask depends on: the substation's elements' buses (which are connected, and the current
+        topology, which the strict mask refuses as a no-op change), whether it is in cooldown, and
+        ``allow_unchanged``.  Most steps change none of them, so a decision, a training step and the
+        experts' candidate lists read the masks instead of recomputing them (1.3 ms a decision on
+        ieee36-neurips).  The key holds every element's busbar, not only which are connected: a mask
+        keyed by less returned the previous topology's mask after a change (docs/results/maskfix-ieee36/)."""
+        buses = np.asarray(obs.topo_vect, dtype=np.int8)  # -1 disconnected, else the busbar
+        cooling = np.asarray(obs.time_before_cooldown_sub) > 0
+        masks = {}
+        for sub_id in self.subs if sub_ids is None else sub_ids:
+            sub = self.subs[sub_id]
+            key = (
+                sub_id,
+                buses[sub.start : sub.start + len(sub.elements)].tobytes(),
+                bool(cooling[sub_id]),
+                allow_unchanged,
+            )
+            mask = self._mask_cache.get(key)
+            if mask is None:
+                mask = self.legal_mask(obs, sub_id, allow_unchanged)
+                mask.flags.writeable = False  # shared by every caller
+                self._mask_cache[key] = mask
+            masks[sub_id] = mask
+        return masks
 
     # -- text <-> actions --------------------------------------------------------------------------
     def line_end(self, line_id: int, focus: set[int] | None = None) -> tuple[int, int]:

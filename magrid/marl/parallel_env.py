@@ -209,7 +209,6 @@ class SubstationParallelEnv(ParallelEnv):
         self.state_space = spaces.Box(
             -np.inf, np.inf, (n_nodes * self.graphs.node_dim + n_edges * self.graphs.edge_dim,), np.float32
         )
-        self._mask_cache: dict[tuple[int, bytes, bool], np.ndarray] = {}
         self._masks_key: bytes = b""
         self._masks: dict[int, np.ndarray] = {}
         self._base_seed = 0
@@ -242,30 +241,19 @@ class SubstationParallelEnv(ParallelEnv):
 
     # -- masks -------------------------------------------------------------------------------------
     def all_masks(self) -> dict[int, np.ndarray]:
-        """Every substation's legal mask (int8), cached by what masks depend on.
-
-        A mask depends on the substation's elements' buses (which are connected, and the current
-        topology, masked as a no-op change) and on its cooldown, which most steps leave alone: one key
-        for the whole grid skips all work then, and a per-substation cache the rest.
-        """
+        """Every substation's legal mask (int8), from :meth:`ActionSets.legal_masks` (cached by what
+        a mask depends on); one key for the whole grid skips even that on the many steps that change
+        no bus and no cooldown."""
         obs = self.obs
-        buses = np.asarray(obs.topo_vect, dtype=np.int8)  # -1 disconnected, else the busbar
+        buses = np.asarray(obs.topo_vect, dtype=np.int8)
         cooling = np.asarray(obs.time_before_cooldown_sub) > 0
         key = buses.tobytes() + cooling.tobytes()
         if key == self._masks_key:
             return self._masks
-        masks = {}
-        for sub_id, sub in self.action_sets.subs.items():
-            sub_key = (
-                sub_id,
-                buses[sub.start : sub.start + len(sub.elements)].tobytes(),
-                bool(cooling[sub_id]),
-            )
-            cached = self._mask_cache.get(sub_key)
-            if cached is None:
-                cached = self.action_sets.legal_mask(obs, sub_id, self.allow_unchanged).astype(np.int8)
-                self._mask_cache[sub_key] = cached
-            masks[sub_id] = cached
+        masks = {
+            s: mask.astype(np.int8)
+            for s, mask in self.action_sets.legal_masks(obs, self.allow_unchanged).items()
+        }
         self._masks_key, self._masks = key, masks
         return masks
 

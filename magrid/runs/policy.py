@@ -213,7 +213,7 @@ class PolicyAgent(BaseAgent):
                 obs, self.action_space, self.action_sets, self.danger_rho, reconnect=self.safe_reconnect
             )
         allow_unchanged = self.config.noop_configs != "mask"
-        masks = {s: self.action_sets.legal_mask(obs, s, allow_unchanged) for s in self.layout.sub_ids}
+        masks = self.action_sets.legal_masks(obs, allow_unchanged, self.layout.sub_ids)
         slot_mask = np.concatenate([masks[s] for s in self.layout.sub_ids])
         pure = decide_pure(self.learner, self.layout, encoded, slot_mask, self.gate)
         log_pi, q, qc = self.last_evaluation = pure.evaluation
