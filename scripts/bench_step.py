@@ -14,7 +14,8 @@ Measured on the same machine in the same process, one after the other:
 * one look-ahead: ``obs.simulate`` against :func:`magrid.grid.screening.simulate` (the same forecast
   step without the copy of the simulated observation) and against one power flow of
   :class:`magrid.grid.screening.ForecastGrid` (the same numbers; its share of candidates answered,
-  the rest left to grid2op's step), and the DC screen of every candidate;
+  the rest left to grid2op's step), and the DC screen of every candidate (after its first call, which
+  factorises the network once);
 * each reference agent's decision (``agent.act``): mean over the same episode prefix, and mean over
   ``--states`` do-nothing states of the *evaluation* episodes in danger (max loading >= the grid's
   ``danger_rho``), where the experts simulate; ``greedy-exhaustive (obs.simulate)`` is the search as it
@@ -25,6 +26,15 @@ Measured on the same machine in the same process, one after the other:
   ``--shield*`` / ``--checkpoint`` options say (:class:`magrid.config.PolicyOptions`): the
   shielded agent's cost beside the experts' in one process, so the ratio does not depend on the load;
   then again with its shield's candidates through grid2op's step;
+* how the danger decisions are timed (all but the exhaustive searches): every agent first decides
+  each state once untimed (a freshly loaded agent's first decisions pay one-off costs -- torch's first
+  forward pass, its DC screen's first factorisation -- that an evaluation of hundreds of decisions
+  does not), then ``--repeats`` rounds, state by state with the agents in turn, the order rotated
+  from state to state so that each follows each other as often (agents share grid2op's forecast
+  environment and the CPU's caches) and a slow spell of a shared machine falls on all alike; each
+  figure is the mean over the rounds, and each run's ratio to the fast greedy is also given per
+  round (its spread).  ``--repeats 0`` times one cold pass per agent, one agent after the other: the
+  protocol of the benches before 2026-12-24;
 * the screen's ranking quality on the danger states: the share where the exhaustive search's best
   configuration is in the screened top N (N = 8, 32, 128), and how often ``greedy`` and
   ``greedy-exhaustive`` take the same action.
@@ -43,7 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
-from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent
+from magrid.agents.references import REFERENCE_AGENTS, ExhaustiveGreedyAgent, make_reference_agent
 from magrid.cli.flags import acting_options, add_acting_flags
 from magrid.config import PolicyOptions, validated
 from magrid.errors import run_script
@@ -135,23 +145,46 @@ def time_lookahead(env, sets, obs, screen: DCScreen) -> dict[str, float]:
     answered = sum(forecast.direct(action) is not None for action in actions)
     direct = (time.perf_counter() - t0) / len(actions)
     candidates = expert.candidates(obs)
+    screen.rank(obs, candidates)  # the first call factorises the network: not a decision's cost
     t0 = time.perf_counter()
-    screen.rank(obs, candidates)
+    for _ in range(10):
+        screen.rank(obs, candidates)
     return {
         "simulate": slow,
         "fast": fast,
         "direct": direct,
         "direct_share": answered / len(actions),
-        "screen": time.perf_counter() - t0,
+        "screen": (time.perf_counter() - t0) / 10,
         "candidates": len(candidates),
     }
 
 
 def time_decisions(agent, states: list) -> float:
+    """Seconds per decision of one pass over ``states``, as the agent is (cold if just made)."""
     t0 = time.perf_counter()
     for obs in states:
         agent.act(obs, 0.0, False)
     return (time.perf_counter() - t0) / max(len(states), 1)
+
+
+def time_decisions_together(agents: dict[str, object], states: list, repeats: int) -> dict[str, list[float]]:
+    """Seconds per decision of each agent in each of ``repeats`` rounds, after one untimed pass: each
+    round goes state by state, every agent deciding it in turn (see the module docstring)."""
+    for agent in agents.values():
+        for obs in states:
+            agent.act(obs, 0.0, False)
+    rounds: dict[str, list[float]] = {name: [] for name in agents}
+    names = list(agents)
+    for _ in range(repeats):
+        spent = dict.fromkeys(agents, 0.0)
+        for i, obs in enumerate(states):
+            for name in names[i % len(names) :] + names[: i % len(names)]:  # each agent after each other
+                t0 = time.perf_counter()
+                agents[name].act(obs, 0.0, False)
+                spent[name] += time.perf_counter() - t0
+        for name in agents:
+            rounds[name].append(spent[name] / max(len(states), 1))
+    return rounds
 
 
 class _SlowExhaustive(ExhaustiveGreedyAgent):
@@ -203,6 +236,9 @@ def main() -> None:
     parser.add_argument("--shield", type=int, default=None, help="--run: the shield's K (default: the run's)")
     add_acting_flags(parser)  # --run: how the runs act (--gate, --shield-act-rho, ...)
     parser.add_argument("--checkpoint", choices=["last", "best"], default="last")
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="timed rounds of the danger decisions (0: one cold pass each)"
+    )
     args = parser.parse_args()
     acting = {**acting_options(args), "checkpoint": args.checkpoint, "shield": args.shield}
     options = validated(PolicyOptions, acting, "bench_step.py")  # out of range: one line, before any timing
@@ -231,17 +267,36 @@ def main() -> None:
         figures["one fast simulate (no copy)"] = look["fast"]
         figures[f"one direct power flow (ForecastGrid; {look['direct_share']:.0%} answered)"] = look["direct"]
         figures[f"DC screen of {look['candidates']} candidates"] = look["screen"]
+    timed: dict[str, object] = {}  # the danger decisions' agents, each its own instance
     for name in REFERENCE_AGENTS:
-        figures[f"{name} decision (in danger)"] = time_decisions(runner.agent(name), states)
-    stepped = runner.agent("greedy")
+        timed[f"{name} decision (in danger)"] = runner.agent(name)
+    stepped = make_reference_agent("greedy", runner.env, runner.action_sets, grid.danger_rho)
     stepped.direct = False  # every candidate through grid2op's step, as before ForecastGrid
-    figures["greedy, grid2op's step per candidate, decision (in danger)"] = time_decisions(stepped, states)
+    timed["greedy, grid2op's step per candidate, decision (in danger)"] = stepped
+    runs: list[str] = []
     for run in args.run:
         agent = load_policy_agent(run, runner.env, options)
         name = f"{Path(run).parent.name}/{Path(run).name} (K={agent.shield.k})"
-        figures[f"{name} decision (in danger)"] = time_decisions(agent, states)
+        runs.append(f"{name} decision (in danger)")
+        timed[runs[-1]] = agent
+        agent = load_policy_agent(run, runner.env, options)
         agent.shield.direct = False
-        figures[f"{name}, grid2op's step per candidate, decision (in danger)"] = time_decisions(agent, states)
+        timed[f"{name}, grid2op's step per candidate, decision (in danger)"] = agent
+    rounds: dict[str, list[float]] = {}
+    if args.repeats > 0:  # the exhaustive searches once each: one-off costs are nothing beside a second
+        slow_ones = {k: a for k, a in timed.items() if "exhaustive" in k}
+        rounds = time_decisions_together(
+            {k: a for k, a in timed.items() if k not in slow_ones}, states, args.repeats
+        )
+        rounds.update({k: [time_decisions(a, states)] for k, a in slow_ones.items()})
+    else:
+        rounds = {k: [time_decisions(a, states)] for k, a in timed.items()}
+    for name in timed:
+        figures[name] = float(np.mean(rounds[name]))
+    greedy_rounds = np.asarray(rounds["greedy decision (in danger)"])
+    spread = {  # each run's ratio to the fast greedy, per round
+        name: (np.asarray(rounds[name]) / greedy_rounds).tolist() for name in runs if len(rounds[name]) > 1
+    }
     slow = _SlowExhaustive(runner.env.action_space, runner.action_sets, grid.danger_rho)
     figures["greedy-exhaustive (obs.simulate) decision (in danger)"] = time_decisions(
         slow, states[: args.slow_states]
@@ -266,6 +321,10 @@ def main() -> None:
             }
         )
         print(f"  {name:55s} {1000 * seconds:10.3f} {seconds / base:15.2f} {seconds / exhaustive:20.4f}")
+    if spread:
+        print(f"each run against the fast greedy, per round ({args.repeats} rounds after one untimed pass):")
+        for name, ratios in spread.items():
+            print(f"  {name:55s} " + " ".join(f"{r:.3f}x" for r in ratios))
     if quality:
         print("screen ranking quality (danger states with a finite simulated best):")
         for name, value in quality.items():
@@ -279,7 +338,9 @@ def main() -> None:
                 "steps": args.steps,
                 "danger_states": len(states),
                 "danger_rho": grid.danger_rho,
+                "repeats": args.repeats,
                 "rows": rows,
+                "ratio_to_greedy_per_round": spread,
                 "ranking": quality,
             },
             indent=2,
