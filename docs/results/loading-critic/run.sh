@@ -26,3 +26,11 @@ time $PY $D/closed.py --env ieee36-neurips $models --margins 0,0.02,0.05,0.1 --s
   --seed 2000 --references do-nothing --out $E/choice-train.json | tee $E/choice-train.txt
 time $PY $D/closed.py --env ieee36-neurips $models --margins 0,0.02,0.05,0.1 --split eval --episodes 9 \
   --seed 0 --references do-nothing,greedy --out $E/held-out.json | tee $E/held-out.txt
+# Added after the held-out runs above (an ablation, not part of the protocol): the critic that never
+# acts (margin 100: out of danger the same safe mode) and the reconnect agent, held out and on the
+# training episodes, to tell the critic's moves from the safe mode's reconnections.
+for split in "eval 9 0" "train 24 2000"; do
+  set -- $split
+  $PY $D/closed.py --env ieee36-neurips --model $E/neurips-seed0.pt --margins 100 --split $1 --episodes $2 \
+    --seed $3 --references reconnect --out $E/never-$1.json | tee $E/never-$1.txt
+done
