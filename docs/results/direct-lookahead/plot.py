@@ -1,7 +1,8 @@
 """The direct look-ahead's figure: decision time in danger of the fast greedy and of the shield on the
 three grids -- each candidate through grid2op's step, through ForecastGrid's first round (43edff9,
 ``run.sh``) and its second (keep simulated once, the cascade and game over answered directly,
-``run-2.sh``) -- beside the issue's 1/20 of the exhaustive greedy measured in the same process (README).
+``run-2.sh``), and the third (``run-3.sh``: the bench's warm, interleaved protocol) -- beside the
+issue's 1/20 of the exhaustive greedy measured in the same process (README).
 Each round's bars come from its own bench (one process each, so each round's bars are comparable with
 each other and with its own 1/20 line).  Run from the repository root:
 
@@ -25,6 +26,10 @@ SHIELD = "safety-sac+teacher/seed-0 (K=16)"
 ROUNDS = (
     ("first round (43edff9)", "step_costs_{grid}.json"),
     ("second round (4aa69e5-a40e659)", "round-2/step_costs_{grid}.json"),
+    (
+        "third round: warm, interleaved (80fcaba; ieee118 not benched)",
+        "round-3/step_costs_{grid}_repeats-3.json",
+    ),
 )
 BARS = (  # label, row of the bench, colour
     ("fast greedy, grid2op's step", "greedy, grid2op's step per candidate, decision (in danger)", "#e90"),
@@ -35,10 +40,12 @@ BARS = (  # label, row of the bench, colour
 
 
 def main() -> None:
-    fig, axes = plt.subplots(1, len(ROUNDS), figsize=(13, 4.8), sharey=True)
+    fig, axes = plt.subplots(1, len(ROUNDS), figsize=(18, 4.8), sharey=True)
     width = 0.2
     for ax, (title, pattern) in zip(axes, ROUNDS, strict=True):
         for g, grid in enumerate(GRIDS):
+            if not (HERE / pattern.format(grid=grid)).exists():
+                continue  # a round that did not bench this grid
             bench = json.loads((HERE / pattern.format(grid=grid)).read_text())
             rows = {r["what"]: r["ms"] for r in bench["rows"]}
             for b, (label, row, colour) in enumerate(BARS):

@@ -23,14 +23,14 @@ import torch
 from grid2op.Agent import BaseAgent
 
 sys.path.insert(0, str(Path(__file__).parent))
-from fit import LoadingCritic  # noqa: E402
+from fit import LoadingCritic
 
-from magrid.agents.references import safe_mode_action  # noqa: E402
-from magrid.config import train_config  # noqa: E402
-from magrid.evaluation.runner import EpisodeRunner  # noqa: E402
-from magrid.grid.datasets import resolve_grid  # noqa: E402
-from magrid.grid.graph import GraphBuilder  # noqa: E402
-from magrid.grid.make import episode_plan  # noqa: E402
+from magrid.agents.references import safe_mode_action
+from magrid.config import train_config
+from magrid.evaluation.runner import EpisodeRunner
+from magrid.grid.datasets import resolve_grid
+from magrid.grid.graph import GraphBuilder
+from magrid.grid.make import episode_plan
 
 
 class LoadingCriticAgent(BaseAgent):
@@ -97,6 +97,7 @@ def main() -> None:
         agent = runner.agent(key)
         results[name] = {
             "survival": survival,
+            "episode_length": [int(m["episode_length"]) for m in played],
             "mean": float(np.mean(survival)),
             "safety_cost": float(np.mean([m["safety_cost"] for m in played])),
             "changes": getattr(agent, "changes", None),

@@ -78,7 +78,8 @@ def loss_of(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
 
 def report(critic: LoadingCritic, data: dict[str, np.ndarray], name: str) -> None:
     with torch.no_grad():
-        pred = critic(torch.from_numpy(data["x"].astype(np.float32)), torch.from_numpy(data["edge_attr"].astype(np.float32)))
+        x = torch.from_numpy(data["x"].astype(np.float32))
+        pred = critic(x, torch.from_numpy(data["edge_attr"].astype(np.float32)))
     rho = np.minimum(np.nan_to_num(data["all_rho"], nan=np.inf, posinf=GAME_OVER_RHO), GAME_OVER_RHO)
     pred = np.where(np.isnan(data["all_rho"]), np.inf, pred.numpy())
     rows = np.arange(len(rho))
@@ -87,14 +88,16 @@ def report(critic: LoadingCritic, data: dict[str, np.ndarray], name: str) -> Non
     expert = np.minimum(np.nan_to_num(data["expert_max_rho"], posinf=GAME_OVER_RHO), GAME_OVER_RHO)
     danger = keep >= 0.95
     print(
-        f"  {name}: {danger.sum()} danger states: keep {keep[danger].mean():.3f}, expert {expert[danger].mean():.3f}, "
-        f"oracle {oracle[danger].mean():.3f}, critic's first {chosen[danger].mean():.3f}"
+        f"  {name}: {danger.sum()} danger states: keep {keep[danger].mean():.3f}, "
+        f"expert {expert[danger].mean():.3f}, oracle {oracle[danger].mean():.3f}, "
+        f"critic's first {chosen[danger].mean():.3f}"
     )
     for margin in MARGINS:
         acts = danger & (pred[rows, first] < -margin)
         after = np.where(acts, chosen, keep)
         harms = int(np.sum(acts & (chosen > keep + 1e-6)))
-        print(f"    margin {margin}: acts {acts.sum()}, harms {harms}, max loading after {after[danger].mean():.3f}")
+        after_mean = after[danger].mean()
+        print(f"    margin {margin}: acts {acts.sum()}, harms {harms}, max loading after {after_mean:.3f}")
 
 
 def main() -> None:
@@ -115,7 +118,6 @@ def main() -> None:
     x = torch.from_numpy(fit["x"].astype(np.float32))
     edge_attr = torch.from_numpy(fit["edge_attr"].astype(np.float32))
     target = torch.from_numpy(targets(fit["all_rho"]))
-    valid["all_rho"] = valid["all_rho"]
     optimiser = torch.optim.Adam(critic.parameters(), lr=1e-3)
     rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
