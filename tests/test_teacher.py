@@ -76,6 +76,37 @@ def test_teacher_data_teaches_only_runs_of_the_safe_mode_it_played(config, teach
         check_teacher(old, out)
 
 
+def test_all_candidates_records_every_legal_configuration_and_leaves_the_expert_alone(
+    config, teacher, tmp_path
+):
+    """``--all-candidates``: each decision also holds every legal joint action's simulated max loading
+    (keep first, NaN exactly where the masks refuse, the expert's choice at its own simulated value),
+    and the episodes are the plain teacher's, field for field."""
+    from magrid.marl.parallel_env import SubstationParallelEnv
+    from magrid.nn.heads import ActionLayout
+    from magrid.runs.teacher import CANDIDATE_FIELD
+
+    folder = teach(config, tmp_path / "all", episodes=2, seed=1000, all_candidates=True)
+    assert load_card(folder)["all_candidates"] is True and load_card(teacher)["all_candidates"] is False
+    layout = ActionLayout.from_action_sets(SubstationParallelEnv.from_config(config).action_sets)
+    for index in range(2):
+        with np.load(episode_path(folder, index)) as data, np.load(episode_path(teacher, index)) as plain:
+            for key in plain.files:
+                np.testing.assert_array_equal(data[key], plain[key], err_msg=key)
+            loadings = data[CANDIDATE_FIELD]
+            assert loadings.shape == (len(data["joint"]), layout.n_joint)
+            np.testing.assert_array_equal(loadings[:, 0], data["keep_max_rho"].astype(np.float32))
+            legal = data["slot_mask"].astype(bool)[:, layout.joint_slot]
+            np.testing.assert_array_equal(np.isnan(loadings[:, 1:]), ~legal)
+            rows = np.flatnonzero(data["expert_joint"] > 0)
+            assert len(rows) > 0
+            np.testing.assert_allclose(
+                loadings[rows, data["expert_joint"][rows]], data["expert_max_rho"][rows], rtol=1e-6
+            )
+    with pytest.raises(MagridInputError, match="other settings"):  # a resume keeps the recording
+        teach(config, folder, episodes=3, seed=1000)
+
+
 def test_teach_resumes_without_replaying_finished_episodes(config, teacher, monkeypatch):
     before = episode_path(teacher, 0).stat().st_mtime_ns
     teach(config, teacher, episodes=3, seed=1000)

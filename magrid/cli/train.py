@@ -177,6 +177,12 @@ def add_teach(sub: Any) -> None:
     te.add_argument(
         "--checkpoint", choices=["last", "best"], default=None, help="with --policy: its checkpoint (last)"
     )
+    te.add_argument(
+        "--all-candidates",
+        action="store_true",
+        help="also simulate every legal configuration at each decision and record its max loading "
+        "(candidate_rho: what a critic can learn to rank them from; about 0.2 s a decision)",
+    )
     set_flag(te, "model.frame_stack=6")
 
 
@@ -370,6 +376,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
     def progress(done: int, total: int) -> None:
         say(f"teach {config.grid}: {done}/{total} episodes ({time.perf_counter() - t0:.0f} s)")
 
-    folder = teach(config, args.out, args.episodes, args.seed, args.workers, progress, roll_in)
+    folder = teach(
+        config, args.out, args.episodes, args.seed, args.workers, progress, roll_in, args.all_candidates
+    )
     print(f"teacher data: {folder} {card_line(folder)}")
     return 0

@@ -32,7 +32,12 @@ On disk (``DIR``)::
                                   this field teaches no loading forecast, the rest as before),
                                   expert_joint (the expert's choice, 0 = keep; what the actor
                                   imitates; data made before it: joint) and policy_ran (the
-                                  ``--policy`` run decided this step)
+                                  ``--policy`` run decided this step); with ``--all-candidates``
+                                  also candidate_rho (decisions, joint actions): the simulated
+                                  max loading of keep (first) and of every legal joint action in
+                                  the critics' order, NaN where the masks refuse it, inf where it
+                                  ends the game (what a critic can learn to rank every
+                                  configuration from: docs/results/loading-critic/)
 
 Episode ``i`` is the training split's episode ``i`` of the sequence seeded by ``--seed`` (the
 environment's ``reset(options={"episode": i})``), so an interrupted ``teach`` resumes at the first
@@ -69,7 +74,7 @@ from magrid.algos.sac import Learner
 from magrid.config import TrainConfig, expert_defaults, known_grids
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import named_fingerprints, with_dataset, with_safe_mode
-from magrid.grid.screening import forecast_max
+from magrid.grid.screening import forecast_max, result_max_rho
 from magrid.io import atomic_path, atomic_write_text, stop_with_parent
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
@@ -99,6 +104,8 @@ FIELDS = (
 )
 # beside the transition: what the expert saw and chose, and who decided
 EXPERT_FIELDS = ("keep_max_rho", "expert_max_rho", "keep_rho", "expert_joint", "policy_ran")
+# with --all-candidates: every legal joint action's simulated max loading
+CANDIDATE_FIELD = "candidate_rho"
 
 
 def episode_path(folder: Path, index: int) -> Path:
@@ -134,10 +141,12 @@ def play_episode(
     env: Any = None,
     roll_in: RollIn | None = None,
     learner: Learner | None = None,
+    all_candidates: bool = False,
 ) -> dict[str, np.ndarray]:
     """Episode ``index`` of the training sequence seeded by ``seed``, labelled by the fast expert and
     played by it (or, with ``roll_in``, by it and ``learner``, the roll-in run's policy, loaded once
-    by the caller: :func:`roll_in_learner`)."""
+    by the caller: :func:`roll_in_learner`); ``all_candidates``: every legal configuration simulated
+    too at each decision (:data:`CANDIDATE_FIELD`)."""
     if roll_in is not None and learner is None:
         raise ValueError("play_episode: a roll-in plays with its run's learner (roll_in_learner)")
     env = env or SubstationParallelEnv.from_config(config)
@@ -147,8 +156,12 @@ def play_episode(
     who = np.random.default_rng([seed, index])  # who decides each step: the same in any worker
     env.reset(seed=seed, options={"episode": index})
     rows: dict[str, list[Any]] = {k: [] for k in (*FIELDS, *EXPERT_FIELDS)}
+    if all_candidates:
+        rows[CANDIDATE_FIELD] = []
     while env.agents:
         obs, graph, slot_mask = env.obs, env.graph, env.slot_mask()
+        if all_candidates:  # before the expert's own search: ForecastGrids share nothing, so it is the same
+            rows[CANDIDATE_FIELD].append(candidate_loadings(expert, layout, obs))
         choice, chosen_rho, keep_lines = expert.topology_choice(obs)
         proposals = np.zeros(layout.n_agents, dtype=np.int64)
         expert_joint = 0
@@ -197,6 +210,18 @@ def play_episode(
     return out
 
 
+def candidate_loadings(expert: Any, layout: ActionLayout, obs: Any) -> np.ndarray:
+    """Keep's and every legal joint action's simulated max loading, in the critics' joint order (NaN:
+    refused by the masks; inf: ends the game), each on keep's forecast network."""
+    agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
+    forecast = expert.forecast(obs)
+    loadings = np.full(layout.n_joint, np.nan, np.float32)
+    loadings[0] = result_max_rho(forecast.keep)
+    for sub_id, index, rho in expert.simulated(obs, expert.candidates(obs), forecast):
+        loadings[layout.joint_index(agent_of[sub_id], index)] = rho
+    return loadings
+
+
 def _save_episode(folder: Path, index: int, data: dict[str, np.ndarray]) -> None:
     with atomic_path(episode_path(folder, index)) as tmp:
         np.savez_compressed(tmp, **data)
@@ -205,19 +230,19 @@ def _save_episode(folder: Path, index: int, data: dict[str, np.ndarray]) -> None
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(config: TrainConfig, roll_in: RollIn | None, parent: int) -> None:
+def _worker_init(config: TrainConfig, roll_in: RollIn | None, parent: int, all_candidates: bool) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool; no traceback per worker
     stop_with_parent(parent, grace=0)  # a killed parent: leave at once (each episode is written whole)
     env = SubstationParallelEnv.from_config(config)
-    _WORKER.update(env=env, config=config, roll_in=roll_in, learner=roll_in_learner(roll_in, env))
+    learner = roll_in_learner(roll_in, env)
+    _WORKER.update(env=env, config=config, roll_in=roll_in, learner=learner, all_candidates=all_candidates)
 
 
 def _worker_play(job: tuple[int, int, str]) -> int:
     index, seed, folder = job
     w = _WORKER
-    _save_episode(
-        Path(folder), index, play_episode(w["config"], index, seed, w["env"], w["roll_in"], w["learner"])
-    )
+    data = play_episode(w["config"], index, seed, w["env"], w["roll_in"], w["learner"], w["all_candidates"])
+    _save_episode(Path(folder), index, data)
     return index
 
 
@@ -229,9 +254,11 @@ def teach(
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
     roll_in: RollIn | None = None,
+    all_candidates: bool = False,
 ) -> Path:
     """Write (or complete) a teacher dataset in ``out``; returns the folder.  Resumable.  ``roll_in``:
-    a run's policy decides part of the steps (module docstring)."""
+    a run's policy decides part of the steps; ``all_candidates``: every legal configuration's
+    simulated outcome recorded too (module docstring)."""
     config = with_safe_mode(with_dataset(config))  # the card records the data, network and safe mode
     # the strict masks whatever the run's noop_configs: a row then never holds a slot the coordinator
     # maps to keep (which the learner would need told: Transition.kept_mask), so any run can use it
@@ -249,10 +276,12 @@ def teach(
             "max_episode_steps": config.max_episode_steps,
             "augment": _augment_record(config),
             "roll_in": None if roll_in is None else roll_in.record(),
+            "all_candidates": all_candidates,
         }
         if card.get("roll_in"):  # the card counts the policy's decisions too: not a setting
             recorded = RollIn(**{k: v for k, v in card["roll_in"].items() if k != "decisions"})
             card = {**card, "roll_in": recorded.record()}  # older cards hold the run as typed: resolved
+        card = {**card, "all_candidates": bool(card.get("all_candidates", False))}  # older cards: no
         other = {k: card.get(k) for k in mine if card.get(k) != mine[k]}
         network = _recorded_fingerprint(card)
         if network and config.dataset is not None and network != config.dataset.fingerprint:
@@ -281,7 +310,8 @@ def teach(
             if env is None:
                 env = SubstationParallelEnv.from_config(config)
                 learner = roll_in_learner(roll_in, env)
-            _save_episode(folder, index, play_episode(config, index, seed, env, roll_in, learner))
+            data = play_episode(config, index, seed, env, roll_in, learner, all_candidates)
+            _save_episode(folder, index, data)
             done += 1
             if progress:
                 progress(done, episodes)
@@ -290,7 +320,9 @@ def teach(
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # workers start deaf to Ctrl-C: no tracebacks
         try:
             pool = ctx.Pool(
-                min(workers, len(todo)), initializer=_worker_init, initargs=(config, roll_in, os.getpid())
+                min(workers, len(todo)),
+                initializer=_worker_init,
+                initargs=(config, roll_in, os.getpid(), all_candidates),
             )
         finally:
             signal.signal(signal.SIGINT, previous)
@@ -299,7 +331,7 @@ def teach(
                 done += 1
                 if progress:
                     progress(done, episodes)
-    write_card(folder, config, episodes, seed, time.perf_counter() - t0, roll_in, played=bool(todo))
+    write_card(folder, config, episodes, seed, time.perf_counter() - t0, roll_in, bool(todo), all_candidates)
     return folder
 
 
@@ -317,6 +349,7 @@ def write_card(
     seconds: float,
     roll_in: RollIn | None = None,
     played: bool = True,
+    all_candidates: bool = False,
 ) -> None:
     """The dataset card; ``played``: whether this call played episodes (a rerun that played none keeps
     the provenance of the code that did)."""
@@ -345,6 +378,8 @@ def write_card(
         "expert": {"name": "greedy", **expert_defaults().model_dump()},
         # DAgger: the run whose policy decided part of the steps (None: the expert decided every one)
         "roll_in": None if roll_in is None else {**roll_in.record(), "decisions": int(sum(policy_steps))},
+        # every legal configuration's simulated max loading at each decision (candidate_rho)
+        "all_candidates": all_candidates,
         "wall_seconds": round(float(previous.get("wall_seconds", 0.0)) + seconds, 1),
         "magrid": __version__,
         # the code that played the episodes: the same command on other code may give other data

@@ -63,7 +63,10 @@ def targets(rho: np.ndarray) -> np.ndarray:
 
 
 def load(files: list[Path]) -> dict[str, np.ndarray]:
+    """``collect.py``'s episodes, or a ``magrid teach --all-candidates`` folder's (``candidate_rho``)."""
     parts = [dict(np.load(f)) for f in files]
+    for part in parts:
+        part.setdefault("all_rho", part.get("candidate_rho"))
     keys = ("x", "edge_attr", "all_rho", "expert_joint", "expert_max_rho")
     return {k: np.concatenate([p[k] for p in parts]) for k in keys}
 
@@ -102,7 +105,7 @@ def report(critic: LoadingCritic, data: dict[str, np.ndarray], name: str) -> Non
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", required=True)
+    parser.add_argument("--data", required=True, help="collect.py's or teach --all-candidates' folder")
     parser.add_argument("--env", default="ieee36-neurips")
     parser.add_argument("--valid", type=int, default=8, help="last episodes held apart")
     parser.add_argument("--epochs", type=int, default=30)
@@ -112,7 +115,8 @@ def main() -> None:
     args = parser.parse_args()
     torch.manual_seed(args.seed)
     torch.set_num_threads(1)
-    files = sorted(Path(args.data).glob("episode-*.npz"))
+    data = Path(args.data)
+    files = sorted((data / "episodes" if (data / "episodes").is_dir() else data).glob("episode-*.npz"))
     fit, valid = load(files[: -args.valid]), load(files[-args.valid :])
     critic = LoadingCritic(args.env)
     x = torch.from_numpy(fit["x"].astype(np.float32))
