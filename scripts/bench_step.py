@@ -1,10 +1,10 @@
 """Measure the cost of a step and of the experts' decisions, in one run, as ratios to the grid2op step.
 
-    python scripts/bench_step.py --env ieee36 [--steps 300] [--states 24] [--slow-states 4] [--out runs/bench]
-        [--run RUN --shield 16 --shield-act-rho 0.85 --shield-screen 8 --shield-unsafe 128 --gate actor
-         --checkpoint best]
+    python scripts/bench_step.py --env ieee36 [--steps 300] [--states 24] [--slow-states 4] [--repeats 3]
+        [--out runs/bench] [--run RUN --shield 16 --shield-act-rho 0.85 --shield-screen 8
+         --shield-unsafe 128 --gate actor --checkpoint best]
 
-Measured on the same machine in the same process, one after the other:
+Measured on the same machine in the same process:
 
 * raw power flow: ``backend.runpf()`` on a copy of the backend (lightsim2grid's Newton-Raphson);
 * grid2op step: ``env.step(do_nothing)`` with grid2op's default reward;
