@@ -24,8 +24,9 @@ done
 models="--model $E/neurips-seed0.pt --model $E/neurips-seed1.pt --model $E/neurips-seed2.pt"
 time $PY $D/closed.py --env ieee36-neurips $models --margins 0,0.02,0.05,0.1 --split train --episodes 24 \
   --seed 2000 --references do-nothing --out $E/choice-train.json | tee $E/choice-train.txt
+# (reconnect beside was added after the first held-out run, which this one repeats to the step)
 time $PY $D/closed.py --env ieee36-neurips $models --margins 0,0.02,0.05,0.1 --split eval --episodes 9 \
-  --seed 0 --references do-nothing,greedy --out $E/held-out.json | tee $E/held-out.txt
+  --seed 0 --references do-nothing,greedy,reconnect --out $E/held-out.json | tee $E/held-out.txt
 # Added after the held-out runs above (an ablation, not part of the protocol): the critic that never
 # acts (margin 100: out of danger the same safe mode) and the reconnect agent, held out and on the
 # training episodes, to tell the critic's moves from the safe mode's reconnections.
