@@ -66,7 +66,8 @@ def plot(paths: list[str], out: str) -> None:
         for i, n in enumerate(names):
             if len(groups[n]) > 1:
                 ax.plot([i] * len(groups[n]), groups[n], "k.", ms=5)
-        ax.set_title(f"{data['args']['env']}, {data['args']['split']} ({data['args']['episodes']} episodes)")
+        critics = Path(data["args"]["model"][0]).stem.rsplit("-seed", 1)[0]  # which data taught them
+        ax.set_title(f"{critics} critics, {data['args']['split']} ({data['args']['episodes']} episodes)")
         ax.set_ylabel("mean survival (steps)")
         ax.tick_params(axis="x", rotation=35, labelsize=8)
     fig.suptitle("loading critic as the pure policy, by margin (dots: the three critics)", fontsize=10)
