@@ -295,7 +295,9 @@ def main() -> None:
         figures[name] = float(np.mean(rounds[name]))
     greedy_rounds = np.asarray(rounds["greedy decision (in danger)"])
     spread = {  # each run's ratio to the fast greedy, per round
-        name: (np.asarray(rounds[name]) / greedy_rounds).tolist() for name in runs if len(rounds[name]) > 1
+        name: (np.asarray(rounds[name]) / greedy_rounds).tolist()
+        for name in runs
+        if len(rounds[name]) > 1 and states  # no danger state: nothing was timed
     }
     slow = _SlowExhaustive(runner.env.action_space, runner.action_sets, grid.danger_rho)
     figures["greedy-exhaustive (obs.simulate) decision (in danger)"] = time_decisions(
