@@ -213,12 +213,11 @@ def play_episode(
 def candidate_loadings(expert: Any, layout: ActionLayout, obs: Any) -> np.ndarray:
     """Keep's and every legal joint action's simulated max loading, in the critics' joint order (NaN:
     refused by the masks; inf: ends the game), each on keep's forecast network."""
-    agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
     forecast = expert.forecast(obs)
     loadings = np.full(layout.n_joint, np.nan, np.float32)
     loadings[0] = result_max_rho(forecast.keep)
     for sub_id, index, rho in expert.simulated(obs, expert.candidates(obs), forecast):
-        loadings[layout.joint_index(agent_of[sub_id], index)] = rho
+        loadings[layout.joint_of(sub_id, index)] = rho
     return loadings
 
 

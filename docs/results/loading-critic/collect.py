@@ -23,7 +23,6 @@ import numpy as np
 from magrid.agents import references
 from magrid.config import train_config
 from magrid.grid.datasets import with_dataset, with_safe_mode
-from magrid.grid.screening import result_max_rho
 from magrid.marl.parallel_env import SubstationParallelEnv
 from magrid.nn.heads import ActionLayout
 from magrid.runs import teacher
@@ -33,17 +32,9 @@ _expert_choice = references._TopologyExpert.topology_choice
 
 
 def _recording_choice(self, obs):
-    """The expert's decision, after every legal candidate's simulation is recorded."""
-    forecast = self.forecast(obs)
-    layout = ActionLayout.from_action_sets(self.action_sets)
-    agent_of = {s: i for i, s in enumerate(layout.sub_ids)}
-    rho = np.full(layout.n_joint, np.nan, np.float32)
-    rho[0] = result_max_rho(forecast.keep)
-    for sub_id, mask in self.action_sets.legal_masks(obs).items():
-        for index in np.flatnonzero(mask[1:]) + 1:
-            joint = layout.joint_index(agent_of[sub_id], int(index))
-            rho[joint] = result_max_rho(forecast.candidate(self.action_sets, sub_id, int(index)))
-    RECORDED.append(rho)
+    """The expert's decision, after every legal candidate's simulation is recorded (what ``magrid
+    teach --all-candidates`` now records itself, by the same function)."""
+    RECORDED.append(teacher.candidate_loadings(self, ActionLayout.from_action_sets(self.action_sets), obs))
     return _expert_choice(self, obs)
 
 
