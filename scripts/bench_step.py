@@ -171,8 +171,7 @@ def time_decisions_together(agents: dict[str, object], states: list, repeats: in
     """Seconds per decision of each agent in each of ``repeats`` rounds, after one untimed pass: each
     round goes state by state, every agent deciding it in turn (see the module docstring)."""
     for agent in agents.values():
-        for obs in states:
-            agent.act(obs, 0.0, False)
+        time_decisions(agent, states)  # untimed: the one-off costs
     rounds: dict[str, list[float]] = {name: [] for name in agents}
     names = list(agents)
     for _ in range(repeats):
