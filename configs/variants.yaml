@@ -50,3 +50,13 @@ unmasked:
 #   actors' probability of it acts as probability of keep.  An ablation (docs/results/noop-ieee36/).
 noop-keep:
   noop_configs: keep
+
+# loading: a loading critic (sac.loading_critic): a third central critic learns, through the shared
+#   encoder, how much each joint action changes the max loading one step ahead against keep, from the
+#   compare's teacher data made with `magrid teach --all-candidates` (teacher.loading_epochs passes
+#   first, then a step after every update); the runs then act by it (eval.gate: loading): in danger
+#   each agent proposes the configuration it ranks first and the coordinator runs the best where its
+#   predicted drop beats keep by gate_margin.  No simulation at decision (docs/results/loading-critic/).
+loading:
+  sac.loading_critic: true
+  eval.gate: loading

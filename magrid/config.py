@@ -209,7 +209,7 @@ ShieldCost = Literal["paper", "metric", "paper-then-metric", "none"]
 # how magrid choose ranks its candidates (magrid/experiments/choose.py, RULES)
 ChoiceRule = Literal["survival", "no-harm", "confident"]
 # what picks a trained run's proposal and must prefer it to keep (magrid/runs/policy.py, gate_values)
-Gate = Literal["reward", "lagrangian", "actor"]
+Gate = Literal["reward", "lagrangian", "actor", "loading"]
 
 
 class ActingOptions(_Strict):
@@ -239,15 +239,18 @@ class ActingOptions(_Strict):
     gate: Gate | None = Field(
         None,
         description="trained runs: what picks a proposal and must prefer it to keep: the reward critic (the "
-        "paper's), Safety-SAC's Lagrangian Q - lambda Qc, or the actors' log-probabilities (the shield ranks "
-        "its candidates by the same; default: the gate the run trained with, its eval.gate, which magrid "
-        "compare --gate sets; the reward critic where nothing set it)",
+        "paper's), Safety-SAC's Lagrangian Q - lambda Qc, the actors' log-probabilities, or the loading "
+        "critic's predicted drop of the max loading (runs trained with sac.loading_critic; each agent then "
+        "proposes its configuration the loading critic ranks first) (the shield ranks its candidates by "
+        "the same; default: the gate the run trained with, its eval.gate, which magrid compare --gate "
+        "sets; the reward critic where nothing set it)",
     )
     gate_margin: float = Field(
         0.0,
         ge=0,
         description="trained runs: by how much the gate must value a proposal over keep for it to run, "
-        "in the gate's own units (the critic's Q, or the actors' log-probability over keep); 0: any "
+        "in the gate's own units (the critic's Q, the actors' log-probability over keep, or the loading "
+        "critic's drop of the max loading); 0: any "
         "proposal valued above keep, as in training; choose it on training windows",
     )
     safe_reconnect: bool | None = Field(
@@ -597,6 +600,12 @@ class SACConfig(_Strict):
         description="after each update, clone the batch's expert transitions through the encoder too "
         "(Learner.imitate), so the expert's decisions keep shaping the embeddings (not in the paper)",
     )
+    loading_critic: bool = Field(
+        False,
+        description="a third central critic learns, through the shared encoder, how much each joint action "
+        "changes the max loading one step ahead against keep, from teacher data made with magrid teach "
+        "--all-candidates (its own optimiser step each update; not in the paper); acting: gate loading",
+    )
 
 
 class SafetySACConfig(_Strict):
@@ -785,6 +794,12 @@ class TeacherConfig(_Strict):
         description="how the actor learns in those updates: behaviour cloning alone, through the encoder "
         "too (imitate), or the usual SAC actor step with its behaviour-cloning term on detached "
         "embeddings (sac, as before)",
+    )
+    loading_epochs: int = Field(
+        30,
+        ge=0,
+        description="sac.loading_critic: passes of the loading critic over the teacher data's states before "
+        "the other pre-training updates (batches of sac.batch_size)",
     )
     imitate_rho: float | None = Field(
         None,
@@ -985,6 +1000,15 @@ class TrainConfig(_Strict):
     refine: RefineConfig = RefineConfig()
     llm: LLMConfig = LLMConfig()
     dataset: DatasetRecord | None = Field(None, description="filled in when grid is a dataset path")
+
+    @model_validator(mode="after")
+    def _loading_critic_learns_from_teacher(self) -> TrainConfig:
+        if self.sac.loading_critic and not self.teacher.folders:
+            raise ValueError(
+                "sac.loading_critic: learns from teacher data made with magrid teach --all-candidates; "
+                "give it with --teacher DIR (teacher.path)"
+            )
+        return self
 
     def trained_reconnecting(self) -> bool:
         """As a run's recorded config: whether its safe mode reconnected lines.  A run from before

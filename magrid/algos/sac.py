@@ -58,7 +58,8 @@ class EncodedState(NamedTuple):
 
 class MultiAgentModel(nn.Module):
     """Encoder, actor head, twin reward critics and the safety critic of one grid; with
-    ``sac.forecast`` also the loading forecast (every line's loading under keep)."""
+    ``sac.forecast`` also the loading forecast (every line's loading under keep), with
+    ``sac.loading_critic`` the loading critic (each joint action's change of the max loading)."""
 
     def __init__(
         self,
@@ -86,6 +87,9 @@ class MultiAgentModel(nn.Module):
             LineLoadingHead(d, edge_dim, edge_index, rho_column, m.head_hidden)
             if config.sac.forecast
             else None
+        )
+        self.loading = (  # a critic of the same form, its target the simulated loading (loading_loss)
+            CentralCritic(layout, d, gd, m.head_hidden, m.action_dim) if config.sac.loading_critic else None
         )
         self.register_buffer("agent_nodes", torch.as_tensor(agent_nodes, dtype=torch.long), persistent=False)
         self.register_buffer("joint_slot", torch.as_tensor(layout.joint_slot), persistent=False)
@@ -166,6 +170,43 @@ def behaviour_cloning(
     return (per_row * expert).sum() / expert.sum().clamp_min(1.0)
 
 
+# the loading critic's targets and loss (sac.loading_critic; not in the paper)
+GAME_OVER_LOADING = 2.0  # a simulated game over counts as this max loading (lines trip at 2)
+LOADING_TAU = 0.02  # temperature of the listwise loss: differences of 0.02 in max loading matter
+
+
+def loading_targets(candidate_rho: np.ndarray) -> np.ndarray:
+    """What the loading critic learns of each state's joint actions (teacher data's ``candidate_rho``:
+    keep first, NaN where the masks refuse one, inf where it ends the game): the change of the simulated
+    max loading against keep's, ``d_j = clip(min(rho_j, 2) - min(rho_keep, 2), -0.3, 0.5)``, NaN kept.
+
+    Capped and clipped so that a game over and a large drop stay comparable to the moves a decision
+    weighs (keep's own target is 0)."""
+    rho = np.asarray(candidate_rho, dtype=np.float64)
+    capped = np.minimum(np.nan_to_num(rho, nan=0.0, posinf=GAME_OVER_LOADING), GAME_OVER_LOADING)
+    delta = np.clip(capped - capped[:, :1], -0.3, 0.5)
+    delta[np.isnan(rho)] = np.nan
+    delta[:, 0] = 0.0
+    return delta.astype(np.float32)
+
+
+def loading_loss(predicted: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """The loading critic's loss over a batch of states (``predicted``, ``target``: (B, n_joint), keep
+    first, NaN targets left out).
+
+    ``L_load = CE(softmax(-d / tau), softmax(-d_hat / tau)) + 0.1 SmoothL1(d_hat, d)``: listwise, as a
+    decision reads it (the top of each state's ranking matters, not every configuration's value), plus
+    a small regression that keeps the scale, which a gate margin reads.  A one-step ranking critic in
+    the spirit of PARL's top-k simulation, learned so that no simulation is needed at decision."""
+    legal = ~torch.isnan(target)
+    far = torch.tensor(-1e9, device=predicted.device)
+    wanted = torch.softmax(torch.where(legal, -target / LOADING_TAU, far), 1)
+    log_chosen = torch.log_softmax(torch.where(legal, -predicted / LOADING_TAU, far), 1)
+    listwise = -(wanted * log_chosen).sum(1).mean()
+    scale = F.smooth_l1_loss(predicted[legal], target[legal], beta=0.02)
+    return listwise + 0.1 * scale
+
+
 class Learner:
     """Networks, targets, optimisers, temperatures and the multiplier; ``update`` is one gradient step."""
 
@@ -200,6 +241,16 @@ class Learner:
                 ]
             )
             if model.forecast is not None
+            else None
+        )
+        self.loading_opt = (  # ``sac.loading_critic``: the loading critic through the encoder
+            torch.optim.Adam(
+                [
+                    {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
+                    {"params": model.loading.parameters(), "lr": sac.lr_critic},
+                ]
+            )
+            if model.loading is not None
             else None
         )
         n_agents = model.layout.n_agents
@@ -402,6 +453,25 @@ class Learner:
         self.imitation_opt.step()
         return {"loss/bc": loss_bc.item()}
 
+    def learn_loading(
+        self, x: torch.Tensor, edge_attr: torch.Tensor, target: torch.Tensor
+    ) -> dict[str, float]:
+        """One step of the loading critic and the encoder on a batch of teacher states
+        (:func:`loading_loss` towards :func:`loading_targets`); its own Adam step, as the forecast's."""
+        m = self.model
+        assert m.loading is not None and self.loading_opt is not None
+        x, edge_attr, target = x.to(self.device), edge_attr.to(self.device), target.to(self.device)
+        h, g = m.encode(x, edge_attr)
+        values = m.loading(g, h)
+        loss = loading_loss(values - values[:, :1], target)
+        self.loading_opt.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(
+            [p for grp in self.loading_opt.param_groups for p in grp["params"]], self.config.sac.grad_clip
+        )
+        self.loading_opt.step()
+        return {"loss/loading": loss.item()}
+
     # -- acting ------------------------------------------------------------------------------------
     @torch.no_grad()
     def encode_state(self, x: np.ndarray, edge_attr: np.ndarray) -> EncodedState:
@@ -436,6 +506,17 @@ class Learner:
         with eval_mode(m):
             loading = m.forecast(state.nodes, state.edge_attr)[0].cpu().numpy()
         return loading
+
+    @torch.no_grad()
+    def loading_drop(self, state: EncodedState) -> np.ndarray | None:
+        """The loading critic's predicted drop of the max loading one step ahead for every joint action
+        against keep (keep 0; positive: the loading falls), None: the run has no loading critic."""
+        m = self.model
+        if m.loading is None:
+            return None
+        with eval_mode(m):
+            values = m.loading(state.graph, state.nodes[:, m.agent_nodes])[0]
+        return (values[:1] - values).cpu().numpy()
 
     def evaluate_state(
         self, x: np.ndarray, edge_attr: np.ndarray, slot_mask: np.ndarray
@@ -490,6 +571,7 @@ class Learner:
             "actor_opt": self.actor_opt.state_dict(),
             "imitation_opt": self.imitation_opt.state_dict(),  # a resumed imitating run continues exactly
             **({"forecast_opt": self.forecast_opt.state_dict()} if self.forecast_opt is not None else {}),
+            **({"loading_opt": self.loading_opt.state_dict()} if self.loading_opt is not None else {}),
             "alpha_opt": self.alpha_opt.state_dict(),
             "log_alpha": self.log_alpha.detach().clone(),
             "multiplier": self.multiplier.state_dict(),
@@ -505,6 +587,8 @@ class Learner:
             self.imitation_opt.load_state_dict(state["imitation_opt"])
         if self.forecast_opt is not None:
             self.forecast_opt.load_state_dict(state["forecast_opt"])
+        if self.loading_opt is not None:
+            self.loading_opt.load_state_dict(state["loading_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])

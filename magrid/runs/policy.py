@@ -42,6 +42,16 @@ def require_forecast(learner: Learner, act_forecast: float | None, name: str) ->
         )
 
 
+def require_loading(learner: Learner, gate: str | None, name: str) -> None:
+    """The loading gate needs a run that learned a loading critic: a one-line error."""
+    if gate == "loading" and learner.model.loading is None:
+        raise MagridInputError(
+            f"{name}: gate loading needs a run with a loading critic (train it with --set "
+            "sac.loading_critic=true and teacher data from magrid teach --all-candidates: the "
+            "+loading variant)"
+        )
+
+
 def run_shield(
     action_sets: ActionSets,
     safety: SafetyModel,
@@ -80,11 +90,21 @@ def acting_state(
 
 
 def gate_values(
-    gate: str, learner: Learner, layout: ActionLayout, log_pi: np.ndarray, q: np.ndarray, qc: np.ndarray
+    gate: str,
+    learner: Learner,
+    layout: ActionLayout,
+    log_pi: np.ndarray,
+    q: np.ndarray,
+    qc: np.ndarray,
+    loading_drop: np.ndarray | None = None,
 ) -> np.ndarray:
     """Per joint action (keep first, at index 0), the score ``gate`` picks proposals by; one runs only
     if it scores above keep (above keep plus ``gate_margin`` where :class:`PolicyAgent` applies one).
-    ``actor``: its agent's log-probability of it over that agent's keep (keep itself 0)."""
+    ``actor``: its agent's log-probability of it over that agent's keep (keep itself 0); ``loading``:
+    the loading critic's predicted drop of the max loading (``loading_drop``, keep 0)."""
+    if gate == "loading":
+        assert loading_drop is not None  # require_loading checked the run has a loading critic
+        return loading_drop
     if gate == "actor":
         keep_of_agent = layout.slot_offsets[layout.joint_agent]
         return np.concatenate([[0.0], log_pi[layout.joint_slot] - log_pi[keep_of_agent]])
@@ -122,10 +142,19 @@ def decide_pure(
     learner: Learner, layout: ActionLayout, encoded: EncodedState, slot_mask: np.ndarray, gate: str
 ) -> PureDecision:
     """The one pure-policy decision, for a ParallelEnv (:func:`pure_policy_proposals`) and for grid2op
-    observations (:class:`PolicyAgent`)."""
+    observations (:class:`PolicyAgent`).  With the loading gate each agent proposes its own legal
+    configuration (or keep) the loading critic ranks first, so the coordinator runs the joint action
+    it ranks first over all of them, where that beats keep."""
     log_pi, q, qc = learner.evaluate_encoded(encoded, slot_mask)
-    proposals = learner.proposals(log_pi, None, deterministic=True)
-    return PureDecision(proposals, (log_pi, q, qc), gate_values(gate, learner, layout, log_pi, q, qc))
+    drop = learner.loading_drop(encoded) if gate == "loading" else None
+    values = gate_values(gate, learner, layout, log_pi, q, qc, drop)
+    if drop is None:
+        proposals = learner.proposals(log_pi, None, deterministic=True)
+    else:
+        slot_values = np.zeros(layout.n_slots)  # each agent's keep: 0
+        slot_values[layout.joint_slot] = values[1:]
+        proposals = learner.proposals(np.where(slot_mask, slot_values, -np.inf), None, deterministic=True)
+    return PureDecision(proposals, (log_pi, q, qc), values)
 
 
 def pure_policy_proposals(
@@ -181,6 +210,7 @@ class PolicyAgent(BaseAgent):
         self.safe_reconnect = acts["safe_reconnect"]
         self.act_forecast = acts["act_forecast"]
         require_forecast(learner, self.act_forecast, "act_forecast")
+        require_loading(learner, self.gate, "gate")
         self.coordinator = Coordinator(
             self.action_sets, 1, unchanged_keeps=self.config.noop_configs == "keep"
         )
@@ -227,7 +257,8 @@ class PolicyAgent(BaseAgent):
         )
         if self.shield.k == 0:
             return self.coordinator.to_action(self.action_space, obs, resolution.executed)
-        value = self.learner.candidate_values(q, qc)[1:]
+        # what ranks the shield's candidates: the gate's values where it has its own ranking (loading)
+        value = (pure.gate_value if self.gate == "loading" else self.learner.candidate_values(q, qc))[1:]
         actor = log_pi[self.layout.joint_slot]
         allowed = slot_mask[self.layout.joint_slot]
         if self.config.noop_configs == "keep":  # the shield simulates changes: an unchanged one is keep

@@ -70,7 +70,7 @@ import yaml
 
 from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
-from magrid.algos.sac import Learner
+from magrid.algos.sac import Learner, loading_targets
 from magrid.config import TrainConfig, expert_defaults, known_grids
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import named_fingerprints, with_dataset, with_safe_mode
@@ -535,6 +535,49 @@ def load_into_buffer(
             )
             added += 1
     return added, int(card["episodes"])
+
+
+@dataclass(frozen=True)
+class CandidateStates:
+    """Teacher states with every legal joint action's simulated outcome (``--all-candidates``): what
+    the loading critic learns from (``sac.loading_critic``), held beside the replay buffer."""
+
+    x: np.ndarray  # (D, n_nodes, node_dim)
+    edge_attr: np.ndarray  # (D, n_edges, edge_dim)
+    target: np.ndarray  # (D, n_joint): loading_targets of candidate_rho
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+
+def load_candidates(folders: list[str], config: TrainConfig, n_joint: int) -> CandidateStates:
+    """The decision states of teacher folders made with ``magrid teach --all-candidates``, with the
+    loading critic's targets; a one-line input error for a folder made without it."""
+    xs, edges, targets = [], [], []
+    for folder in folders:
+        card = check_teacher(folder, config)
+        if not card.get("all_candidates"):
+            raise MagridInputError(
+                f"--teacher {folder}: made without --all-candidates, so it holds no candidate_rho, which "
+                "sac.loading_critic learns from (make it with magrid teach --all-candidates)"
+            )
+        for index in range(int(card["episodes"])):
+            try:
+                with np.load(episode_path(Path(folder), index)) as data:
+                    x, edge_attr, rho = data["x"], data["edge_attr"], data[CANDIDATE_FIELD]
+            except (OSError, KeyError, ValueError, EOFError) as error:
+                raise MagridInputError(
+                    f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); "
+                    "rerun magrid teach"
+                ) from None
+            if rho.shape[1:] != (n_joint,):
+                raise MagridInputError(
+                    f"--teacher {folder}: its candidates do not fit this run's action sets"
+                )
+            xs.append(x.astype(np.float32))
+            edges.append(edge_attr.astype(np.float32))
+            targets.append(loading_targets(rho))
+    return CandidateStates(np.concatenate(xs), np.concatenate(edges), np.concatenate(targets))
 
 
 def card_line(folder: str | Path) -> str:

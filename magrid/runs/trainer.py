@@ -72,9 +72,16 @@ from magrid.marl.shield import ranked_candidates
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
 from magrid.runs.logger import RunLogger
-from magrid.runs.policy import gate_by, pure_policy_proposals, require_forecast, run_shield, values_scorer
+from magrid.runs.policy import (
+    gate_by,
+    pure_policy_proposals,
+    require_forecast,
+    require_loading,
+    run_shield,
+    values_scorer,
+)
 from magrid.runs.rundir import RunDir
-from magrid.runs.teacher import imitation_targets, load_into_buffer
+from magrid.runs.teacher import CandidateStates, imitation_targets, load_candidates, load_into_buffer
 
 # settings that change what a run writes, not what it learns: a resume may change them (evaluation
 # during training draws nothing from the run, tests/test_train.py)
@@ -163,6 +170,14 @@ class Trainer:
         self.files = files
         self.env, self.learner, self.layout = build(config)
         require_forecast(self.learner, config.eval.act_forecast, "eval.act_forecast")
+        require_loading(self.learner, config.eval.gate, "eval.gate")
+        # sac.loading_critic: the teacher's states with every candidate's simulated loading (a resumed
+        # run reads them again: they are data, not state)
+        self.candidates: CandidateStates | None = (
+            load_candidates(config.teacher.folders, config, self.layout.n_joint)
+            if config.sac.loading_critic
+            else None
+        )
         g = self.env.graphs
         self.buffer = ReplayBuffer(
             config.sac.buffer_size,
@@ -244,12 +259,33 @@ class Trainer:
                 cfg.sac.batch_size,
             )
             return
+        if self.candidates is not None:  # the loading critic first: its passes over the teacher's states
+            for _ in range(cfg.teacher.loading_epochs):
+                order = self.rng.permutation(len(self.candidates))
+                for start in range(0, len(order), cfg.sac.batch_size):
+                    self.last_losses = self._learn_loading(order[start : start + cfg.sac.batch_size])
         imitate = cfg.teacher.actor == "imitate"
         for _ in range(cfg.teacher.pretrain_updates):
             batch = self.buffer.sample(cfg.sac.batch_size, self.rng)
             self.last_losses = self.learner.update(batch, train_actor=not imitate)
             if imitate:
                 self.last_losses.update(self.learner.imitate(batch))
+            self.last_losses.update(self._learn_loading())
+
+    def _learn_loading(self, rows: np.ndarray | None = None) -> dict[str, float]:
+        """``sac.loading_critic``: one step of the loading critic on teacher states (``rows``, else a
+        batch drawn from the run's generator), after each update too, so that the critic follows the
+        encoder the other losses move; nothing without it."""
+        data = self.candidates
+        if data is None:
+            return {}
+        if rows is None:
+            rows = self.rng.integers(len(data), size=self.config.sac.batch_size)
+        return self.learner.learn_loading(
+            torch.from_numpy(data.x[rows]),
+            torch.from_numpy(data.edge_attr[rows]),
+            torch.from_numpy(data.target[rows]),
+        )
 
     # -- acting ------------------------------------------------------------------------------------
     def _propose(self, slot_mask: np.ndarray) -> np.ndarray:
@@ -474,6 +510,7 @@ class Trainer:
                 self.last_losses = self.learner.update(batch)
                 if self.config.sac.imitate:  # the expert's rows shape the encoder too
                     self.learner.imitate(batch)
+                self.last_losses.update(self._learn_loading())
         if self.refiner is not None and c.decisions % self.config.refine.every == 0:
             self.refiner.run_round(self.buffer, progress=self.refine_progress, should_stop=self._should_stop)
         if terminated or truncated:
@@ -666,7 +703,7 @@ class Trainer:
             "q/reward",
             "q/safety",
             "entropy/mean",
-        )
+        ) + (("loss/loading",) if self.candidates is not None else ())  # older runs' columns unchanged
         row.update({k: self.last_losses.get(k, float("nan")) for k in keys})
         if self.refiner is not None:
             st = self.refiner.stats

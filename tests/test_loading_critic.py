@@ -1,0 +1,132 @@
+"""The loading critic (``sac.loading_critic``): its targets and loss, learned from ``magrid teach
+--all-candidates`` data beside the other heads, resumed exactly, and acted on by the loading gate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from magrid.algos.sac import loading_loss, loading_targets
+from magrid.config import PolicyOptions, train_config
+from magrid.errors import MagridInputError
+from magrid.grid.make import make_env
+from magrid.runs.policy import load_policy_agent
+from magrid.runs.rundir import RunDir
+from magrid.runs.teacher import teach
+from magrid.runs.trainer import Trainer
+
+
+@pytest.fixture(scope="module")
+def config():
+    # a low danger threshold and short episodes: the expert decides often, the test stays quick
+    return train_config(grid="ieee14", danger_rho=0.6, max_episode_steps=120, sac={"batch_size": 8})
+
+
+@pytest.fixture(scope="module")
+def candidates(config, tmp_path_factory):
+    return teach(config, tmp_path_factory.mktemp("candidates"), episodes=2, seed=1000, all_candidates=True)
+
+
+def with_loading(config, teacher, steps: int = 40, **teacher_settings):
+    """``config`` with a loading critic learned from ``teacher``."""
+    settings = {"path": str(teacher), "pretrain_updates": 3, "loading_epochs": 2, **teacher_settings}
+    return config.model_copy(
+        update={
+            "steps": steps,
+            "teacher": config.teacher.model_copy(update=settings),
+            "sac": config.sac.model_copy(update={"loading_critic": True, "learning_starts": 2}),
+        }
+    )
+
+
+def test_targets_are_each_actions_change_of_the_max_loading_against_keep_capped_and_clipped():
+    inf, nan = np.inf, np.nan
+    rho = np.array([[0.9, 0.8, 1.5, inf, nan], [inf, 1.0, inf, 0.5, 2.5]])
+    target = loading_targets(rho)
+    np.testing.assert_allclose(target[0], [0.0, -0.1, 0.5, 0.5, nan], atol=1e-6)  # clipped at +0.5
+    # keep's game over counts as loading 2: a drop to 1.0 is clipped at -0.3, another game over is 0
+    np.testing.assert_allclose(target[1], [0.0, -0.3, 0.0, -0.3, 0.0], atol=1e-6)
+
+
+def test_the_loss_is_lowest_for_the_right_ranking_and_ignores_refused_actions():
+    target = torch.tensor([[0.0, -0.2, 0.1, float("nan")]])
+    right = loading_loss(torch.tensor([[0.0, -0.2, 0.1, 5.0]]), target)
+    same_but_refused = loading_loss(torch.tensor([[0.0, -0.2, 0.1, -5.0]]), target)
+    reversed_ = loading_loss(torch.tensor([[0.0, 0.1, -0.2, 0.0]]), target)
+    assert float(right) == pytest.approx(float(same_but_refused))  # the refused one plays no part
+    assert float(right) < float(reversed_)
+
+
+def test_the_loading_critic_learns_from_candidate_data_beside_the_other_heads(config, candidates, tmp_path):
+    cfg = with_loading(config, candidates)
+    trainer = Trainer(cfg, tmp_path / "run")
+    assert trainer.candidates is not None and len(trainer.candidates) > 0
+    assert np.isfinite(trainer.last_losses["loss/loading"]) and np.isfinite(trainer.last_losses["loss/bc"])
+    learner, data = trainer.learner, trainer.candidates
+    x, e, t = (torch.from_numpy(a[:8]) for a in (data.x, data.edge_attr, data.target))
+    heads = [p.detach().clone() for p in learner.model.q1.parameters()]
+    first = learner.learn_loading(x, e, t)["loss/loading"]
+    for _ in range(30):
+        last = learner.learn_loading(x, e, t)["loss/loading"]
+    assert last < first  # it descends on the simulated loadings ...
+    assert all(torch.equal(a, b) for a, b in zip(heads, learner.model.q1.parameters(), strict=True))  # alone
+    trainer.run()  # and keeps learning after every update
+    assert np.isfinite(trainer.last_losses["loss/loading"])
+    trainer.close()
+
+
+def test_a_resumed_run_with_a_loading_critic_ends_where_a_straight_run_ends(config, candidates, tmp_path):
+    cfg = with_loading(config, candidates, steps=80)
+    straight = Trainer(cfg, tmp_path / "straight")
+    straight.run()
+    half = Trainer(cfg.model_copy(update={"steps": 40}), tmp_path / "half")
+    half.run()
+    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
+    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+    resumed.run()
+    assert resumed.learner.updates == straight.learner.updates
+    model, other = resumed.learner.model, straight.learner.model
+    assert all(torch.equal(a, b) for a, b in zip(model.parameters(), other.parameters(), strict=True))
+    for trainer in (straight, half, resumed):
+        trainer.close()
+
+
+def test_the_loading_gate_runs_the_joint_action_the_critic_ranks_first_where_its_drop_beats_the_margin(
+    config, candidates, tmp_path
+):
+    run = tmp_path / "run"
+    Trainer(with_loading(config, candidates, steps=20), run).run()
+    env = make_env("ieee14")
+    obs = env.reset(seed=0)
+    acted = {}
+    for margin in (0.0, 0.5):
+        agent = load_policy_agent(run, env, PolicyOptions(act_rho=0.01, gate="loading", gate_margin=margin))
+        layout, sets = agent.layout, agent.action_sets
+        legal = np.concatenate(
+            [[True], np.concatenate([sets.legal_mask(obs, s) for s in layout.sub_ids])[layout.joint_slot]]
+        )
+        target = int(np.flatnonzero(legal[1:])[-1]) + 1  # the last legal change, far from any agent's first
+        drop = np.where(legal, -0.1, 0.0)
+        drop[0], drop[target] = 0.0, 0.3  # the critic says: this change lowers the max loading by 0.3
+        drop[np.flatnonzero(~legal)[:1]] = 1.0  # a refused one it likes more never runs
+        agent.learner.loading_drop = lambda _state, values=drop: values
+        action = agent.act(obs, 0.0)
+        sub_id, index = layout.joint_actions[target - 1]
+        acted[margin] = action.as_dict() != {}
+        if acted[margin]:
+            assert agent.last_proposals[sub_id] == index
+            assert action == sets.to_action(env.action_space, sub_id, index, obs)
+    assert acted == {0.0: True, 0.5: False}  # 0.3 beats keep, not keep plus 0.5
+
+
+def test_the_loading_critic_needs_candidate_data_and_the_gate_a_run_that_has_one(config, tmp_path):
+    plain = teach(config, tmp_path / "plain", episodes=1, seed=1000)
+    with pytest.raises(MagridInputError, match="made without --all-candidates"):
+        Trainer(with_loading(config, plain), tmp_path / "refused")
+    with pytest.raises(MagridInputError, match=r"sac\.loading_critic: learns from teacher data"):
+        train_config(grid="ieee14", sac={"loading_critic": True})
+    run = tmp_path / "no-critic"
+    Trainer(config.model_copy(update={"steps": 10}), run).run()
+    with pytest.raises(MagridInputError, match="gate loading needs a run with a loading critic"):
+        load_policy_agent(run, make_env("ieee14"), PolicyOptions(gate="loading"))
