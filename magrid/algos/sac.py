@@ -227,32 +227,18 @@ class Learner:
             ]
         )
         self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=sac.lr_actor)
-        self.imitation_opt = torch.optim.Adam(  # ``imitate``: behaviour cloning through the encoder
-            [
-                {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
-                {"params": model.actor.parameters(), "lr": sac.lr_actor},
-            ]
-        )
-        self.forecast_opt = (  # ``sac.forecast``: the loading forecast through the encoder
-            torch.optim.Adam(
-                [
-                    {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
-                    {"params": model.forecast.parameters(), "lr": sac.lr_critic},
-                ]
-            )
-            if model.forecast is not None
-            else None
-        )
-        self.loading_opt = (  # ``sac.loading_critic``: the loading critic through the encoder
-            torch.optim.Adam(
-                [
-                    {"params": model.encoder.parameters(), "lr": sac.lr_encoder},
-                    {"params": model.loading.parameters(), "lr": sac.lr_critic},
-                ]
-            )
-            if model.loading is not None
-            else None
-        )
+
+        def through_encoder(head: nn.Module, lr: float) -> torch.optim.Adam:
+            """An optimiser of ``head`` and the shared encoder: a loss with its own step (the encoder
+            at its own learning rate)."""
+            groups = [{"params": model.encoder.parameters(), "lr": sac.lr_encoder}]
+            return torch.optim.Adam([*groups, {"params": head.parameters(), "lr": lr}])
+
+        # ``imitate``: behaviour cloning through the encoder; ``sac.forecast``: the loading forecast;
+        # ``sac.loading_critic``: the loading critic
+        self.imitation_opt = through_encoder(model.actor, sac.lr_actor)
+        self.forecast_opt = None if model.forecast is None else through_encoder(model.forecast, sac.lr_critic)
+        self.loading_opt = None if model.loading is None else through_encoder(model.loading, sac.lr_critic)
         n_agents = model.layout.n_agents
         self.device = torch.device(config.device)
         model.to(self.device)
