@@ -53,3 +53,29 @@ def nothing_announced(monkeypatch):
     from magrid.grid.datasets import ANNOUNCED_ENV
 
     monkeypatch.delenv(ANNOUNCED_ENV, raising=False)
+
+
+@pytest.fixture
+def resumed_beside_straight(tmp_path):
+    """``make(config, half) -> (straight, resumed)``: ``straight`` trained for all of ``config``'s steps;
+    ``resumed`` a run of the same config stopped after ``half`` grid steps and loaded again from its
+    checkpoint with the straight run's config.yaml, not yet run on (for the tests of exact resume).
+    Every trainer is closed after the test."""
+    from magrid.runs.rundir import RunDir
+    from magrid.runs.trainer import Trainer
+
+    trainers = []
+
+    def make(config, half: int):
+        straight = Trainer(config, tmp_path / "straight")
+        straight.run()
+        stopped = Trainer(config.model_copy(update={"steps": half}), tmp_path / "half")
+        stopped.run()
+        (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
+        resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+        trainers.extend((straight, stopped, resumed))
+        return straight, resumed
+
+    yield make
+    for trainer in trainers:
+        trainer.close()

@@ -5,7 +5,6 @@ import numpy as np
 import torch
 
 from magrid.config import CurriculumConfig, train_config
-from magrid.runs.rundir import RunDir
 from magrid.runs.trainer import Trainer
 
 
@@ -57,14 +56,9 @@ def test_priority_replays_failed_episodes_and_is_off_by_default(tmp_path):
     assert trainer.curriculum["next"] <= trainer.counters.episodes + 1
 
 
-def test_resumed_curriculum_run_ends_where_a_straight_run_ends(tmp_path):
+def test_resumed_curriculum_run_ends_where_a_straight_run_ends(resumed_beside_straight):
     settings = {"danger_starts": 0.5, "lead": 2, "priority": 0.5}
-    straight = Trainer(config(300, **settings), tmp_path / "straight")
-    straight.run()
-    half = Trainer(config(300, **settings).model_copy(update={"steps": 140}), tmp_path / "half")
-    half.run()
-    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
-    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+    straight, resumed = resumed_beside_straight(config(300, **settings), 140)
     resumed.run()
     assert resumed.counters.step == straight.counters.step == 300
     assert resumed.curriculum == straight.curriculum

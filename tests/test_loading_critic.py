@@ -12,7 +12,6 @@ from magrid.config import PolicyOptions, train_config
 from magrid.errors import MagridInputError
 from magrid.grid.make import make_env
 from magrid.runs.policy import load_policy_agent
-from magrid.runs.rundir import RunDir
 from magrid.runs.teacher import teach
 from magrid.runs.trainer import Trainer
 
@@ -76,20 +75,14 @@ def test_the_loading_critic_learns_from_candidate_data_beside_the_other_heads(co
     trainer.close()
 
 
-def test_a_resumed_run_with_a_loading_critic_ends_where_a_straight_run_ends(config, candidates, tmp_path):
-    cfg = with_loading(config, candidates, steps=80)
-    straight = Trainer(cfg, tmp_path / "straight")
-    straight.run()
-    half = Trainer(cfg.model_copy(update={"steps": 40}), tmp_path / "half")
-    half.run()
-    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
-    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+def test_a_resumed_run_with_a_loading_critic_ends_where_a_straight_run_ends(
+    config, candidates, resumed_beside_straight
+):
+    straight, resumed = resumed_beside_straight(with_loading(config, candidates, steps=80), 40)
     resumed.run()
     assert resumed.learner.updates == straight.learner.updates
     model, other = resumed.learner.model, straight.learner.model
     assert all(torch.equal(a, b) for a, b in zip(model.parameters(), other.parameters(), strict=True))
-    for trainer in (straight, half, resumed):
-        trainer.close()
 
 
 def test_the_loading_gate_runs_the_joint_action_the_critic_ranks_first_where_its_drop_beats_the_margin(

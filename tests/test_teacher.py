@@ -228,25 +228,16 @@ def test_sac_imitate_keeps_cloning_the_expert_through_the_encoder_while_training
     assert any(not torch.equal(a, b) for a, b in zip(with_imitation, without, strict=True))
 
 
-def test_a_resumed_imitating_run_ends_where_a_straight_run_ends(config, teacher, tmp_path):
+def test_a_resumed_imitating_run_ends_where_a_straight_run_ends(config, teacher, resumed_beside_straight):
     import torch
 
-    from magrid.runs.rundir import RunDir
-
     cfg = taught(config, teacher, steps=80, pretrain_updates=3, learning_starts=2, imitate=True)
-    straight = Trainer(cfg, tmp_path / "straight")
-    straight.run()
-    half = Trainer(cfg.model_copy(update={"steps": 40}), tmp_path / "half")
-    half.run()
-    (tmp_path / "half" / "config.yaml").write_text((tmp_path / "straight" / "config.yaml").read_text())
-    resumed = Trainer(RunDir(tmp_path / "half").config(), tmp_path / "half", resume=True)
+    straight, resumed = resumed_beside_straight(cfg, 40)
     assert 3 < resumed.learner.updates < straight.learner.updates  # imitating updates on both sides
     resumed.run()
     assert resumed.learner.updates == straight.learner.updates
     model, other = resumed.learner.model, straight.learner.model
     assert all(torch.equal(a, b) for a, b in zip(model.parameters(), other.parameters(), strict=True))
-    for trainer in (straight, half, resumed):
-        trainer.close()
 
 
 def test_a_policy_roll_in_runs_the_policy_on_its_share_and_teaches_the_experts_choice(
