@@ -492,6 +492,20 @@ def imitation_targets(keep_max_rho: np.ndarray | float, imitate_rho: float | Non
     return np.where(keep < imitate_rho, 0, -1).astype(np.int64)
 
 
+def read_episode(
+    folder: str | Path, index: int, keys: tuple[str, ...], optional: tuple[str, ...] = ()
+) -> dict[str, np.ndarray]:
+    """Episode ``index`` of a teacher folder: the arrays ``keys``, and those of ``optional`` it holds
+    (data made before a field has none); a one-line input error where it cannot be read."""
+    try:
+        with np.load(episode_path(Path(folder), index)) as data:
+            return {k: data[k] for k in (*keys, *(k for k in optional if k in data.files))}
+    except (OSError, KeyError, ValueError, EOFError) as error:
+        raise MagridInputError(
+            f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); rerun magrid teach"
+        ) from None
+
+
 def load_into_buffer(
     folder: str | Path, buffer: ReplayBuffer, config: TrainConfig, first_episode: int = 0
 ) -> tuple[int, int]:
@@ -504,17 +518,10 @@ def load_into_buffer(
     card = check_teacher(folder, config)
     added = 0
     for index in range(int(card["episodes"])):
-        try:
-            with np.load(episode_path(folder, index)) as data:
-                arrays = {k: data[k] for k in FIELDS}
-                keep_rho = data["keep_max_rho"]
-                keep_lines = data["keep_rho"] if "keep_rho" in data.files else None
-                # what the expert chose; data made before the roll-in: what ran, which the expert chose
-                expert_joint = data["expert_joint"] if "expert_joint" in data.files else arrays["joint"]
-        except (OSError, KeyError, ValueError, EOFError) as error:
-            raise MagridInputError(
-                f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); rerun magrid teach"
-            ) from None
+        arrays = read_episode(folder, index, (*FIELDS, "keep_max_rho"), optional=("keep_rho", "expert_joint"))
+        keep_rho, keep_lines = arrays["keep_max_rho"], arrays.get("keep_rho")
+        # what the expert chose; data made before the roll-in: what ran, which the expert chose
+        expert_joint = arrays.get("expert_joint", arrays["joint"])
         if (
             arrays["x"].shape[1:] != buffer.data["x"].shape[1:]
             or arrays["slot_mask"].shape[1] != buffer.data["slot_mask"].shape[1]
@@ -562,14 +569,8 @@ def load_candidates(folders: list[str], config: TrainConfig, n_joint: int) -> Ca
                 "sac.loading_critic learns from (make it with magrid teach --all-candidates)"
             )
         for index in range(int(card["episodes"])):
-            try:
-                with np.load(episode_path(Path(folder), index)) as data:
-                    x, edge_attr, rho = data["x"], data["edge_attr"], data[CANDIDATE_FIELD]
-            except (OSError, KeyError, ValueError, EOFError) as error:
-                raise MagridInputError(
-                    f"--teacher {folder}: episode {index} unreadable ({type(error).__name__}); "
-                    "rerun magrid teach"
-                ) from None
+            arrays = read_episode(folder, index, ("x", "edge_attr", CANDIDATE_FIELD))
+            x, edge_attr, rho = arrays["x"], arrays["edge_attr"], arrays[CANDIDATE_FIELD]
             if rho.shape[1:] != (n_joint,):
                 raise MagridInputError(
                     f"--teacher {folder}: its candidates do not fit this run's action sets"
