@@ -309,12 +309,7 @@ class Learner:
         lam = self.multiplier.value
         loss_enc = loss_r + (lam * loss_c if self.safe else loss_c)  # eq. Lenc: L_r + lambda_c L_c
         forecast_grads = self._forecast_gradients(h_nodes, batch)  # before backward frees the graph
-        self.critic_opt.zero_grad()
-        loss_enc.backward()
-        nn.utils.clip_grad_norm_(
-            [p for grp in self.critic_opt.param_groups for p in grp["params"]], cfg.sac.grad_clip
-        )
-        self.critic_opt.step()
+        self._descend(self.critic_opt, loss_enc)
         losses_f = self._forecast_step(forecast_grads)
 
         # ---- Lagrange multiplier (Algorithm 1): lambda <- [lambda + eta L_co]_+ ----
@@ -386,10 +381,7 @@ class Learner:
         loss_bc = behaviour_cloning(log_pi, batch.imitation, batch.expert, self.layout_index)
         if cfg.sac.bc_weight > 0:  # the expert teaches: L_pi + w_bc L_bc (not in the paper)
             loss_pi = loss_pi + cfg.sac.bc_weight * loss_bc
-        self.actor_opt.zero_grad()
-        loss_pi.backward()
-        nn.utils.clip_grad_norm_(m.actor.parameters(), cfg.sac.grad_clip)
-        self.actor_opt.step()
+        self._descend(self.actor_opt, loss_pi)
 
         # ---- temperatures, one per agent: move H(pi_i) towards its target ----
         gap = (h_ent.detach() - self.target_entropy(batch.slot_mask)).mean(0)
@@ -405,6 +397,16 @@ class Learner:
             "alpha/mean": float(self.alpha.mean()),
             "entropy/mean": float(h_ent.detach().mean()),
         }
+
+    def _descend(self, optimiser: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+        """One gradient step of ``optimiser`` on ``loss``, the gradients of every parameter it holds
+        clipped together at ``sac.grad_clip``."""
+        optimiser.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(
+            [p for group in optimiser.param_groups for p in group["params"]], self.config.sac.grad_clip
+        )
+        optimiser.step()
 
     def _soft_update(self) -> None:
         """Target networks follow: ``theta' <- (1 - tau) theta' + tau theta``; one update counted."""
@@ -431,12 +433,7 @@ class Learner:
         h, _ = m.encode(batch.x, batch.edge_attr)
         log_pi = m.policy(h, batch.slot_mask)
         loss_bc = behaviour_cloning(log_pi, batch.imitation, batch.expert, self.layout_index)
-        self.imitation_opt.zero_grad()
-        loss_bc.backward()
-        nn.utils.clip_grad_norm_(
-            [p for grp in self.imitation_opt.param_groups for p in grp["params"]], self.config.sac.grad_clip
-        )
-        self.imitation_opt.step()
+        self._descend(self.imitation_opt, loss_bc)
         return {"loss/bc": loss_bc.item()}
 
     def learn_loading(
@@ -450,12 +447,7 @@ class Learner:
         h, g = m.encode(x, edge_attr)
         values = m.loading(g, h)
         loss = loading_loss(values - values[:, :1], target)
-        self.loading_opt.zero_grad()
-        loss.backward()
-        nn.utils.clip_grad_norm_(
-            [p for grp in self.loading_opt.param_groups for p in grp["params"]], self.config.sac.grad_clip
-        )
-        self.loading_opt.step()
+        self._descend(self.loading_opt, loss)
         return {"loss/loading": loss.item()}
 
     # -- acting ------------------------------------------------------------------------------------
