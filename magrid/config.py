@@ -582,6 +582,13 @@ class SACConfig(_Strict):
     lr_critic: float = Field(3e-4, gt=0)
     lr_encoder: float = Field(3e-4, gt=0)
     lr_alpha: float = Field(3e-4, gt=0)
+    lr_loading: float | None = Field(
+        None,
+        gt=0,
+        description="sac.loading_critic: the learning rate of the loading critic's own optimiser step, "
+        "its head and its pass through the encoder (default: lr_critic for the head, lr_encoder for the "
+        "encoder, as the other critics)",
+    )
     alpha_init: float = Field(0.01, gt=0)
     target_entropy_ratio: float = Field(0.5, gt=0, lt=1, description="of the maximum entropy log(n legal)")
     learning_starts: int = Field(100, ge=0, description="decision steps of random proposals first")

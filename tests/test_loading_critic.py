@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from magrid.algos.sac import loading_loss, loading_targets
+from magrid.algos.sac import Learner, loading_loss, loading_targets
 from magrid.config import PolicyOptions, train_config
 from magrid.errors import MagridInputError
 from magrid.grid.make import make_env
@@ -73,6 +73,21 @@ def test_the_loading_critic_learns_from_candidate_data_beside_the_other_heads(co
     trainer.run()  # and keeps learning after every update
     assert np.isfinite(trainer.last_losses["loss/loading"])
     trainer.close()
+
+
+def test_the_loading_critics_learning_rate_moves_its_own_step_only(config, candidates, tmp_path):
+    """``sac.lr_loading`` sets the loading critic's step, head and encoder alike; unset, that step
+    runs at the other critics' rates, and the other optimisers never take it."""
+    trainer = Trainer(with_loading(config, candidates, steps=4), tmp_path / "run")
+    trainer.close()
+    sac = trainer.config.sac
+    rates = [group["lr"] for group in trainer.learner.loading_opt.param_groups]
+    assert rates == [sac.lr_encoder, sac.lr_critic]
+    faster = trainer.config.model_copy(update={"sac": sac.model_copy(update={"lr_loading": 1e-3})})
+    learner = Learner(trainer.learner.model, faster)
+    assert [group["lr"] for group in learner.loading_opt.param_groups] == [1e-3, 1e-3]
+    others = [*learner.critic_opt.param_groups, *learner.imitation_opt.param_groups]
+    assert 1e-3 not in [group["lr"] for group in others]
 
 
 def test_a_resumed_run_with_a_loading_critic_ends_where_a_straight_run_ends(

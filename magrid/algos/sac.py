@@ -228,17 +228,23 @@ class Learner:
         )
         self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=sac.lr_actor)
 
-        def through_encoder(head: nn.Module, lr: float) -> torch.optim.Adam:
+        def through_encoder(
+            head: nn.Module, lr: float, lr_encoder: float = sac.lr_encoder
+        ) -> torch.optim.Adam:
             """An optimiser of ``head`` and the shared encoder: a loss with its own step (the encoder
-            at its own learning rate)."""
-            groups = [{"params": model.encoder.parameters(), "lr": sac.lr_encoder}]
+            at its own learning rate, unless given another)."""
+            groups = [{"params": model.encoder.parameters(), "lr": lr_encoder}]
             return torch.optim.Adam([*groups, {"params": head.parameters(), "lr": lr}])
 
         # ``imitate``: behaviour cloning through the encoder; ``sac.forecast``: the loading forecast;
         # ``sac.loading_critic``: the loading critic
         self.imitation_opt = through_encoder(model.actor, sac.lr_actor)
         self.forecast_opt = None if model.forecast is None else through_encoder(model.forecast, sac.lr_critic)
-        self.loading_opt = None if model.loading is None else through_encoder(model.loading, sac.lr_critic)
+        self.loading_opt = None
+        if model.loading is not None:  # sac.lr_loading, where set, moves the head and the encoder alike
+            self.loading_opt = through_encoder(
+                model.loading, sac.lr_loading or sac.lr_critic, sac.lr_loading or sac.lr_encoder
+            )
         n_agents = model.layout.n_agents
         self.device = torch.device(config.device)
         model.to(self.device)
