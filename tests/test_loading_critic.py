@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from magrid.algos.sac import Learner, loading_loss, loading_targets
+from magrid.algos.sac import TARGET_PARTS, Learner, loading_loss, loading_targets
 from magrid.config import PolicyOptions, train_config
 from magrid.errors import MagridInputError
 from magrid.grid.make import make_env
@@ -88,6 +88,21 @@ def test_the_loading_critics_learning_rate_moves_its_own_step_only(config, candi
     assert [group["lr"] for group in learner.loading_opt.param_groups] == [1e-3, 1e-3]
     others = [*learner.critic_opt.param_groups, *learner.imitation_opt.param_groups]
     assert 1e-3 not in [group["lr"] for group in others]
+
+
+def test_the_target_network_follows_only_the_parts_its_values_read(config, candidates, tmp_path):
+    """The soft update moves the target's encoder and critics, never its unread actor or loading critic."""
+    trainer = Trainer(with_loading(config, candidates, steps=4), tmp_path / "run")
+    trainer.close()
+    learner = trainer.learner
+    before = {name: p.clone() for name, p in learner.target.named_parameters()}
+    with torch.no_grad():
+        for p in learner.model.parameters():
+            p.add_(1.0)
+    learner._soft_update()
+    for name, p in learner.target.named_parameters():
+        assert (not torch.equal(p, before[name])) == (name.split(".")[0] in TARGET_PARTS), name
+    assert {"actor", "loading"} <= {name.split(".")[0] for name in before}
 
 
 def test_a_resumed_run_with_a_loading_critic_ends_where_a_straight_run_ends(

@@ -207,6 +207,10 @@ def loading_loss(predicted: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return listwise + 0.1 * scale
 
 
+# the parts of the target network that the targets of eqs. yr and yc read: the encoder and the critics
+TARGET_PARTS = ("encoder", "q1", "q2", "qc")
+
+
 class Learner:
     """Networks, targets, optimisers, temperatures and the multiplier; ``update`` is one gradient step."""
 
@@ -415,10 +419,15 @@ class Learner:
         optimiser.step()
 
     def _soft_update(self) -> None:
-        """Target networks follow: ``theta' <- (1 - tau) theta' + tau theta``; one update counted."""
+        """Target networks follow: ``theta' <- (1 - tau) theta' + tau theta``; one update counted.
+        Only the parts a target value reads follow (``TARGET_PARTS``): the copy's actor, loading
+        forecast and loading critic are never read, so following them would be a head's work each."""
+        tau = self.config.sac.tau
         with torch.no_grad():
-            for p_t, p_o in zip(self.target.parameters(), self.model.parameters(), strict=True):
-                p_t.mul_(1 - self.config.sac.tau).add_(p_o, alpha=self.config.sac.tau)
+            for part in TARGET_PARTS:
+                followed, online = getattr(self.target, part), getattr(self.model, part)
+                for p_t, p_o in zip(followed.parameters(), online.parameters(), strict=True):
+                    p_t.mul_(1 - tau).add_(p_o, alpha=tau)
         self.updates += 1
 
     def imitate(self, batch: Batch) -> dict[str, float]:
