@@ -14,6 +14,7 @@
 #   the critic ranks now ranked by the loading critic.
 # Without the loading critic: ../dagger-ieee36/'s expert step (safety-sac+teacher on the same transitions,
 # the same recipe and episodes).  Run from the repository root; resumes what is done; MAGRID overrides.
+# (sac.lr_loading 3e-4: these runs trained before the +loading variant took 1e-3, 2026-12-25)
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
 E=experiments/loading-ieee36
@@ -21,7 +22,7 @@ mkdir -p $E
 time $M teach --env ieee36 --episodes 300 --seed 3000 --danger-rho 0.85 --workers "${TEACH_WORKERS:-2}" \
   --all-candidates --out $E/teach
 time $M compare --env ieee36 --teacher $E/teach --seeds 3 --steps 10000 --danger-rho 0.85 \
-  --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 \
+  --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 --set sac.lr_loading=3e-4 \
   --methods safety-sac+teacher+loading --references do-nothing,reconnect,greedy --workers 2 \
   --act-rho 0.95 --shields 0,16 --shield-act-rho 0.95 --shield-screen 8 --shield-choice safety \
   --shield-cost metric --out $E/compare

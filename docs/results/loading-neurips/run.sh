@@ -12,6 +12,7 @@
 #   the candidates the critic ranks now ranked by the loading critic (gate loading).
 # Without the loading critic: ../parts-ieee36-neurips/'s safety-sac+teacher rows (the same episodes,
 # references and recipe).  Run from the repository root; resumes what is done; MAGRID overrides.
+# (sac.lr_loading 3e-4: these runs trained before the +loading variant took 1e-3, 2026-12-25)
 set -euo pipefail
 M="${MAGRID:-.venv/bin/magrid}"
 E=experiments/loading-neurips
@@ -19,7 +20,7 @@ mkdir -p $E
 time $M teach --env ieee36-neurips --episodes 40 --danger-rho 0.85 --workers 2 --all-candidates \
   --out $E/teach
 time $M compare --env ieee36-neurips --teacher $E/teach --seeds 3 --steps 10000 --danger-rho 0.85 \
-  --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 \
+  --checkpoint last --set eval.every=0 --set teacher.imitate_rho=1.0 --set sac.lr_loading=3e-4 \
   --methods safety-sac+teacher+loading --references do-nothing,reconnect,greedy --workers 2 \
   --act-rho 0.95 --shields 0,16 --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe 128 \
   --shield-choice loading --shield-cost paper \
