@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -75,26 +77,31 @@ def test_the_loading_critic_learns_from_candidate_data_beside_the_other_heads(co
     trainer.close()
 
 
-def test_the_loading_critics_learning_rate_moves_its_own_step_only(config, candidates, tmp_path):
+@pytest.fixture(scope="module")
+def loading_learner(config, candidates, tmp_path_factory):
+    """The learner of a short run with a loading critic (its trainer closed); tests that change its
+    weights build their own ``Learner`` on a copy of its model."""
+    trainer = Trainer(with_loading(config, candidates, steps=4), tmp_path_factory.mktemp("loading") / "run")
+    trainer.close()
+    return trainer.learner
+
+
+def test_the_loading_critics_learning_rate_moves_its_own_step_only(loading_learner):
     """``sac.lr_loading`` sets the loading critic's step, head and encoder alike; unset, that step
     runs at the other critics' rates, and the other optimisers never take it."""
-    trainer = Trainer(with_loading(config, candidates, steps=4), tmp_path / "run")
-    trainer.close()
-    sac = trainer.config.sac
-    rates = [group["lr"] for group in trainer.learner.loading_opt.param_groups]
+    sac = loading_learner.config.sac
+    rates = [group["lr"] for group in loading_learner.loading_opt.param_groups]
     assert rates == [sac.lr_encoder, sac.lr_critic]
-    faster = trainer.config.model_copy(update={"sac": sac.model_copy(update={"lr_loading": 1e-3})})
-    learner = Learner(trainer.learner.model, faster)
+    faster = loading_learner.config.model_copy(update={"sac": sac.model_copy(update={"lr_loading": 1e-3})})
+    learner = Learner(loading_learner.model, faster)
     assert [group["lr"] for group in learner.loading_opt.param_groups] == [1e-3, 1e-3]
     others = [*learner.critic_opt.param_groups, *learner.imitation_opt.param_groups]
     assert 1e-3 not in [group["lr"] for group in others]
 
 
-def test_the_target_network_follows_only_the_parts_its_values_read(config, candidates, tmp_path):
+def test_the_target_network_follows_only_the_parts_its_values_read(loading_learner):
     """The soft update moves the target's encoder and critics, never its unread actor or loading critic."""
-    trainer = Trainer(with_loading(config, candidates, steps=4), tmp_path / "run")
-    trainer.close()
-    learner = trainer.learner
+    learner = Learner(copy.deepcopy(loading_learner.model), loading_learner.config)
     before = {name: p.clone() for name, p in learner.target.named_parameters()}
     with torch.no_grad():
         for p in learner.model.parameters():
