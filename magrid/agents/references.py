@@ -4,8 +4,8 @@ All are ``grid2op.Agent.BaseAgent`` subclasses, so ``grid2op.Runner`` and the L2
 run them unchanged.  They share two habits of the top L2RPN agents:
 
 * *safe mode*: while the grid is not in danger (max line loading below ``danger_rho``), reconnect a
-  disconnected line when allowed, else bring a split substation back to its reference topology when a
-  simulation says that is safe, else do nothing;
+  disconnected line when allowed and a simulation says that is safe, else bring a split substation
+  back to its reference topology when a simulation says that is safe, else do nothing;
 * *simulate before acting*: in danger, candidate actions are simulated one step ahead
   (``obs.simulate``) and the one with the lowest resulting max loading is taken, provided it beats
   doing nothing and does not end the episode.
@@ -53,6 +53,15 @@ def revert_action(obs: Any, action_space: Any, action_sets: ActionSets, danger_r
     return None
 
 
+def reconnection_is_safe(obs: Any, action_space: Any, simulated: float, danger_rho: float) -> bool:
+    """May safe mode run a reconnection whose simulated max loading is ``simulated``?  Where it stays
+    below the danger threshold, or is no higher than keep's own forecast (the grid goes into danger
+    anyway, and the line helps).  A line back in service adds capacity, but not always where the flows
+    are: on ieee118 a reconnection out of danger forecast at max loading 1.96 against keep's 0.86 ran
+    blindly until 2026-12-25 and ended the game a step later (docs/results/reconnect-check/)."""
+    return simulated < danger_rho or simulated <= simulated_max_rho(obs, action_space({}))
+
+
 def safe_mode_action(
     obs: Any,
     action_space: Any,
@@ -61,10 +70,11 @@ def safe_mode_action(
     revert: bool = True,
     reconnect: bool = True,
 ) -> Any:
-    """What an agent does while the grid is not in danger: reconnect, else revert, else nothing
-    (``reconnect`` / ``revert`` False: skip that part)."""
+    """What an agent does while the grid is not in danger: reconnect where that is safe
+    (:func:`reconnection_is_safe`), else revert, else nothing (``reconnect`` / ``revert`` False: skip
+    that part)."""
     found = best_reconnection(obs, action_space) if reconnect else None
-    if found is not None:
+    if found is not None and reconnection_is_safe(obs, action_space, found[1], danger_rho):
         return found[0]
     if revert and action_sets is not None:
         action = revert_action(obs, action_space, action_sets, danger_rho)
@@ -81,7 +91,11 @@ class DoNothingAgent(BaseAgent):
 
 
 class ReconnectAgent(BaseAgent):
-    """Reconnects a disconnected line when its cooldown allows; the safest one when several can."""
+    """Reconnects a disconnected line when its cooldown allows; the safest one when several can.
+
+    The classic baseline: like grid2op's ``RecoPowerlineAgent`` it reconnects even where the simulation
+    says that overloads the grid (only a game over stops it); safe mode checks first
+    (:func:`reconnection_is_safe`)."""
 
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         found = best_reconnection(observation, self.action_space)
