@@ -58,7 +58,7 @@ def reconnection_is_safe(obs: Any, action_space: Any, simulated: float, danger_r
     below the danger threshold, or is no higher than keep's own forecast (the grid goes into danger
     anyway, and the line helps).  A line back in service adds capacity, but not always where the flows
     are: on ieee118 a reconnection out of danger forecast at max loading 1.96 against keep's 0.86 ran
-    blindly until 2026-12-25 and ended the game a step later (docs/results/reconnect-check/)."""
+    unchecked until 2026-12-25 and ended the game a step later (docs/results/reconnect-check/)."""
     return simulated < danger_rho or simulated <= simulated_max_rho(obs, action_space({}))
 
 
