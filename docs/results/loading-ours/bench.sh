@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The shield's decision time of ours+teacher+loading (issue #12's time bars): ../loading-ieee36/bench.sh's
+# warm, interleaved protocol (3 rounds, ratios in one process) on seed 0 of run.sh's ieee36 runs (the
+# run whose refiner accepted an answer), the shield as its compare ran it.  From the repository root.
+set -euo pipefail
+PY="${PYTHON:-.venv/bin/python}"
+O=experiments/loading-ours-bench
+$PY scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 --repeats 3 --out $O/ieee36 \
+  --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice safety \
+  --shield-cost metric --run experiments/loading-ours/ieee36/runs/ours+teacher+loading/seed-0 \
+  | tee $O-ieee36.txt
