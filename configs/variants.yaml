@@ -58,8 +58,9 @@ noop-keep:
 #   each agent proposes the configuration it ranks first and the coordinator runs the best where its
 #   predicted drop beats keep by gate_margin.  No simulation at decision (docs/results/loading-critic/).
 #   Its own step at 1e-3 (sac.lr_loading, the other critics' 3e-4 before 2026-12-25): chosen on training
-#   episodes of ieee36 and ieee36-neurips; ieee118's chose 3e-4 (docs/results/loading-lr/): a choice
-#   to make per grid (--set sac.lr_loading=3e-4), not a constant.
+#   episodes of ieee36 and ieee36-neurips (docs/results/loading-lr/) and, once safe mode's reconnection
+#   was checked, of ieee118 (docs/results/reconnect-check/); still a choice to make on a new grid's
+#   training episodes (--set sac.lr_loading=3e-4), not a constant.
 loading:
   sac.loading_critic: true
   sac.lr_loading: 1.0e-3
