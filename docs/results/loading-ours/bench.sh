@@ -9,3 +9,8 @@ $PY scripts/bench_step.py --env ieee36 --states 24 --slow-states 4 --repeats 3 -
   --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-choice safety \
   --shield-cost metric --run experiments/loading-ours/ieee36/runs/ours+teacher+loading/seed-0 \
   | tee $O-ieee36.txt
+# ieee36-neurips (added after the ieee36 bench ran, before this one did): seed 0 of run.sh's runs there
+$PY scripts/bench_step.py --env ieee36-neurips --states 24 --slow-states 4 --repeats 3 --out $O/ieee36-neurips \
+  --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe 128 \
+  --shield-choice loading --shield-cost paper \
+  --run experiments/loading-ours/ieee36-neurips/runs/ours+teacher+loading/seed-0 | tee $O-ieee36-neurips.txt
