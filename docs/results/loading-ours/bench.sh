@@ -14,3 +14,7 @@ $PY scripts/bench_step.py --env ieee36-neurips --states 24 --slow-states 4 --rep
   --shield 16 --act-rho 0.95 --shield-act-rho 0.95 --shield-screen 8 --shield-unsafe 128 \
   --shield-choice loading --shield-cost paper \
   --run experiments/loading-ours/ieee36-neurips/runs/ours+teacher+loading/seed-0 | tee $O-ieee36-neurips.txt
+# ieee118 (added after the ieee36-neurips bench ran, before this one did): ../loading-ieee118/bench.sh's settings
+$PY scripts/bench_step.py --env ieee118 --steps 150 --states 12 --slow-states 2 --repeats 3 --out $O/ieee118 \
+  --shield 16 --shield-act-rho 0.99 --shield-screen 8 --shield-unsafe 128 \
+  --run experiments/loading-ours/ieee118/runs/ours+teacher+loading/seed-0 | tee $O-ieee118.txt
