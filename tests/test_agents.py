@@ -42,7 +42,7 @@ def test_safe_mode_runs_no_reconnection_its_simulation_says_puts_the_grid_in_dan
     try:
         sets = load_action_sets(env, "ieee14")
         reconnect_agent = make_reference_agent("reconnect", env, sets, grid14.danger_rho)
-        obs, line = _cut(env, grid14, lambda o: int(np.argmax(o.rho)))
+        obs, _ = _cut(env, grid14, lambda o: int(np.argmax(o.rho)))
         found = best_reconnection(obs, env.action_space)
         keep = simulated_max_rho(obs, env.action_space({}))
         assert found is not None and keep > 1.0 and found[1] < keep
