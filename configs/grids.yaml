@@ -40,7 +40,7 @@ dataset_builds:
   chronics: 8          # training time series played by do-nothing (evenly spaced over the sorted names)
   seeds: 2             # seeds per time series
   target: 3.0          # the band's do-nothing voltage-violation rate on the training split, percent
-  reconnect_episodes: 8  # training episodes (at least) the reconnect agent and do-nothing play: does
+  reconnect_episodes: 8  # training episodes (at least) safe mode's reconnection and do-nothing play: does
                          # reconnecting lines out of danger help this network survive? (GridConfig.reconnect)
 
 grids:

@@ -161,7 +161,7 @@ class DatasetBuildConfig(_Strict):
         8,
         gt=0,
         description="training episodes at least (more seeds per time series where there are fewer) that "
-        "the reconnect agent and doing nothing play to decide whether safe mode reconnects lines",
+        "safe mode's checked reconnection and doing nothing play to decide whether it reconnects lines",
     )
 
 

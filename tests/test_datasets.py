@@ -150,6 +150,7 @@ def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, mon
     def no_build(*_args, **_kwargs):
         raise AssertionError("rebuilt although cached")
 
+    decide = datasets.decide_reconnect
     monkeypatch.setattr(datasets, "build_assets", no_build)
     monkeypatch.setattr(datasets, "build_action_sets", no_build)
     monkeypatch.setattr(datasets, "calibrate", no_build)
@@ -157,6 +158,18 @@ def test_an_unknown_network_is_built_once_then_read_from_the_cache(tmp_path, mon
     again = resolve_grid(str(path), split=str(split))
     assert again.voltage_band == band and again.action_sets == facts["action_sets"]
     assert "cached" in capsys.readouterr().err
+
+    # a decision the old proxy made (the unchecked reconnect agent; no rule recorded) is made again by
+    # safe mode's checked reconnection, and nothing else is rebuilt
+    assert played["rule"] == datasets.SAFE_MODE_RULE and datasets.safe_mode_decided(folder)
+    del played["rule"]
+    (folder / datasets.SAFE_MODE_FILE).write_text(yaml.safe_dump(played))
+    assert not datasets.safe_mode_decided(folder)
+    datasets.forget()
+    monkeypatch.setattr(datasets, "decide_reconnect", decide)
+    resolve_grid(str(path), split=str(split))
+    assert "deciding whether safe mode reconnects" in capsys.readouterr().err
+    assert datasets.safe_mode_decided(folder)
 
 
 def test_actions_build_and_calibrate_rebuild_an_unknown_networks_cache(tmp_path, monkeypatch, capsys):
@@ -169,7 +182,7 @@ def test_actions_build_and_calibrate_rebuild_an_unknown_networks_cache(tmp_path,
     assert main(["calibrate", "--env", path, "--split", split, "--target", "5"]) == 0
     out = capsys.readouterr().out
     assert "calibrated in" in out and "voltage_band.yaml" in out and datasets.SAFE_MODE_FILE in out
-    assert "safe mode reconnects lines (the reconnect agent survives" in out
+    assert "safe mode reconnects lines (with its checked reconnections" in out
     grid = resolve_grid(path, split=split)  # both files are there now: no first-use build
     assert "cached" in capsys.readouterr().err
     env = make_env(grid)

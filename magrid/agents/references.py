@@ -34,6 +34,7 @@ from magrid.grid.screening import (
     forecast_max,
     lines_or_nan,
     result_max_rho,
+    safe_reconnection,
     simulated_max_rho,
 )
 
@@ -53,15 +54,6 @@ def revert_action(obs: Any, action_space: Any, action_sets: ActionSets, danger_r
     return None
 
 
-def reconnection_is_safe(obs: Any, action_space: Any, simulated: float, danger_rho: float) -> bool:
-    """May safe mode run a reconnection whose simulated max loading is ``simulated``?  Where it stays
-    below the danger threshold, or is no higher than keep's own forecast (the grid goes into danger
-    anyway, and the line helps).  A line back in service adds capacity, but not always where the flows
-    are: on ieee118 a reconnection out of danger forecast at max loading 1.96 against keep's 0.86 ran
-    unchecked until 2026-12-25 and ended the game a step later (docs/results/reconnect-check/)."""
-    return simulated < danger_rho or simulated <= simulated_max_rho(obs, action_space({}))
-
-
 def safe_mode_action(
     obs: Any,
     action_space: Any,
@@ -71,11 +63,11 @@ def safe_mode_action(
     reconnect: bool = True,
 ) -> Any:
     """What an agent does while the grid is not in danger: reconnect where that is safe
-    (:func:`reconnection_is_safe`), else revert, else nothing (``reconnect`` / ``revert`` False: skip
-    that part)."""
-    found = best_reconnection(obs, action_space) if reconnect else None
-    if found is not None and reconnection_is_safe(obs, action_space, found[1], danger_rho):
-        return found[0]
+    (:func:`~magrid.grid.screening.safe_reconnection`), else revert, else nothing (``reconnect`` /
+    ``revert`` False: skip that part)."""
+    reconnection = safe_reconnection(obs, action_space, danger_rho) if reconnect else None
+    if reconnection is not None:
+        return reconnection
     if revert and action_sets is not None:
         action = revert_action(obs, action_space, action_sets, danger_rho)
         if action is not None:
@@ -95,7 +87,7 @@ class ReconnectAgent(BaseAgent):
 
     The classic baseline: like grid2op's ``RecoPowerlineAgent`` it reconnects even where the simulation
     says that overloads the grid (only a game over stops it); safe mode checks first
-    (:func:`reconnection_is_safe`)."""
+    (:func:`~magrid.grid.screening.reconnection_is_safe`)."""
 
     def act(self, observation: Any, reward: float, done: bool = False) -> Any:
         found = best_reconnection(observation, self.action_space)

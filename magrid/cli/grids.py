@@ -50,8 +50,8 @@ def add_actions(sub: Any) -> None:
 def add_calibrate(sub: Any) -> None:
     ca = sub.add_parser(
         "calibrate",
-        help="voltage band from do-nothing, and whether safe mode reconnects lines (the reconnect agent "
-        "against doing nothing), on the training split (an unknown dataset path: its cache)",
+        help="voltage band from do-nothing, and whether safe mode reconnects lines (its checked "
+        "reconnections against doing nothing), on the training split (an unknown dataset path: its cache)",
     )
     ca.add_argument("--env", required=True, help="grid name or Grid2Op dataset path")
     ca.add_argument("--split", default=None, metavar="FILE", help=SPLIT_HELP)
@@ -202,8 +202,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         f"violate; calibrated {band.low:.3f}-{band.high:.3f} pu: {info['do_nothing_violation_pct']:.2f} %"
     )
     print(
-        f"{args.env}: safe mode {'reconnects lines' if reconnect else 'leaves cut lines out'} (the "
-        f"reconnect agent survives {played['survival_reconnect']:.1f} steps, doing nothing "
+        f"{args.env}: safe mode {'reconnects lines' if reconnect else 'leaves cut lines out'} (with "
+        f"its checked reconnections {played['survival_reconnect']:.1f} steps, doing nothing "
         f"{played['survival_do_nothing']:.1f}, over {len(played['episodes']) * played['seeds']} training "
         f"episodes; in force: {'reconnects' if grid.reconnect else 'leaves them out'})"
     )

@@ -13,9 +13,9 @@ name and a path.  Here:
 * An unknown network gets, on first use, reduced action sets built from stressed states of its
   training split (:mod:`magrid.grid.action_builder`) and a voltage band calibrated on the same
   do-nothing pass, cached under ``$MAGRID_CACHE/datasets/<fingerprint>/`` (default
-  ``~/.cache/magrid``), and whether safe mode reconnects lines there (:func:`decide_reconnect`: the
-  reconnect agent against doing nothing on the same split).  ``magrid actions build`` and ``magrid
-  calibrate`` rebuild them.
+  ``~/.cache/magrid``), and whether safe mode reconnects lines there (:func:`decide_reconnect`: safe
+  mode's checked reconnection against doing nothing on the same split).  ``magrid actions build`` and
+  ``magrid calibrate`` rebuild them.
 * Splits: the chronics sorted by name, the last fifth evaluates (at least one), the rest trains, unless
   a split file (``--split FILE`` or ``$MAGRID_SPLIT``) lists them; see :func:`load_split_file`.
 
@@ -66,12 +66,14 @@ from magrid.grid.make import (
     training_episodes,
 )
 from magrid.grid.safety import SafetyModel
-from magrid.grid.screening import best_reconnection
+from magrid.grid.screening import safe_reconnection
 from magrid.io import atomic_write_text
 
 ACTIONS_FILE = "actions.npz"
 BAND_FILE = "voltage_band.yaml"
 SAFE_MODE_FILE = "safe_mode.yaml"
+# what played "reconnect" in the decision (decide_reconnect): a cache decided by another is decided again
+SAFE_MODE_RULE = "safe mode's checked reconnection out of danger"
 SPLIT_ENV = "MAGRID_SPLIT"
 
 _RESOLVED: dict[tuple[str, str | None], GridConfig] = {}
@@ -347,8 +349,8 @@ def resolve_dataset(
                     band, info = calibrate(grid, env, settings, chronics)
                     write_band(folder, band, info)
                 state = "built now"
-            if build and not (folder / SAFE_MODE_FILE).exists():
-                if state == "cached":  # a cache from before the decision: only it is missing
+            if build and not safe_mode_decided(folder):
+                if state == "cached":  # a cache from before the decision (or its rule): only it is missing
                     announce(f"{what}: deciding whether safe mode reconnects lines on this network")
                     state = "cached, safe mode decided now"
                 reconnect, info = decide_reconnect(grid, env, settings or dataset_build_defaults(), chronics)
@@ -530,12 +532,15 @@ def decide_reconnect(
     Every magrid agent and expert reconnects a disconnected line out of danger, as the L2RPN winners'
     safe mode does: on the named grids a line back in service adds capacity.  On some networks it does
     not: on ``l2rpn_idf_2023`` the reconnected grid cannot ride out the load peaks that the grid without
-    the cut lines survives, and the reconnect agent survives 221.8 of 575 steps of the training series
-    against doing nothing's 365.7 (docs/results/unseen-idf2023/).  So an unknown network plays both on
-    (a sample of) its training split, at least ``settings.reconnect_episodes`` episodes with the same
-    seeds for both, and reconnects unless that shortens survival on average (a tie reconnects).
-    The reconnect agent also reconnects in danger, where a trained run's policy or shield acts: a proxy
-    for what reconnections out of danger do, cheap enough for a first use (seconds).
+    the cut lines survives (docs/results/unseen-idf2023/).  So an unknown network plays both on (a
+    sample of) its training split, at least ``settings.reconnect_episodes`` episodes with the same seeds
+    for both: doing nothing, and doing nothing but safe mode's reconnection out of danger (checked by
+    its simulation, :func:`~magrid.grid.screening.safe_reconnection`, exactly as the agents run it),
+    and reconnects unless that shortens survival on average (a tie reconnects).  Until 2026-12-25 the
+    classic reconnect agent, which reconnects unchecked and in danger too, played instead (on
+    ``l2rpn_idf_2023``'s 8 decision episodes 222.4 steps, the checked rule 209.8, doing nothing 361.5:
+    the same decision).  ``rule`` in the answer names the player, so a cache decided by the old one is
+    decided again (seconds).
     """
     t0 = time.time()
     sample = sampled_train(grid, chronics, settings.chronics)
@@ -543,20 +548,24 @@ def decide_reconnect(
     assert splits is not None
     seeds = max(settings.seeds, math.ceil(settings.reconnect_episodes / len(splits.train)))
     survival: dict[str, list[int]] = {"do-nothing": [], "reconnect": []}
-    with _progress("do-nothing and reconnect on the training split", 2 * len(splits.train) * seeds) as tick:
+    label = "do-nothing and safe mode's reconnection on the training split"
+    with _progress(label, 2 * len(splits.train) * seeds) as tick:
         for spec, seed in training_episodes(sample, splits, seeds):
             for agent, steps in survival.items():
                 obs = reset_episode(env, spec, seed)
                 survived, done = 0, False  # env.step calls, the game over's included (as evaluate)
                 while not done:
-                    found = best_reconnection(obs, env.action_space) if agent == "reconnect" else None
-                    obs, _, done, _ = env.step(found[0] if found else env.action_space({}))
+                    action = None
+                    if agent == "reconnect" and float(obs.rho.max()) < grid.danger_rho:
+                        action = safe_reconnection(obs, env.action_space, grid.danger_rho)
+                    obs, _, done, _ = env.step(action if action is not None else env.action_space({}))
                     survived += 1
                 steps.append(survived)
                 tick(1, f"{agent} {survived}")
     mean = {agent: float(np.mean(steps)) for agent, steps in survival.items()}
     reconnect = mean["reconnect"] >= mean["do-nothing"]
     return reconnect, {
+        "rule": SAFE_MODE_RULE,
         "survival_reconnect": round(mean["reconnect"], 1),
         "survival_do_nothing": round(mean["do-nothing"], 1),
         "episodes": [s.label for s in splits.train],
@@ -571,6 +580,12 @@ def write_safe_mode(folder: Path, reconnect: bool, info: dict[str, Any]) -> Path
     path = folder / SAFE_MODE_FILE
     atomic_write_text(path, yaml.safe_dump({"reconnect": reconnect, **info}, sort_keys=False))
     return path
+
+
+def safe_mode_decided(folder: Path) -> bool:
+    """Whether ``folder`` holds a safe-mode decision made by today's rule (:data:`SAFE_MODE_RULE`)."""
+    path = folder / SAFE_MODE_FILE
+    return path.exists() and load_yaml(path).get("rule") == SAFE_MODE_RULE
 
 
 def read_safe_mode(folder: Path) -> bool:

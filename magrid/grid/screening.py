@@ -126,6 +126,25 @@ def best_reconnection(obs: Any, action_space: Any) -> tuple[Any, float] | None:
     return best
 
 
+def reconnection_is_safe(obs: Any, action_space: Any, simulated: float, danger_rho: float) -> bool:
+    """May safe mode run a reconnection whose simulated max loading is ``simulated``?  Where it stays
+    below the danger threshold, or is no higher than keep's own forecast (the grid goes into danger
+    anyway, and the line helps).  A line back in service adds capacity, but not always where the flows
+    are: on ieee118 a reconnection out of danger forecast at max loading 1.96 against keep's 0.86 ran
+    unchecked until 2026-12-25 and ended the game a step later (docs/results/reconnect-check/)."""
+    return simulated < danger_rho or simulated <= simulated_max_rho(obs, action_space({}))
+
+
+def safe_reconnection(obs: Any, action_space: Any, danger_rho: float) -> Any | None:
+    """Safe mode's reconnection: the best one (:func:`best_reconnection`) where its simulation says it
+    is safe (:func:`reconnection_is_safe`), else None.  Every agent's safe mode runs it, and a dataset's
+    first use plays it to decide whether safe mode reconnects there at all."""
+    found = best_reconnection(obs, action_space)
+    if found is not None and reconnection_is_safe(obs, action_space, found[1], danger_rho):
+        return found[0]
+    return None
+
+
 @dataclass(frozen=True)
 class ForecastResult:
     """What a search reads of a simulated observation -- the loading and the element voltages
