@@ -2,6 +2,7 @@
 agent (the decision's proxy until 2026-12-25), and safe mode's checked reconnection out of danger (no
 revert; nothing else in danger; the decision's player since), on exactly the episodes and seeds
 decide_reconnect plays.  Builds nothing (``build=False``): the network's first use is not needed."""
+
 import math
 import pathlib
 import sys
@@ -10,11 +11,10 @@ import time
 import grid2op
 import numpy as np
 
-from magrid.agents.references import reconnection_is_safe
 from magrid.config import dataset_build_defaults
 from magrid.grid.datasets import _chronics, resolve_dataset, sampled_train
 from magrid.grid.make import make_env, reset_episode, training_episodes
-from magrid.grid.screening import best_reconnection
+from magrid.grid.screening import best_reconnection, reconnection_is_safe
 
 
 def main() -> None:
@@ -38,8 +38,10 @@ def main() -> None:
                 action = env.action_space({})
                 if agent != "do-nothing":
                     found = best_reconnection(obs, env.action_space)
-                    if found and (agent == "reconnect" or (obs.rho.max() < grid.danger_rho
-                                  and reconnection_is_safe(obs, env.action_space, found[1], grid.danger_rho))):
+                    danger = grid.danger_rho
+                    calm = obs.rho.max() < danger
+                    checked = found and calm and reconnection_is_safe(obs, env.action_space, found[1], danger)
+                    if found and (agent == "reconnect" or checked):
                         action, reconnections = found[0], reconnections + 1
                 obs, _, done, _ = env.step(action)
                 survived += 1
