@@ -25,7 +25,9 @@ Measured on the same machine in the same process:
 * with ``--run`` (repeatable), each trained run's decision on the same danger states, acting as the
   ``--shield*`` / ``--checkpoint`` options say (:class:`magrid.config.PolicyOptions`): the
   shielded agent's cost beside the experts' in one process, so the ratio does not depend on the load;
-  then again with its shield's candidates through grid2op's step;
+  then again with its shield's candidates through grid2op's step; a shielded run also without its
+  shield (K = 0: the graph, the encoder, the heads and the coordinator, no simulation), the part of
+  its decision the greedy expert does not pay;
 * how the danger decisions are timed (all but the exhaustive searches): every agent first decides
   each state once untimed (a freshly loaded agent's first decisions pay one-off costs -- torch's first
   forward pass, its DC screen's first factorisation -- that an evaluation of hundreds of decisions
@@ -281,6 +283,12 @@ def main() -> None:
         agent = load_policy_agent(run, runner.env, options)
         agent.shield.direct = False
         timed[f"{name}, grid2op's step per candidate, decision (in danger)"] = agent
+        if agent.shield.k > 0:  # what the shield adds to the greedy's search: the network's own decision
+            pure = load_policy_agent(run, runner.env, options.model_copy(update={"shield": 0}))
+            runs.append(
+                f"{Path(run).parent.name}/{Path(run).name} (K=0, the network alone) decision (in danger)"
+            )
+            timed[runs[-1]] = pure
     rounds: dict[str, list[float]] = {}
     if args.repeats > 0:  # the exhaustive searches once each: one-off costs are nothing beside a second
         slow_ones = {k: a for k, a in timed.items() if "exhaustive" in k}
