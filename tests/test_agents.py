@@ -63,59 +63,6 @@ def test_safe_mode_runs_no_reconnection_its_simulation_says_puts_the_grid_in_dan
         env.close()
 
 
-def _split_and_wait(env, grid, sets, pick):
-    """The first held-out episode of ``grid`` after the split ``pick`` chooses among the splits that
-    keep every line under its limit (``(simulated max loading, sub_id, index)``, sorted), its
-    substation's cooldown over."""
-    obs = reset_episode(env, grid.splits.eval[0], 0)
-    topo = np.asarray(obs.topo_vect)
-    splits = []
-    for sub_id, sub in sets.subs.items():
-        for index in range(1, sub.size):
-            action = sets.to_action(env.action_space, sub_id, index, obs)
-            bus = np.asarray(action.set_bus)[sub.start : sub.start + len(sub.elements)]
-            if (bus == 2).any() and (topo[sub.start : sub.start + len(sub.elements)] == 1).all():
-                rho = simulated_max_rho(obs, action)
-                if rho < 1.0:
-                    splits.append((rho, sub_id, index))
-    _, sub_id, index = pick(sorted(splits))
-    obs, *_ = env.step(sets.to_action(env.action_space, sub_id, index, obs))
-    while obs.time_before_cooldown_sub[sub_id] > 0:
-        obs, *_ = env.step(env.action_space({}))
-    assert (np.asarray(obs.topo_vect) == 2).any()
-    return obs
-
-
-def test_safe_mode_reverts_no_split_that_carries_the_flows(grid14):
-    """Out of danger, safe mode brings a split substation back to its reference topology only where
-    the revert's forecast is below the danger threshold and no higher than keep's (ieee36-neurips,
-    2026-12-25: a revert forecast at 0.921 against keep's 0.817 ran, and the grid was lost 10 steps
-    later).  On real ieee14 data: after the split that lowers the max loading most, the revert would
-    raise it and is refused; after the split that raises it most, the revert lowers it and runs.  The
-    threshold is set high so that only the comparison with keep can refuse."""
-    env = make_env(grid14)
-    try:
-        sets = load_action_sets(env, "ieee14")
-        for pick, helps in ((lambda ranked: ranked[0], True), (lambda ranked: ranked[-1], False)):
-            obs = _split_and_wait(env, grid14, sets, pick)
-            keep = simulated_max_rho(obs, env.action_space({}))
-            topo = np.asarray(obs.topo_vect)
-            (sub_id,) = {
-                s
-                for s, sub in sets.subs.items()
-                if (topo[sub.start : sub.start + len(sub.elements)] == 2).any()
-            }
-            sub = sets.subs[sub_id]
-            vector = np.where(topo[sub.start : sub.start + len(sub.elements)] > 0, 1, 0).astype(np.int32)
-            revert = env.action_space({"set_bus": {"substations_id": [(sub_id, vector)]}})
-            reverted = simulated_max_rho(obs, revert)
-            assert reverted < 2.0 and (reverted > keep) == helps  # the premise, on this data
-            chosen = safe_mode_action(obs, env.action_space, sets, 2.0, reconnect=False)
-            assert chosen == (env.action_space({}) if helps else revert)
-    finally:
-        env.close()
-
-
 def test_unknown_reference_agent():
     with pytest.raises(ValueError, match="valid: do-nothing"):
         make_reference_agent("nope", None, None)

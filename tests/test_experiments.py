@@ -155,17 +155,8 @@ def test_compare_resumes_and_ray_gives_the_same_results(tmp_path):
 def test_ablate_and_report(tmp_path):
     from magrid.experiments.report import write_report
 
-    # the report's refinement sections need a refinement round: a lower danger threshold than TINY's
-    # gives these 150 grid steps enough decisions for one (ieee14 stays under 0.8 most of the time)
     spec = ExperimentSpec(
-        **{
-            **TINY,
-            "kind": "ablate",
-            "methods": ["pgrl"],
-            "param": "r_thr",
-            "values": [0.3, 0.9],
-            "danger_rho": 0.7,
-        }
+        **{**TINY, "kind": "ablate", "methods": ["pgrl"], "param": "r_thr", "values": [0.3, 0.9]}
     )
     folder = run_experiment(spec, tmp_path / "abl")
     table = (folder / "ablation_r_thr.md").read_text()

@@ -5,8 +5,7 @@ run them unchanged.  They share two habits of the top L2RPN agents:
 
 * *safe mode*: while the grid is not in danger (max line loading below ``danger_rho``), reconnect a
   disconnected line when allowed and a simulation says that is safe, else bring a split substation
-  back to its reference topology when a simulation says that is safe and no worse than keeping it
-  split, else do nothing;
+  back to its reference topology when a simulation says that is safe, else do nothing;
 * *simulate before acting*: in danger, candidate actions are simulated one step ahead
   (``obs.simulate``) and the one with the lowest resulting max loading is taken, provided it beats
   doing nothing and does not end the episode.
@@ -43,25 +42,15 @@ REFERENCE_AGENTS = ("do-nothing", "reconnect", "greedy", "greedy-exhaustive", "p
 
 
 def revert_action(obs: Any, action_space: Any, action_sets: ActionSets, danger_rho: float) -> Any | None:
-    """Bring one split substation back to its reference topology, if a simulation says it is safe: its
-    forecast max loading stays below the danger threshold and no higher than keep's.  A revert restores
-    the reference topology, it should not undo a split that carries the flows: on held-out episode 6 of
-    ieee36-neurips a pure policy's revert forecast at max loading 0.921 against keep's 0.817 ran (below
-    the threshold) and the grid, climbing from there, was lost at step 330 where doing nothing survives
-    687; refused, the same run survives all 864 steps (docs/results/revert-check/).  CurriculumAgent's
-    revert asks the same (below the current peak and a limit)."""
+    """Bring one split substation back to its reference topology, if a simulation says it is safe."""
     topo = np.asarray(obs.topo_vect)
-    keep: float | None = None  # keep's forecast, simulated once, where a revert is a candidate
     for sub_id, sub in action_sets.subs.items():
         part = topo[sub.start : sub.start + len(sub.elements)]
         if (part == 2).any() and int(obs.time_before_cooldown_sub[sub_id]) == 0:
             vector = np.where(part > 0, 1, 0).astype(np.int32)
             action = action_space({"set_bus": {"substations_id": [(sub_id, vector)]}})
-            simulated = simulated_max_rho(obs, action)
-            if simulated < danger_rho:
-                keep = simulated_max_rho(obs, action_space({})) if keep is None else keep
-                if simulated <= keep:
-                    return action
+            if simulated_max_rho(obs, action) < danger_rho:
+                return action
     return None
 
 
