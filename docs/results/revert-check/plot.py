@@ -19,7 +19,7 @@ import numpy as np
 HERE = Path(__file__).parent
 X = HERE.parents[2] / "experiments"
 # part of run.sh -> the same runs played on the code before (safe mode's reconnection checked, its
-# revert not)
+# revert not; for ours on ieee36 neither)
 BEFORE = {
     "neurips-1e-3": X / "reconnect-check/neurips-1e-3",
     "neurips-3e-4": X / "reconnect-check/neurips-3e-4",
@@ -29,8 +29,8 @@ BEFORE = {
     "ours-ieee118-3e-4": X / "loading-ours/ieee118",
     "ours-ieee118-1e-3": X / "loading-ours/ieee118-1e-3",
     "ieee36-1e-3": X / "reconnect-check/ieee36-1e-3",
-    "ieee36-3e-4": X / "reconnect-check/ieee36-3e-4",
-    "ours-ieee36": X / "reconnect-check/ours-ieee36",
+    "ieee36-3e-4": X / "loading-ieee36/compare",  # not run: stopped for the session's time
+    "ours-ieee36": X / "loading-ours/ieee36",  # the code before both checks (run-ieee36.sh stopped)
 }
 
 
