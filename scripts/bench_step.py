@@ -277,7 +277,8 @@ def main() -> None:
     runs: list[str] = []
     for run in args.run:
         agent = load_policy_agent(run, runner.env, options)
-        name = f"{Path(run).parent.name}/{Path(run).name} (K={agent.shield.k})"
+        run_label = f"{Path(run).parent.name}/{Path(run).name}"
+        name = f"{run_label} (K={agent.shield.k})"
         runs.append(f"{name} decision (in danger)")
         timed[runs[-1]] = agent
         agent = load_policy_agent(run, runner.env, options)
@@ -285,9 +286,7 @@ def main() -> None:
         timed[f"{name}, grid2op's step per candidate, decision (in danger)"] = agent
         if agent.shield.k > 0:  # what the shield adds to the greedy's search: the network's own decision
             pure = load_policy_agent(run, runner.env, options.model_copy(update={"shield": 0}))
-            runs.append(
-                f"{Path(run).parent.name}/{Path(run).name} (K=0, the network alone) decision (in danger)"
-            )
+            runs.append(f"{run_label} (K=0, the network alone) decision (in danger)")
             timed[runs[-1]] = pure
     rounds: dict[str, list[float]] = {}
     if args.repeats > 0:  # the exhaustive searches once each: one-off costs are nothing beside a second
