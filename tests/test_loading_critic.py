@@ -1,5 +1,6 @@
 """The loading critic (``sac.loading_critic``): its targets and loss, learned from ``magrid teach
---all-candidates`` data beside the other heads, resumed exactly, and acted on by the loading gate."""
+--all-candidates`` data beside the other heads, resumed exactly, and acted on by the loading gate
+(also by a DAgger roll-in)."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ import torch
 from magrid.algos.sac import TARGET_PARTS, Learner, loading_loss, loading_targets
 from magrid.config import PolicyOptions, train_config
 from magrid.errors import MagridInputError
+from magrid.grid.datasets import resolve_grid
 from magrid.grid.make import make_env
-from magrid.runs.policy import load_policy_agent
-from magrid.runs.teacher import teach
+from magrid.nn.heads import ActionLayout
+from magrid.runs.policy import load_learner, load_policy_agent, run_action_sets
+from magrid.runs.teacher import RollIn, episode_path, load_card, teach
 from magrid.runs.trainer import Trainer
 
 
@@ -160,3 +163,36 @@ def test_the_loading_critic_needs_candidate_data_and_the_gate_a_run_that_has_one
     Trainer(config.model_copy(update={"steps": 10}), run).run()
     with pytest.raises(MagridInputError, match="gate loading needs a run with a loading critic"):
         load_policy_agent(run, make_env("ieee14"), PolicyOptions(gate="loading"))
+
+
+def test_a_dagger_roll_in_acts_by_the_loading_gate_and_from_its_act_rho(config, candidates, tmp_path):
+    """``teach --policy`` with a loading-critic run: where the policy decides, what runs is the joint
+    action its loading critic ranks first (keep where none is predicted to lower the max loading), as
+    ``magrid evaluate --shield 0 --gate loading`` acts; from ``act_rho`` on only (keep below it)."""
+    run = tmp_path / "run"
+    Trainer(with_loading(config, candidates, steps=30), run).run()
+    by_loading = RollIn(str(run), expert_share=0.0, gate="loading")
+    folder = teach(config, tmp_path / "loading", episodes=1, seed=1000, roll_in=by_loading)
+    assert load_card(folder)["roll_in"]["gate"] == "loading"
+    env = make_env("ieee14")
+    sets = run_action_sets(run, env, resolve_grid("ieee14"))
+    _, learner = load_learner(run, env, sets)
+    layout = ActionLayout.from_action_sets(sets)
+    with np.load(episode_path(folder, 0)) as data:
+        assert data["policy_ran"].all() and len(data["joint"]) > 3
+        assert (data["joint"] != 0).any()  # it acted somewhere: the check below is not only of keep
+        for x, edge_attr, slot_mask, joint in zip(
+            data["x"], data["edge_attr"], data["slot_mask"], data["joint"], strict=True
+        ):
+            drop = learner.loading_drop(learner.encode_state(x, edge_attr))
+            legal = np.concatenate([[True], slot_mask[layout.joint_slot]])
+            best = float(drop[legal].max())  # keep's own drop is 0
+            # the state is stored in float16: its ranking read back may differ by rounding only
+            assert drop[joint] >= best - 1e-2
+            assert joint != 0 or best < 1e-2
+    never = RollIn(str(run), expert_share=0.0, gate="loading", act_rho=1.9)  # above any loading here
+    quiet = teach(config, tmp_path / "quiet", episodes=1, seed=1000, roll_in=never)
+    with np.load(episode_path(quiet, 0)) as data:
+        assert data["policy_ran"].all() and (data["joint"] == 0).all()  # it keeps below its act_rho
+    with pytest.raises(MagridInputError, match="other settings"):  # the gate is a setting of the data
+        teach(config, folder, episodes=2, seed=1000, roll_in=RollIn(str(run), expert_share=0.0))

@@ -5,7 +5,7 @@ checkpoints), and the expert's teacher data.
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import Any, get_args
 
 from magrid.cli.console import fit_line, say
 from magrid.cli.flags import (
@@ -21,7 +21,7 @@ from magrid.cli.flags import (
     teacher_path,
     with_overrides,
 )
-from magrid.config import TrainingEvalConfig
+from magrid.config import Gate, TrainingEvalConfig
 from magrid.errors import MagridInputError
 
 
@@ -176,6 +176,20 @@ def add_teach(sub: Any) -> None:
     )
     te.add_argument(
         "--checkpoint", choices=["last", "best"], default=None, help="with --policy: its checkpoint (last)"
+    )
+    te.add_argument(
+        "--policy-gate",
+        choices=list(get_args(Gate)),
+        default=None,
+        help="with --policy: what picks its proposal, as magrid evaluate's gate (default: the run's own "
+        "eval.gate; the reward critic where it sets none)",
+    )
+    te.add_argument(
+        "--policy-act-rho",
+        type=float,
+        default=None,
+        help="with --policy: the max loading from which its policy acts, keep below it (default: every "
+        "decision; give the act_rho it is evaluated at)",
     )
     te.add_argument(
         "--all-candidates",
@@ -338,7 +352,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 def cmd_teach(args: argparse.Namespace) -> int:
     import time
 
-    from magrid.config import TrainConfig, train_config
+    from magrid.config import ActingOptions, TrainConfig, train_config, validated
     from magrid.io import check_output_dir
     from magrid.runs.rundir import RunDir
     from magrid.runs.teacher import RollIn, card_line, teach
@@ -353,10 +367,14 @@ def cmd_teach(args: argparse.Namespace) -> int:
     )
     config = with_overrides(TrainConfig, config, args.set)  # the settings of the runs it will teach
     roll_in = None
-    if args.policy is None and (args.expert_share is not None or args.checkpoint is not None):
+    played = (args.expert_share, args.checkpoint, args.policy_gate, args.policy_act_rho)
+    if args.policy is None and any(value is not None for value in played):
         raise MagridInputError(
-            "--expert-share and --checkpoint set how a --policy run plays: give --policy RUN"
+            "--expert-share, --checkpoint, --policy-gate and --policy-act-rho set how a --policy run "
+            "plays: give --policy RUN"
         )
+    if args.policy_act_rho is not None:  # the range evaluate's --act-rho has, one line
+        validated(ActingOptions, {"act_rho": args.policy_act_rho}, "--policy-act-rho")
     if args.policy is not None:  # a bad run is one line, before any episode
         run = RunDir(args.policy).check(f"--policy {args.policy}")
         trained = run.config()
@@ -369,6 +387,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
             str(args.policy),
             RollIn.expert_share if args.expert_share is None else args.expert_share,
             args.checkpoint or RollIn.checkpoint,
+            args.policy_gate or trained.eval.gate or RollIn.gate,
+            args.policy_act_rho,
         )
         run.checkpoint(roll_in.checkpoint)
     t0 = time.perf_counter()

@@ -44,10 +44,14 @@ environment's ``reset(options={"episode": i})``), so an interrupted ``teach`` re
 missing episode, and ``--workers W`` splits the episodes between processes with the same result.
 
 ``--policy RUN`` (DAgger, Ross et al. 2011: what binbinchen's junior / senior and CurriculumAgent do
-with their experts' labels): the expert still labels every decision, but the run's pure policy (its
-deterministic proposals, picked by its reward critic: ``magrid evaluate --shield 0``'s default) decides
+with their experts' labels): the expert still labels every decision, but the run's pure policy decides
 what runs at a share ``1 - expert_share`` of them (drawn per decision from the episode's seed), so the
-data holds the states the policy's own mistakes lead to, each with the expert's answer.  ``joint``,
+data holds the states the policy's own mistakes lead to, each with the expert's answer.  The policy
+acts as ``magrid evaluate --shield 0`` acts it: its deterministic proposals picked by the run's gate
+(``--policy-gate``, default the run's own ``eval.gate``; data made before 2026-12-25 used the reward
+critic's whatever the run's), keeping below ``--policy-act-rho`` where one is given (a decision the
+expert would take there, below the threshold the policy is evaluated at, is then keep, as safe mode
+leaves it).  ``joint``,
 ``reward`` and the next state are then what ran (the critics learn from them), ``expert_joint`` what
 the expert chose (the actor imitates it) and ``policy_ran`` who decided.
 """
@@ -71,7 +75,7 @@ import yaml
 from magrid.agents.references import make_reference_agent
 from magrid.algos.replay import ReplayBuffer, Transition, discounted_sum
 from magrid.algos.sac import Learner, loading_targets
-from magrid.config import TrainConfig, expert_defaults, known_grids
+from magrid.config import Gate, TrainConfig, expert_defaults, known_grids
 from magrid.errors import MagridInputError
 from magrid.grid.datasets import named_fingerprints, with_dataset, with_safe_mode
 from magrid.grid.screening import forecast_max, result_max_rho
@@ -79,7 +83,7 @@ from magrid.io import atomic_path, atomic_write_text, stop_with_parent
 from magrid.marl.parallel_env import SubstationParallelEnv, training_augment
 from magrid.nn.heads import ActionLayout
 from magrid.provenance import provenance
-from magrid.runs.policy import gate_by, load_learner, pure_policy_proposals
+from magrid.runs.policy import gate_by, load_learner, pure_policy_proposals, require_loading
 from magrid.version import __version__
 
 CARD = "card.yaml"
@@ -119,18 +123,29 @@ class RollIn:
     run: str  # resolved: the card records one spelling of the run, so a folder resumes however it is typed
     expert_share: float = 0.5
     checkpoint: str = "last"
+    # how the policy acts (magrid evaluate --shield 0): the gate that picks its proposal (cards made
+    # before these fields: the reward critic's), and the max loading it acts from (None: every decision)
+    gate: Gate = "reward"
+    act_rho: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "run", str(Path(self.run).expanduser().resolve()))
 
     def record(self) -> dict[str, Any]:
-        return {"run": self.run, "expert_share": self.expert_share, "checkpoint": self.checkpoint}
+        return {
+            "run": self.run,
+            "expert_share": self.expert_share,
+            "checkpoint": self.checkpoint,
+            "gate": self.gate,
+            "act_rho": self.act_rho,
+        }
 
 
 def roll_in_learner(roll_in: RollIn | None, env: SubstationParallelEnv) -> Learner | None:
     if roll_in is None:
         return None
     _, learner = load_learner(roll_in.run, env.env, env.action_sets, roll_in.checkpoint, flag="--policy")
+    require_loading(learner, roll_in.gate, "--policy-gate")
     return learner
 
 
@@ -173,8 +188,9 @@ def play_episode(
                 expert_joint = 0  # the coordinator refuses what the masks forbid: keep is the answer
         policy_runs = roll_in is not None and float(who.random()) >= roll_in.expert_share
         gate_by(env.coordinator, layout, None)  # the expert's choice runs as it is
-        if policy_runs:  # the pure policy as magrid evaluate --shield 0 runs it: the reward critic gates
-            proposals = pure_policy_proposals(learner, layout, env)
+        if policy_runs:  # the pure policy as magrid evaluate --shield 0 runs it (None: it keeps here)
+            acted = pure_policy_proposals(learner, layout, env, roll_in.gate, roll_in.act_rho)
+            proposals = np.zeros(layout.n_agents, dtype=np.int64) if acted is None else acted
         env.step({f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)})
         step = env.last_step
         joint = layout.joint_of(*next(iter(step.executed.items()))) if step.executed else 0  # what ran
