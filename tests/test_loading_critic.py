@@ -167,8 +167,9 @@ def test_the_loading_critic_needs_candidate_data_and_the_gate_a_run_that_has_one
 
 def test_a_dagger_roll_in_acts_by_the_loading_gate_and_from_its_act_rho(config, candidates, tmp_path):
     """``teach --policy`` with a loading-critic run: where the policy decides, what runs is the joint
-    action its loading critic ranks first (keep where none is predicted to lower the max loading), as
-    ``magrid evaluate --shield 0 --gate loading`` acts; from ``act_rho`` on only (keep below it)."""
+        action its loading critic ranks first (keep where none is predicted to lower the max loading), as
+        ``magrid evaluate --shield 0 --gate loading`` acts; from ``act_rho`` on only (keep below it), and
+    only what beats keep by ``gate_margin``."""
     run = tmp_path / "run"
     Trainer(with_loading(config, candidates, steps=30), run).run()
     by_loading = RollIn(str(run), expert_share=0.0, gate="loading")
@@ -190,9 +191,12 @@ def test_a_dagger_roll_in_acts_by_the_loading_gate_and_from_its_act_rho(config, 
             # the state is stored in float16: its ranking read back may differ by rounding only
             assert drop[joint] >= best - 1e-2
             assert joint != 0 or best < 1e-2
-    never = RollIn(str(run), expert_share=0.0, gate="loading", act_rho=1.9)  # above any loading here
-    quiet = teach(config, tmp_path / "quiet", episodes=1, seed=1000, roll_in=never)
-    with np.load(episode_path(quiet, 0)) as data:
-        assert data["policy_ran"].all() and (data["joint"] == 0).all()  # it keeps below its act_rho
+    for name, keeps in {  # above any loading here; a drop no configuration reaches
+        "act_rho": RollIn(str(run), expert_share=0.0, gate="loading", act_rho=1.9),
+        "margin": RollIn(str(run), expert_share=0.0, gate="loading", gate_margin=5.0),
+    }.items():
+        quiet = teach(config, tmp_path / name, episodes=1, seed=1000, roll_in=keeps)
+        with np.load(episode_path(quiet, 0)) as data:
+            assert data["policy_ran"].all() and (data["joint"] == 0).all(), name  # it keeps
     with pytest.raises(MagridInputError, match="other settings"):  # the gate is a setting of the data
         teach(config, folder, episodes=2, seed=1000, roll_in=RollIn(str(run), expert_share=0.0))

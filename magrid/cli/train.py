@@ -185,6 +185,13 @@ def add_teach(sub: Any) -> None:
         "eval.gate; the reward critic where it sets none)",
     )
     te.add_argument(
+        "--policy-gate-margin",
+        type=float,
+        default=None,
+        help="with --policy: by how much its gate must value a proposal over keep, as magrid evaluate's "
+        "gate_margin (default 0)",
+    )
+    te.add_argument(
         "--policy-act-rho",
         type=float,
         default=None,
@@ -367,14 +374,21 @@ def cmd_teach(args: argparse.Namespace) -> int:
     )
     config = with_overrides(TrainConfig, config, args.set)  # the settings of the runs it will teach
     roll_in = None
-    played = (args.expert_share, args.checkpoint, args.policy_gate, args.policy_act_rho)
+    played = (
+        args.expert_share,
+        args.checkpoint,
+        args.policy_gate,
+        args.policy_gate_margin,
+        args.policy_act_rho,
+    )
     if args.policy is None and any(value is not None for value in played):
         raise MagridInputError(
-            "--expert-share, --checkpoint, --policy-gate and --policy-act-rho set how a --policy run "
-            "plays: give --policy RUN"
+            "--expert-share, --checkpoint and --policy-* set how a --policy run plays: give --policy RUN"
         )
-    if args.policy_act_rho is not None:  # the range evaluate's --act-rho has, one line
-        validated(ActingOptions, {"act_rho": args.policy_act_rho}, "--policy-act-rho")
+    for flag, name in (("--policy-act-rho", "act_rho"), ("--policy-gate-margin", "gate_margin")):
+        value = getattr(args, "policy_" + name)
+        if value is not None:  # the range evaluate's option has, one line
+            validated(ActingOptions, {name: value}, flag)
     if args.policy is not None:  # a bad run is one line, before any episode
         run = RunDir(args.policy).check(f"--policy {args.policy}")
         trained = run.config()
@@ -388,6 +402,7 @@ def cmd_teach(args: argparse.Namespace) -> int:
             RollIn.expert_share if args.expert_share is None else args.expert_share,
             args.checkpoint or RollIn.checkpoint,
             args.policy_gate or trained.eval.gate or RollIn.gate,
+            args.policy_gate_margin or RollIn.gate_margin,
             args.policy_act_rho,
         )
         run.checkpoint(roll_in.checkpoint)

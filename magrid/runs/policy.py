@@ -120,11 +120,15 @@ def values_scorer(layout: ActionLayout, values: np.ndarray) -> Any:
     return scorer
 
 
-def gate_by(coordinator: Coordinator, layout: ActionLayout, values: np.ndarray | None) -> None:
+def gate_by(
+    coordinator: Coordinator, layout: ActionLayout, values: np.ndarray | None, margin: float = 0.0
+) -> None:
     """Let per-joint-action ``values`` (keep first) rank a ParallelEnv coordinator's proposals and gate
-    them against keep; None: its own rule (a proposal that is not the policy's runs as it is)."""
+    them against keep plus ``margin`` (the ``gate_margin`` :class:`PolicyAgent` applies); None: its own
+    rule (a proposal that is not the policy's runs as it is)."""
     coordinator.scorer = None if values is None else values_scorer(layout, values)
-    coordinator.keep_scorer = None if values is None else (lambda _obs, keep=float(values[0]): keep)
+    keep = None if values is None else float(values[0]) + margin
+    coordinator.keep_scorer = None if keep is None else (lambda _obs: keep)
 
 
 @dataclass(frozen=True)
@@ -164,17 +168,18 @@ def pure_policy_proposals(
     gate: str = "reward",
     act_rho: float | None = None,
     act_forecast: float | None = None,
+    gate_margin: float = 0.0,
 ) -> np.ndarray | None:
     """The pure policy's decision in a :class:`~magrid.marl.SubstationParallelEnv` ``env``, as
-    ``magrid evaluate --shield 0`` makes it (:class:`PolicyAgent`) with the default ``gate_margin`` 0
-    and reconnections: each agent's most probable action,
-    ``gate`` set on the environment's coordinator; None where the triggers say keep.  The training
-    evaluation's and the teacher's roll-in's decision."""
+    ``magrid evaluate --shield 0`` makes it (:class:`PolicyAgent`) with reconnections: each agent's
+    most probable action, ``gate`` (with ``gate_margin`` over keep) set on the environment's
+    coordinator; None where the triggers say keep.  The training evaluation's and the teacher's
+    roll-in's decision."""
     encoded = acting_state(learner, env.obs, env.graph, act_rho, act_forecast)
     if encoded is None:
         return None
     decision = decide_pure(learner, layout, encoded, env.slot_mask(), gate)
-    gate_by(env.coordinator, layout, decision.gate_value)
+    gate_by(env.coordinator, layout, decision.gate_value, gate_margin)
     return decision.proposals
 
 

@@ -49,9 +49,9 @@ what runs at a share ``1 - expert_share`` of them (drawn per decision from the e
 data holds the states the policy's own mistakes lead to, each with the expert's answer.  The policy
 acts as ``magrid evaluate --shield 0`` acts it: its deterministic proposals picked by the run's gate
 (``--policy-gate``, default the run's own ``eval.gate``; data made before 2026-12-25 used the reward
-critic's whatever the run's), keeping below ``--policy-act-rho`` where one is given (a decision the
-expert would take there, below the threshold the policy is evaluated at, is then keep, as safe mode
-leaves it).  ``joint``,
+critic's whatever the run's) with ``--policy-gate-margin`` over keep, keeping below
+``--policy-act-rho`` where one is given (a decision the expert would take there, below the threshold
+the policy is evaluated at, is then keep, as safe mode leaves it).  ``joint``,
 ``reward`` and the next state are then what ran (the critics learn from them), ``expert_joint`` what
 the expert chose (the actor imitates it) and ``policy_ran`` who decided.
 """
@@ -126,6 +126,7 @@ class RollIn:
     # how the policy acts (magrid evaluate --shield 0): the gate that picks its proposal (cards made
     # before these fields: the reward critic's), and the max loading it acts from (None: every decision)
     gate: Gate = "reward"
+    gate_margin: float = 0.0
     act_rho: float | None = None
 
     def __post_init__(self) -> None:
@@ -137,6 +138,7 @@ class RollIn:
             "expert_share": self.expert_share,
             "checkpoint": self.checkpoint,
             "gate": self.gate,
+            "gate_margin": self.gate_margin,
             "act_rho": self.act_rho,
         }
 
@@ -189,7 +191,9 @@ def play_episode(
         policy_runs = roll_in is not None and float(who.random()) >= roll_in.expert_share
         gate_by(env.coordinator, layout, None)  # the expert's choice runs as it is
         if policy_runs:  # the pure policy as magrid evaluate --shield 0 runs it (None: it keeps here)
-            acted = pure_policy_proposals(learner, layout, env, roll_in.gate, roll_in.act_rho)
+            acted = pure_policy_proposals(
+                learner, layout, env, roll_in.gate, roll_in.act_rho, gate_margin=roll_in.gate_margin
+            )
             proposals = np.zeros(layout.n_agents, dtype=np.int64) if acted is None else acted
         env.step({f"sub_{s}": int(proposals[i]) for i, s in enumerate(layout.sub_ids)})
         step = env.last_step
