@@ -124,7 +124,8 @@ class RollIn:
     expert_share: float = 0.5
     checkpoint: str = "last"
     # how the policy acts (magrid evaluate --shield 0): the gate that picks its proposal (cards made
-    # before these fields: the reward critic's), and the max loading it acts from (None: every decision)
+    # before these fields: the reward critic's), what it must add over keep, and the max loading it
+    # acts from (None: every decision)
     gate: Gate = "reward"
     gate_margin: float = 0.0
     act_rho: float | None = None
