@@ -106,6 +106,10 @@ def test_bad_run_folders_say_what_is_wrong(capsys, run_dir, tmp_path):
     done = cli(*teach, str(run_dir), "--expert-share", "1.5")  # argparse's own check: exit 2, one line
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "[0, 1]" in done.stderr
     assert "give --policy RUN" in one_line_error(capsys, [*teach[:-1], "--expert-share", "0.2"])
+    assert "give --policy RUN" in one_line_error(capsys, [*teach[:-1], "--policy-act-rho", "0.9"])
+    assert "--policy-gate-margin" in one_line_error(
+        capsys, [*teach, str(run_dir), "--policy-gate-margin", "-1"]
+    )  # the range magrid evaluate's gate_margin has
     assert not (tmp_path / "teacher").exists()
 
 

@@ -165,10 +165,10 @@ def test_the_loading_critic_needs_candidate_data_and_the_gate_a_run_that_has_one
         load_policy_agent(run, make_env("ieee14"), PolicyOptions(gate="loading"))
 
 
-def test_a_dagger_roll_in_acts_by_the_loading_gate_and_from_its_act_rho(config, candidates, tmp_path):
+def test_a_dagger_roll_in_acts_as_its_run_is_evaluated(config, candidates, tmp_path):
     """``teach --policy`` with a loading-critic run: where the policy decides, what runs is the joint
-        action its loading critic ranks first (keep where none is predicted to lower the max loading), as
-        ``magrid evaluate --shield 0 --gate loading`` acts; from ``act_rho`` on only (keep below it), and
+    action its loading critic ranks first (keep where none is predicted to lower the max loading), as
+    ``magrid evaluate --shield 0 --gate loading`` acts; from ``act_rho`` on only (keep below it), and
     only what beats keep by ``gate_margin``."""
     run = tmp_path / "run"
     Trainer(with_loading(config, candidates, steps=30), run).run()
