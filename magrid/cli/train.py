@@ -182,7 +182,7 @@ def add_teach(sub: Any) -> None:
         choices=list(get_args(Gate)),
         default=None,
         help="with --policy: what picks its proposal, as magrid evaluate's gate (default: the run's own "
-        "eval.gate; the reward critic where it sets none)",
+        "eval.gate)",
     )
     te.add_argument(
         "--policy-gate-margin",
@@ -401,7 +401,7 @@ def cmd_teach(args: argparse.Namespace) -> int:
             str(args.policy),
             RollIn.expert_share if args.expert_share is None else args.expert_share,
             args.checkpoint or RollIn.checkpoint,
-            args.policy_gate or trained.eval.gate or RollIn.gate,
+            args.policy_gate or trained.eval.gate,
             args.policy_gate_margin or RollIn.gate_margin,
             args.policy_act_rho,
         )
